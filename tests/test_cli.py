@@ -78,6 +78,14 @@ def test_train_reports_a_missing_file_an_unknown_label_and_a_foreign_file(
     assert not (tmp_path / "m.phmm").exists()
 
 
+def test_train_without_progress_draws_no_bar(data_file, tmp_path, capsys):
+    path = tmp_path / "quiet.phmm"
+    argv = ["train", str(data_file), "--label", "point", *TRAIN_OPTIONS, "-o", str(path)]
+    assert main([*argv, "--no-progress"]) == 0
+    assert "exemplar models" not in capsys.readouterr().err
+    assert path.exists()
+
+
 def test_train_requires_a_label_and_an_output(data_file, capsys):
     with pytest.raises(SystemExit) as exit_info:
         main(["train", str(data_file), "-o", "x.phmm"])
@@ -181,3 +189,25 @@ def test_synthesize_rejects_missing_and_wrong_model_files(data_file, tmp_path, c
     path = ph.save(hmm, tmp_path / "hmm.phmm")
     assert main(["synthesize", str(path), "--at", "0.1,0.2", "-o", out]) == 2
     assert "holds a LeftRightHMM, not a ParametricHMM" in capsys.readouterr().err
+
+
+# --------------------------------------------------------------------------
+# the command registry
+# --------------------------------------------------------------------------
+
+
+def test_every_registered_command_module_adds_a_command():
+    import importlib
+
+    from parametric_hmm.cli import COMMANDS, build_parser
+
+    parser = build_parser()
+    commands = next(a for a in parser._actions if a.dest == "command").choices
+    for name in COMMANDS:
+        assert callable(importlib.import_module(f"parametric_hmm.cli.{name}").register)
+    expected = {"benchmark", "robot-demo", "reproduce", "demo", "recognize", "stream", "train"}
+    assert expected | {"synthesize", "simulate", "data"} <= set(commands)
+    # Shared options behave alike in every command that takes them.
+    for name in ("reproduce", "demo", "robot-demo"):
+        args = parser.parse_args([name, "--seed", "4", "--out", "d"])
+        assert (args.seed, args.out, args.progress) == (4, "d", True)
