@@ -9,7 +9,7 @@ from parametric_hmm.datasets import (
     OBJECT_HEIGHT,
     POINT_NAMES,
     TABLE_REGION,
-    Variability,
+    HumanVariability,
     paper_protocol,
     rest_pose,
     simulate_table_top,
@@ -62,9 +62,7 @@ def test_movements_last_one_and_a_half_to_three_seconds(exact):
 
 def test_segments_are_rigid_in_every_frame_and_as_long_as_winter_says(exact):
     for a, b in [("sternum", "shoulder"), *WINTER, ("wrist", "index_knuckle")]:
-        lengths = np.concatenate(
-            [np.linalg.norm(point(X, a) - point(X, b), axis=1) for X in exact]
-        )
+        lengths = np.concatenate([np.linalg.norm(point(X, a) - point(X, b), axis=1) for X in exact])
         assert np.ptp(lengths) < 0.001, (a, b)
         if (a, b) in WINTER:
             assert lengths.mean() == pytest.approx(WINTER[(a, b)] * H, abs=1e-9)
@@ -138,14 +136,20 @@ def test_point_and_grasp_share_start_pose_and_timing_but_not_hand_orientation(ex
     normals = {}
     for kind in KINDS:
         chosen = test.select(label=kind)
-        peaks[kind] = [np.argmax(np.linalg.norm(np.diff(point(X, "wrist"), axis=0), axis=1))
-                       / len(X) for X in chosen]
+        peaks[kind] = [
+            np.argmax(np.linalg.norm(np.diff(point(X, "wrist"), axis=0), axis=1)) / len(X)
+            for X in chosen
+        ]
         hold = [len(X) // 2 for X in chosen]
-        normals[kind] = np.array([
-            np.cross(point(X, "index_knuckle")[h] - point(X, "wrist")[h],
-                     point(X, "thumb_tip")[h] - point(X, "wrist")[h])
-            for X, h in zip(chosen, hold, strict=True)
-        ])
+        normals[kind] = np.array(
+            [
+                np.cross(
+                    point(X, "index_knuckle")[h] - point(X, "wrist")[h],
+                    point(X, "thumb_tip")[h] - point(X, "wrist")[h],
+                )
+                for X, h in zip(chosen, hold, strict=True)
+            ]
+        )
         normals[kind] /= np.linalg.norm(normals[kind], axis=1, keepdims=True)
     assert np.mean(peaks["point"]) == pytest.approx(np.mean(peaks["grasp"]), abs=0.05)
     angle = np.degrees(np.arccos(np.clip(np.sum(normals["point"] * normals["grasp"], 1), -1, 1)))
@@ -220,7 +224,7 @@ def test_marker_noise_is_1_mm_gaussian_on_top_of_the_kinematics():
 
 def test_without_variability_repetitions_are_identical_and_with_it_they_vary():
     fixed = simulate_table_top(
-        "point", [[0.2, 0.25]], 3, marker_noise=0.0, variability=Variability.none()
+        "point", [[0.2, 0.25]], 3, marker_noise=0.0, variability=HumanVariability.none()
     )
     for X in fixed[1:]:
         np.testing.assert_array_equal(X, fixed[0])
@@ -253,7 +257,7 @@ def test_table_raster_spans_the_region_row_by_row():
         ({"marker_noise": -0.001}, ValueError, "marker_noise must be >= 0"),
         ({"marker_noise": 1.0}, ValueError, "at most 0.1"),
         ({"height": 175}, ValueError, "height must be a body height in metres"),
-        ({"variability": {"duration": 0.1}}, TypeError, "variability must be a Variability"),
+        ({"variability": {"duration": 0.1}}, TypeError, "variability must be a HumanVariability"),
         ({"subject": 3}, TypeError, "subject must be a str"),
     ],
 )
@@ -264,9 +268,9 @@ def test_bad_simulator_input_is_refused(arguments, error, message):
 
 
 def test_bad_variability_is_refused():
-    with pytest.raises(ValueError, match=r"Variability\.hold must be a finite number >= 0"):
-        Variability(hold=-0.1)
+    with pytest.raises(ValueError, match=r"HumanVariability\.hold must be a finite number >= 0"):
+        HumanVariability(hold=-0.1)
     with pytest.raises(ValueError, match="at most the mean rest time"):
-        Variability(rest=0.5)
+        HumanVariability(rest=0.5)
     with pytest.raises(TypeError, match="seed must be an int"):
         paper_protocol(seed=1.5)

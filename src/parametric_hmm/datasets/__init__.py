@@ -6,13 +6,13 @@ from .lasa import LASA_SHAPES, load_lasa  # LASA loader, optional extra "lasa"
 from .loaders import UNITS, load_c3d, load_csv, load_movements, load_numpy, load_table
 from .movement_set import MovementSet
 from .preprocessing import center_on, resample, trim_rest
-from .session import Session, SessionMovement, simulate_session
+from .session import SessionMovement, SessionRecording, simulate_session
 from .simulator import (
     KINDS,
     OBJECT_HEIGHT,
     POINT_NAMES,
     TABLE_REGION,
-    Variability,
+    HumanVariability,
     paper_protocol,
     rest_pose,
     simulate_table_top,
@@ -27,10 +27,10 @@ __all__ = [
     "TABLE_REGION",
     "UNITS",
     "DiagnosticBaseline",
+    "HumanVariability",
     "MovementSet",
-    "Session",
     "SessionMovement",
-    "Variability",
+    "SessionRecording",
     "center_on",
     "diagnostic_baseline",
     "diagnostic_feature",

@@ -14,7 +14,7 @@ import numpy as np
 
 from .simulator import KINDS, TABLE_REGION, simulate_table_top
 
-__all__ = ["Session", "SessionMovement", "simulate_session"]
+__all__ = ["SessionMovement", "SessionRecording", "simulate_session"]
 
 
 class SessionMovement(NamedTuple):
@@ -28,7 +28,9 @@ class SessionMovement(NamedTuple):
     """Last frame of the movement (inclusive)."""
 
 
-class Session(NamedTuple):
+class SessionRecording(NamedTuple):
+    """A simulated tracker stream and the ground truth of the movements in it."""
+
     frames: np.ndarray
     """(n_frames, 21) the stream, metres; NaN rows are dropped frames."""
     movements: list
@@ -67,7 +69,7 @@ def simulate_session(
 
     Returns
     -------
-    Session
+    SessionRecording
     """
     if n_movements < 1:
         raise ValueError(f"n_movements must be at least 1, got {n_movements!r}.")
@@ -98,4 +100,4 @@ def simulate_session(
     frames = np.concatenate(pieces)
     frames = frames + rng.normal(0.0, tracker_noise, frames.shape)
     frames[rng.random(len(frames)) < drop_rate] = np.nan
-    return Session(frames, movements, float(rate))
+    return SessionRecording(frames, movements, float(rate))
