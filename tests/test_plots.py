@@ -176,3 +176,56 @@ def test_synthesis_is_drawn_beside_the_movements_recorded_nearest_to_its_setting
         np.testing.assert_allclose(t, np.arange(len(X)) / 30.0)
         np.testing.assert_array_equal(z, X[:, 2])
     assert "3 recorded at [0.3 0.4]" in figure.texts[0].get_text()
+
+
+# --------------------------------------------------------------------------
+# ax= and fig=, and no global side effects
+# --------------------------------------------------------------------------
+
+
+def test_one_panel_figures_draw_into_the_given_axes(model):
+    from matplotlib.figure import Figure
+
+    left, right = Figure().subplots(1, 2)
+    figure = plots.plot_state_gaussians(model, point="tip", ax=right)
+    assert figure is right.figure
+    assert len(ellipses(right)) == N_STATES * (1 + len(model.exemplar_models_))
+    assert not left.patches
+    xs, ys = np.linspace(0.0, 0.6, 4), np.linspace(0.1, 0.4, 3)
+    surface = plots.plot_loglik_surface(xs, ys, -np.add.outer(ys, xs), ax=left)
+    assert surface is left.figure and left.collections
+
+
+def test_many_panel_figures_fill_the_given_empty_figure_and_refuse_a_used_one(model):
+    from matplotlib.figure import Figure
+
+    empty = Figure()
+    assert plots.plot_synthesis(model, (0.3, 0.25), point="tip", fig=empty) is empty
+    assert len(empty.axes) == 2
+    with pytest.raises(ValueError, match="fig must be an empty matplotlib Figure"):
+        plots.plot_noise_curves([0.0, 5.0], [1.0, 0.9], [1.0, 2.0], fig=empty)
+
+
+def test_figures_leave_the_callers_matplotlib_backend_alone(tmp_path):
+    """Drawing (library and experiment figures) must not switch the backend the caller chose."""
+    import subprocess
+    import sys
+
+    script = """
+import matplotlib
+matplotlib.use("svg")
+import numpy as np
+from parametric_hmm import plots
+from parametric_hmm.experiments.lasa import plot_rmse_per_shape
+from parametric_hmm.experiments.robot.pictures import plot_joint_trajectories
+plots.plot_noise_curves([0.0, 5.0], [1.0, 0.9], [1.0, 2.0])
+summary = {"phmm": {"per_shape": {"Line": {"rmse_mean": 1.0}}}}
+plot_rmse_per_shape(summary).figure.savefig(r"%s")
+plot_joint_trajectories({"x": np.zeros((5, 8))})
+print(matplotlib.get_backend())
+""" % (tmp_path / "bars.svg")
+    done = subprocess.run(
+        [sys.executable, "-c", script], capture_output=True, text=True, check=True
+    )
+    assert done.stdout.strip() == "svg"
+    assert (tmp_path / "bars.svg").read_text().lstrip().startswith("<?xml")

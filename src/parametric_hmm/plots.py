@@ -1,9 +1,11 @@
 """Figures. matplotlib is imported inside the functions, never at import time.
 
-Every function builds a :class:`matplotlib.figure.Figure` directly (no
-pyplot, so no global state and no display needed: it renders with the Agg
-canvas) and returns it; save it with ``figure.savefig(path)`` or show it in a
-notebook by leaving it as the cell's value.
+Every function draws into the ``ax=`` (one-panel figures) or the empty
+``fig=`` it is given, or else builds a :class:`matplotlib.figure.Figure`
+directly (no pyplot, so no global state, no backend switched and no display
+needed), and returns the Figure it drew on; save it with
+``figure.savefig(path)`` or show it in a notebook by leaving it as the
+cell's value.
 """
 
 from __future__ import annotations
@@ -26,6 +28,22 @@ __all__ = [
 # --------------------------------------------------------------------------
 # Helpers
 # --------------------------------------------------------------------------
+
+
+def _new_figure(fig, figsize):
+    """``fig`` if given (it must be empty), else a new constrained-layout Figure of no window."""
+    if fig is None:
+        from matplotlib.figure import Figure
+
+        return Figure(figsize=figsize, layout="constrained")
+    if fig.axes:
+        raise ValueError("fig must be an empty matplotlib Figure (it already has axes)")
+    return fig
+
+
+def _new_axes(ax, figsize):
+    """``ax`` if given, else the axes of a new Figure (see :func:`_new_figure`)."""
+    return _new_figure(None, figsize).add_subplot() if ax is None else ax
 
 
 def _point_columns(phmm, point):
@@ -89,7 +107,9 @@ def _nearest_sequences(movement_set, setting):
 # --------------------------------------------------------------------------
 
 
-def plot_state_gaussians(phmm, movement_set=None, point="index_tip", setting=None, *, n_std=2.0):
+def plot_state_gaussians(
+    phmm, movement_set=None, point="index_tip", setting=None, *, n_std=2.0, ax=None
+):
     """State Gaussians of the global and exemplar models over the hand paths (paper Fig. 2).
 
     Every state is drawn as the ``n_std``-sigma ellipse (default 2 sigma) of
@@ -114,19 +134,20 @@ def plot_state_gaussians(phmm, movement_set=None, point="index_tip", setting=Non
     n_std : float
         Ellipse size in standard deviations.
 
+    ax : matplotlib.axes.Axes, optional
+        Draw here; default: the one axes of a new figure.
+
     Returns
     -------
     matplotlib.figure.Figure
         One axes; ``n_states`` ellipses per model drawn.
     """
-    from matplotlib.figure import Figure
-
     columns, _ = _point_columns(phmm, point)
     exemplars = (
         range(len(phmm.exemplar_models_)) if setting is None else [_nearest_exemplar(phmm, setting)]
     )
-    figure = Figure(figsize=(7.0, 5.0), layout="constrained")
-    ax = figure.add_subplot()
+    ax = _new_axes(ax, (7.0, 5.0))
+    figure = ax.figure
     if movement_set is not None:
         rows = (
             range(len(movement_set))
@@ -178,7 +199,7 @@ def plot_state_gaussians(phmm, movement_set=None, point="index_tip", setting=Non
     return figure
 
 
-def plot_synthesis(phmm, p, movement_set=None, point="index_tip", *, clip=False):
+def plot_synthesis(phmm, p, movement_set=None, point="index_tip", *, clip=False, fig=None):
     """A synthesized movement beside the real ones recorded nearest to its setting.
 
     Left: the path of ``point`` in the plane of its first two coordinates
@@ -200,14 +221,15 @@ def plot_synthesis(phmm, p, movement_set=None, point="index_tip", *, clip=False)
     clip : bool
         As for :meth:`ParametricHMM.synthesize`.
 
+    fig : matplotlib.figure.Figure, optional
+        An empty figure to draw into; default: a new one.
+
     Returns
     -------
     matplotlib.figure.Figure
         Two axes: the plane, and the last coordinate over time (seconds when
         the training frame rate is known, else frames).
     """
-    from matplotlib.figure import Figure
-
     columns, n_axes = _point_columns(phmm, point)
     trajectory, std = phmm.synthesize(p, return_std=True, clip=clip)
     path, band = trajectory[:, columns], std[:, columns]
@@ -217,7 +239,7 @@ def plot_synthesis(phmm, p, movement_set=None, point="index_tip", *, clip=False)
     def times(n_frames, frame_rate):
         return np.arange(n_frames) / frame_rate if frame_rate else np.arange(n_frames)
 
-    figure = Figure(figsize=(11.0, 4.5), layout="constrained")
+    figure = _new_figure(fig, (11.0, 4.5))
     plane, height = figure.subplots(1, 2)
     title = f"synthesis at {np.array2string(np.atleast_1d(np.asarray(p, float)), precision=3)}"
     if movement_set is not None:
@@ -276,7 +298,7 @@ def _cell_edges(centres):
     return np.concatenate([[2 * centres[0] - middle[0]], middle, [2 * centres[-1] - middle[-1]]])
 
 
-def plot_raster_maps(maps, xs, ys, *, inner=None, title="", unit="cm"):
+def plot_raster_maps(maps, xs, ys, *, inner=None, title="", unit="cm", fig=None):
     """Heat maps of one value per raster position, side by side (paper Fig. 4 and 5 right).
 
     Parameters
@@ -295,13 +317,15 @@ def plot_raster_maps(maps, xs, ys, *, inner=None, title="", unit="cm"):
     unit : str
         Unit of the values, for the colour bar.
 
+    fig : matplotlib.figure.Figure, optional
+        An empty figure to draw into; default: a new one.
+
     Returns
     -------
     matplotlib.figure.Figure
         One axes per panel with its value written in every cell, one shared
         colour scale from 0 to the largest value.
     """
-    from matplotlib.figure import Figure
     from matplotlib.patches import Rectangle
 
     rows = list(maps)
@@ -317,7 +341,7 @@ def plot_raster_maps(maps, xs, ys, *, inner=None, title="", unit="cm"):
             )
     finite = np.concatenate([a[np.isfinite(a)] for a in arrays])
     top = float(finite.max()) if finite.size and finite.max() > 0 else 1.0
-    figure = Figure(figsize=(4.6 * len(columns) + 1.0, 2.6 * len(rows) + 0.8), layout="constrained")
+    figure = _new_figure(fig, (4.6 * len(columns) + 1.0, 2.6 * len(rows) + 0.8))
     axes = figure.subplots(len(rows), len(columns), squeeze=False)
     image = None
     for i, row in enumerate(rows):
@@ -365,7 +389,7 @@ def plot_raster_maps(maps, xs, ys, *, inner=None, title="", unit="cm"):
     return figure
 
 
-def plot_loglik_surface(xs, ys, loglik, *, estimate=None, truth=None, title=""):
+def plot_loglik_surface(xs, ys, loglik, *, estimate=None, truth=None, title="", ax=None):
     """The log-likelihood of one movement over the table, with the estimate (paper Fig. 5 left).
 
     Parameters
@@ -381,14 +405,15 @@ def plot_loglik_surface(xs, ys, loglik, *, estimate=None, truth=None, title=""):
         The estimated and the true setting, metres, marked x and o.
     title : str
 
+    ax : matplotlib.axes.Axes, optional
+        Draw here; default: the one axes of a new figure.
+
     Returns
     -------
     matplotlib.figure.Figure
         One axes: the log-likelihood relative to its maximum as colours (the
         lowest 5 % of values share the darkest colour) with contour lines.
     """
-    from matplotlib.figure import Figure
-
     loglik = np.asarray(loglik, float)
     xs_cm, ys_cm = 100.0 * np.asarray(xs, float), 100.0 * np.asarray(ys, float)
     if loglik.shape != (len(ys_cm), len(xs_cm)):
@@ -400,8 +425,8 @@ def plot_loglik_surface(xs, ys, loglik, *, estimate=None, truth=None, title=""):
         raise ValueError("loglik has no finite value: every setting was out of range.")
     relative = loglik - np.nanmax(loglik)
     low = float(np.nanpercentile(relative, 5))
-    figure = Figure(figsize=(8.0, 4.5), layout="constrained")
-    ax = figure.add_subplot()
+    ax = _new_axes(ax, (8.0, 4.5))
+    figure = ax.figure
     image = ax.pcolormesh(
         xs_cm, ys_cm, relative, vmin=low, vmax=0.0, cmap="magma", shading="nearest"
     )
@@ -434,7 +459,9 @@ def plot_loglik_surface(xs, ys, loglik, *, estimate=None, truth=None, title=""):
     return figure
 
 
-def plot_noise_curves(sigma_cm, classification_rate, position_error_cm, *, paper_limit_cm=15.0):
+def plot_noise_curves(
+    sigma_cm, classification_rate, position_error_cm, *, paper_limit_cm=15.0, fig=None
+):
     """Classification rate and position error against tracker noise.
 
     Parameters
@@ -447,13 +474,14 @@ def plot_noise_curves(sigma_cm, classification_rate, position_error_cm, *, paper
     paper_limit_cm : float or None
         Noise below which the paper saw no significant effect, drawn dashed.
 
+    fig : matplotlib.figure.Figure, optional
+        An empty figure to draw into; default: a new one.
+
     Returns
     -------
     matplotlib.figure.Figure
         Two axes: classification rate (%) and position error (cm) over sigma.
     """
-    from matplotlib.figure import Figure
-
     sigma_cm = np.asarray(sigma_cm, float)
     series = [np.asarray(classification_rate, float), np.asarray(position_error_cm, float)]
     for name, values in zip(("classification_rate", "position_error_cm"), series, strict=True):
@@ -461,7 +489,7 @@ def plot_noise_curves(sigma_cm, classification_rate, position_error_cm, *, paper
             raise ValueError(
                 f"{name} must have the shape of sigma_cm {sigma_cm.shape}, got {values.shape}."
             )
-    figure = Figure(figsize=(10.0, 3.8), layout="constrained")
+    figure = _new_figure(fig, (10.0, 3.8))
     rate_ax, error_ax = figure.subplots(1, 2)
     rate_ax.plot(sigma_cm, 100.0 * series[0], "o-", color="C0")
     rate_ax.set_ylabel("classification rate (%)")
@@ -484,7 +512,9 @@ def plot_noise_curves(sigma_cm, classification_rate, position_error_cm, *, paper
     return figure
 
 
-def plot_synthesized_vs_recorded(synthesized, recorded, point_names, *, points=None, titles=None):
+def plot_synthesized_vs_recorded(
+    synthesized, recorded, point_names, *, points=None, titles=None, fig=None
+):
     """Synthesized movements (bold) in 3-D beside recorded ones (thin) at the same settings.
 
     Parameters
@@ -500,13 +530,14 @@ def plot_synthesized_vs_recorded(synthesized, recorded, point_names, *, points=N
     titles : list of str, optional
         One per panel.
 
+    fig : matplotlib.figure.Figure, optional
+        An empty figure to draw into; default: a new one.
+
     Returns
     -------
     matplotlib.figure.Figure
         One 3-D axes per panel (two columns), one colour per point.
     """
-    from matplotlib.figure import Figure
-
     names = list(point_names)
     points = names if points is None else list(points)
     missing = [p for p in points if p not in names]
@@ -520,7 +551,7 @@ def plot_synthesized_vs_recorded(synthesized, recorded, point_names, *, points=N
     n_panels = len(synthesized)
     n_cols = min(2, max(n_panels, 1))
     n_rows = -(-n_panels // n_cols)
-    figure = Figure(figsize=(5.5 * n_cols, 4.5 * n_rows), layout="constrained")
+    figure = _new_figure(fig, (5.5 * n_cols, 4.5 * n_rows))
     for k in range(n_panels):
         ax = figure.add_subplot(n_rows, n_cols, k + 1, projection="3d")
         for n, point in enumerate(points):
@@ -552,7 +583,7 @@ def plot_synthesized_vs_recorded(synthesized, recorded, point_names, *, points=N
 # --------------------------------------------------------------------------
 
 
-def plot_movements(movement_set, *, points=("index_tip",), labels=None, table=True):
+def plot_movements(movement_set, *, points=("index_tip",), labels=None, table=True, fig=None):
     """The 3-D paths of chosen points, one panel per movement type.
 
     Parameters
@@ -569,13 +600,14 @@ def plot_movements(movement_set, *, points=("index_tip",), labels=None, table=Tr
         settings of the sequences on the table plane (z = 0), when the
         settings are table-top (x, y).
 
+    fig : matplotlib.figure.Figure, optional
+        An empty figure to draw into; default: a new one.
+
     Returns
     -------
     matplotlib.figure.Figure
         One 3-D axes per label, in centimetres.
     """
-    from matplotlib.figure import Figure
-
     from .datasets import TABLE_REGION
 
     if movement_set.n_axes != 3:
@@ -587,7 +619,7 @@ def plot_movements(movement_set, *, points=("index_tip",), labels=None, table=Tr
     absent = [label for label in labels if label not in present]
     if absent or not labels:
         raise ValueError(f"no movements labelled {absent}; the labels are {present}")
-    figure = Figure(figsize=(5.5 * len(labels), 4.8), layout="constrained")
+    figure = _new_figure(fig, (5.5 * len(labels), 4.8))
     for k, label in enumerate(labels):
         chosen = movement_set.select(label=label)
         ax = figure.add_subplot(1, len(labels), k + 1, projection="3d")
@@ -595,19 +627,30 @@ def plot_movements(movement_set, *, points=("index_tip",), labels=None, table=Tr
             for m, X in enumerate(chosen):
                 path = 100.0 * X[:, cols]
                 ax.plot(
-                    *path.T, color=f"C{n % 10}", linewidth=0.7, alpha=0.7,
+                    *path.T,
+                    color=f"C{n % 10}",
+                    linewidth=0.7,
+                    alpha=0.7,
                     label=point if m == 0 else None,
                 )
         if table and chosen.parameters.shape[1] == 2:
             x_min, x_max, y_min, y_max = (100.0 * v for v in TABLE_REGION)
             ax.plot(
-                [x_min, x_max, x_max, x_min, x_min], [y_min, y_min, y_max, y_max, y_min],
-                [0.0] * 5, color="0.4", linewidth=1.0, label="table region",
+                [x_min, x_max, x_max, x_min, x_min],
+                [y_min, y_min, y_max, y_max, y_min],
+                [0.0] * 5,
+                color="0.4",
+                linewidth=1.0,
+                label="table region",
             )
             settings = 100.0 * np.unique(chosen.parameters, axis=0)
             ax.scatter(
-                settings[:, 0], settings[:, 1], np.zeros(len(settings)),
-                color="black", s=8, label="settings",
+                settings[:, 0],
+                settings[:, 1],
+                np.zeros(len(settings)),
+                color="black",
+                s=8,
+                label="settings",
             )
         ax.set_xlabel("x (cm)")
         ax.set_ylabel("y (cm)")

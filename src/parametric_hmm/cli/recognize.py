@@ -136,11 +136,10 @@ def _run_stream(args) -> int:
     if args.models:
         recognizer = _load_recognizer(args.models, args.noise)
     else:
+        from parametric_hmm.experiments.training import fit_per_type
+
         print("training pointing and grasping models on the built-in paper protocol ...")
-        train = paper_protocol(seed=args.seed)["train"]
-        models = {
-            kind: ph.ParametricHMM().fit(train.select(label=kind)) for kind in ("point", "grasp")
-        }
+        models = fit_per_type(paper_protocol(seed=args.seed)["train"], ("point", "grasp"))
         recognizer = ph.MovementRecognizer(models, observation_noise=args.noise)
     if args.simulate:
         session = simulate_session(
