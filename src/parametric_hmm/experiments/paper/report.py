@@ -285,33 +285,30 @@ def _write_figures(out: Path, results, raster: Raster, surface, movements) -> No
     from parametric_hmm import plots
 
     names = results["grids"]
-    synthesis_maps = {
-        f"{names[name]} PHMM": {kind: v["map_cm"] for kind, v in results["synthesis"][name].items()}
-        for name in MODELS
+    per_model = {
+        "synthesis_error": {name: results["synthesis"][name] for name in MODELS},
+        "recognition_error": {name: results["recognition"][name]["per_type"] for name in MODELS},
     }
-    recognition_maps = {
-        f"{names[name]} PHMM": {
-            kind: v["map_cm"] for kind, v in results["recognition"][name]["per_type"].items()
-        }
-        for name in MODELS
+    titles = {
+        "synthesis_error": "synthesis error per test position (cm); inner region dashed",
+        "recognition_error": "position error of the true type's estimate per test position (cm)",
     }
     inner = inner_mask(raster.shape)
     noise = results["noise"]
     figures = {
-        "synthesis_error": plots.plot_raster_maps(
-            synthesis_maps,
+        key: plots.plot_raster_maps(
+            {
+                f"{names[name]} PHMM": {kind: v["map_cm"] for kind, v in per_type.items()}
+                for name, per_type in per_model[key].items()
+            },
             raster.xs,
             raster.ys,
             inner=inner,
-            title="synthesis error per test position (cm); inner region dashed",
-        ),
-        "recognition_error": plots.plot_raster_maps(
-            recognition_maps,
-            raster.xs,
-            raster.ys,
-            inner=inner,
-            title="position error of the true type's estimate per test position (cm)",
-        ),
+            title=title,
+        )
+        for key, title in titles.items()
+    }
+    figures |= {
         "loglik_surface": plots.plot_loglik_surface(**surface),
         "noise": plots.plot_noise_curves(
             [row["sigma_cm"] for row in noise],
