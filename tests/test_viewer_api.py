@@ -1,0 +1,400 @@
+"""The viewer's JSON API, over HTTP against a real uvicorn server on 127.0.0.1."""
+
+import http.client
+import json
+import re
+import urllib.error
+import urllib.parse
+import urllib.request
+
+import numpy as np
+import pytest
+
+pytest.importorskip("starlette", reason="the viewer extra is not installed")
+pytest.importorskip("uvicorn", reason="the viewer extra is not installed")
+
+import parametric_hmm as ph
+from _viewer_models import table_top_models
+from parametric_hmm import cli
+from parametric_hmm.viewer import ViewerService, create_app, load_models, start_server
+
+
+@pytest.fixture(scope="module")
+def models():
+    return table_top_models()[0]
+
+
+@pytest.fixture(scope="module")
+def recordings():
+    return table_top_models()[1]
+
+
+@pytest.fixture(scope="module")
+def server(models, recordings):
+    with start_server(create_app(models, recordings), port=0) as running:
+        yield running
+
+
+def request(server, path, body=None, *, method=None, headers=None):
+    """(status, decoded JSON, headers) of one request; bodies given as bytes are sent as is."""
+    if body is not None and not isinstance(body, bytes):
+        body = json.dumps(body).encode()
+    req = urllib.request.Request(
+        server.url + path.lstrip("/"), data=body, method=method, headers=headers or {}
+    )
+    try:
+        with urllib.request.urlopen(req, timeout=60) as response:
+            return response.status, json.loads(response.read()), response.headers
+    except urllib.error.HTTPError as error:
+        return error.code, json.loads(error.read()), error.headers
+
+
+def synthesize(server, model, p, **extra):
+    query = urllib.parse.urlencode({"model": model, "p": ",".join(map(repr, p)), **extra})
+    return request(server, f"/api/synthesize?{query}")
+
+
+# --------------------------------------------------------------------------- models
+
+
+def test_models_lists_each_model_with_setting_range_points_and_rate(server, models):
+    status, payload, _ = request(server, "/api/models")
+    assert status == 200
+    assert [m["name"] for m in payload["models"]] == list(models)
+    for described in payload["models"]:
+        model = models[described["name"]]
+        assert described["n_parameters"] == 2
+        assert described["n_dims"] == model.n_dims == 21
+        assert described["point_names"] == list(model.point_names_)
+        assert described["rate"] == model.rate_ == 60.0
+        np.testing.assert_array_equal(described["exemplar_settings"], model.exemplar_settings_)
+        np.testing.assert_allclose(described["range"]["lower"], [-0.2, 0.12])
+        np.testing.assert_allclose(described["range"]["upper"], [0.5, 0.38])
+        lower, upper = np.array(described["plane"]["lower"]), np.array(described["plane"]["upper"])
+        np.testing.assert_allclose(upper - lower, 1.2 * np.array([0.7, 0.26]))
+
+
+# ------------------------------------------------------------------------ synthesis
+
+
+def test_synthesis_gives_the_numbers_of_phmm_synthesize(server, models, tmp_path):
+    ph.save(models["grasp"], tmp_path / "grasp.phmm")
+    setting = (0.1234, 0.2718)
+    out = tmp_path / "grasp.csv"
+    assert (
+        cli.main(["synthesize", str(tmp_path / "grasp.phmm"), "--at=0.1234,0.2718", "-o", str(out)])
+        == 0
+    )
+    from_cli = np.loadtxt(out, delimiter=",", skiprows=1)
+    status, payload, headers = synthesize(server, "grasp", setting)
+    assert status == 200
+    frames = np.array(payload["frames"])
+    assert frames.shape == from_cli.shape
+    np.testing.assert_allclose(frames, from_cli, rtol=0, atol=1e-9)
+    _, std = models["grasp"].synthesize(setting, return_std=True)
+    np.testing.assert_allclose(payload["std"], std, rtol=0, atol=1e-12)
+    assert payload["rate"] == 60.0 and payload["setting"] == list(setting)
+    assert payload["clipped"] is False
+    assert headers["Server-Timing"].startswith("app;dur=")
+
+
+def test_synthesis_outside_the_range_with_clip_uses_the_nearest_allowed_setting(server, models):
+    status, payload, _ = synthesize(server, "point", (0.9, 0.25), clip="1")
+    assert status == 200 and payload["clipped"] is True
+    expected = models["point"].interpolation([0.9, 0.25], clip=True).setting
+    np.testing.assert_allclose(payload["setting"], expected, rtol=0, atol=0)
+    assert payload["setting"][0] < 0.9
+    np.testing.assert_allclose(
+        payload["frames"], models["point"].synthesize([0.9, 0.25], clip=True), rtol=0, atol=1e-12
+    )
+
+
+# ---------------------------------------------------------------------- recognition
+
+
+def test_recognition_gives_the_recognizers_answer_and_its_likelihood_surface(
+    server, models, recordings
+):
+    recognizer = ph.MovementRecognizer(models)
+    for X, label in zip(recordings.sequences, recordings.labels, strict=True):
+        status, payload, _ = request(server, "/api/recognize", {"frames": X.tolist(), "rate": 60})
+        assert status == 200
+        expected = recognizer.recognize(X)
+        assert payload["label"] == expected.label == label
+        np.testing.assert_allclose(payload["setting"], expected.parameter, rtol=0, atol=1e-12)
+        for kind in models:
+            assert payload["probabilities"][kind] == pytest.approx(expected.probabilities[kind])
+        assert payload["n_frames"] == len(X)
+        assert payload["duration"] == pytest.approx(len(X) / 60)
+        surface = payload["surface"]
+        assert surface["model"] == label and surface["fixed"] == []
+        xs, ys = (np.array(axis) for axis in surface["axes"])
+        values = np.array(surface["log_likelihood"], dtype=float)  # None -> NaN
+        assert values.shape == (len(xs), len(ys)) == (30, 11)
+        mesh = np.stack(np.meshgrid(xs, ys, indexing="ij"), axis=-1)
+        np.testing.assert_allclose(
+            values, models[label].loglik_surface(X, mesh), rtol=1e-12, equal_nan=True
+        )
+        # The estimate maximises the likelihood: no raster point lies above it.
+        assert np.nanmax(values) <= expected.log_likelihoods[label] + 1e-6
+        best = np.unravel_index(np.nanargmax(values), values.shape)
+        assert np.abs(mesh[best] - expected.parameter).max() < 2 * (xs[1] - xs[0])
+
+
+def test_recordings_are_listed_and_served_frame_for_frame(server, recordings):
+    status, payload, _ = request(server, "/api/recordings")
+    assert status == 200
+    listed = payload["recordings"]
+    assert [r["label"] for r in listed] == list(recordings.labels)
+    assert [r["n_frames"] for r in listed] == [len(X) for X in recordings.sequences]
+    status, one = request(server, "/api/recordings/1")[:2]
+    assert status == 200 and one["setting"] == [0.3, 0.2] and one["rate"] == 60.0
+    np.testing.assert_array_equal(one["frames"], recordings.sequences[1])
+
+
+# --------------------------------------------------------------------- bad requests
+
+
+def _frames(n_frames=60, width=21, fill=0.1):
+    return [[fill] * width for _ in range(n_frames)]
+
+
+BAD_REQUESTS = [
+    # (name, method, path, body, status, message pattern)
+    (
+        "unknown model",
+        "GET",
+        "/api/synthesize?model=wave&p=0.1,0.2",
+        None,
+        404,
+        r"unknown model 'wave'; the models are 'point', 'grasp'",
+    ),
+    ("no model", "GET", "/api/synthesize?p=0.1,0.2", None, 404, r"unknown model None"),
+    (
+        "setting not numbers",
+        "GET",
+        "/api/synthesize?model=point&p=left,up",
+        None,
+        400,
+        r"p must be comma-separated numbers such as p=-0.2,0.12, got 'left,up'",
+    ),
+    (
+        "setting missing",
+        "GET",
+        "/api/synthesize?model=point",
+        None,
+        400,
+        r"p is missing; give 2 comma-separated numbers",
+    ),
+    (
+        "setting NaN",
+        "GET",
+        "/api/synthesize?model=point&p=nan,0.2",
+        None,
+        422,
+        r"p must be finite numbers, got 'nan,0.2'",
+    ),
+    (
+        "setting of wrong length",
+        "GET",
+        "/api/synthesize?model=point&p=0.1,0.2,0.3",
+        None,
+        422,
+        r"p has 3 numbers but this model needs 2",
+    ),
+    (
+        "setting out of range",
+        "GET",
+        "/api/synthesize?model=point&p=2.0,0.25",
+        None,
+        422,
+        r"outside the model's range.*pick a setting inside, or add &clip=1",
+    ),
+    (
+        "bad clip",
+        "GET",
+        "/api/synthesize?model=point&p=0.1,0.2&clip=maybe",
+        None,
+        400,
+        r"clip must be 0 or 1, got 'maybe'",
+    ),
+    (
+        "start not numbers",
+        "GET",
+        "/api/synthesize?model=point&p=0.1,0.2&start=a",
+        None,
+        422,
+        r"start",
+    ),
+    (
+        "malformed JSON",
+        "POST",
+        "/api/recognize",
+        b'{"frames": [[0.1, 0.2]',
+        400,
+        r"the request body is not valid JSON",
+    ),
+    (
+        "not an object",
+        "POST",
+        "/api/recognize",
+        [[0.1] * 21],
+        422,
+        r'send a JSON object \{"frames"',
+    ),
+    (
+        "frames not a list",
+        "POST",
+        "/api/recognize",
+        {"frames": "all of them"},
+        422,
+        r'"frames" must be a list of frames, each a list of 21 numbers, got str',
+    ),
+    (
+        "wrong frame width",
+        "POST",
+        "/api/recognize",
+        {"frames": _frames(width=20)},
+        422,
+        r"frame 0 has 20 values; every frame needs 21 numbers",
+    ),
+    (
+        "ragged frames",
+        "POST",
+        "/api/recognize",
+        {"frames": _frames()[:5] + [[0.1] * 22] + _frames()},
+        422,
+        r"frame 5 has 22 values",
+    ),
+    (
+        "NaN in frames",
+        "POST",
+        "/api/recognize",
+        b'{"frames": ['
+        + b",".join([b"[" + b",".join([b"0.1"] * 20 + [b"NaN"]) + b"]"] * 60)
+        + b"]}",
+        422,
+        r"NaN is not a JSON number; send finite numbers only",
+    ),
+    (
+        "null in frames",
+        "POST",
+        "/api/recognize",
+        {"frames": _frames()[:3] + [[0.1] * 4 + [None] + [0.1] * 16] + _frames()},
+        422,
+        r"frame 3, column 4 is null, not a number",
+    ),
+    (
+        "string in frames",
+        "POST",
+        "/api/recognize",
+        {"frames": [["0.1"] * 21] * 60},
+        422,
+        r'frame 0, column 0 is "0.1", not a number',
+    ),
+    (
+        "too few frames",
+        "POST",
+        "/api/recognize",
+        {"frames": _frames(n_frames=9)},
+        422,
+        r"the movement has 9 frames, too few to recognize: send at least 10",
+    ),
+    ("no frames", "POST", "/api/recognize", {"frames": []}, 422, r"has 0 frames, too few"),
+    (
+        "bad rate",
+        "POST",
+        "/api/recognize",
+        {"frames": _frames(), "rate": -60},
+        422,
+        r'"rate" must be a positive number of frames per second, got -60',
+    ),
+    (
+        "oversized body",
+        "POST",
+        "/api/recognize",
+        b" " * (16 * 2**20 + 1),
+        413,
+        r"the request body is larger than 16777216 bytes",
+    ),
+    ("unknown recording", "GET", "/api/recordings/7", None, 404, r"no recording '7': 0 to 1"),
+    (
+        "unknown route",
+        "GET",
+        "/api/simulate",
+        None,
+        404,
+        r"no such page or API route: /api/simulate; the API is GET /api/models",
+    ),
+    ("wrong method", "GET", "/api/recognize", None, 405, r"GET is not allowed on /api/recognize"),
+]
+
+
+@pytest.mark.parametrize(
+    "method, path, body, status, pattern",
+    [case[1:] for case in BAD_REQUESTS],
+    ids=[case[0] for case in BAD_REQUESTS],
+)
+def test_every_bad_request_is_refused_with_a_message_and_the_server_keeps_serving(
+    server, method, path, body, status, pattern
+):
+    headers = {"Content-Type": "application/json"} if body is not None else {}
+    got, payload, response_headers = request(server, path, body, method=method, headers=headers)
+    assert got == status
+    assert response_headers["Content-Type"] == "application/json"
+    assert list(payload) == ["error"]
+    assert "Traceback" not in payload["error"] and 'File "' not in payload["error"]
+
+    assert re.search(pattern, payload["error"]), payload["error"]
+    assert synthesize(server, "point", (0.1, 0.25))[0] == 200  # still serving
+
+
+def test_a_body_sent_in_chunks_is_refused_once_it_exceeds_the_limit(models):
+    with start_server(create_app(models, max_body_bytes=1000), port=0) as small:
+        host, port = urllib.parse.urlsplit(small.url).netloc.split(":")
+        connection = http.client.HTTPConnection(host, int(port), timeout=30)
+        chunks = (
+            json.dumps({"frames": _frames()}).encode()[k : k + 500] for k in range(0, 20000, 500)
+        )
+        connection.request("POST", "/api/recognize", body=chunks, encode_chunked=True)
+        response = connection.getresponse()
+        assert response.status == 413
+        assert "larger than 1000 bytes" in json.loads(response.read())["error"]
+        connection.close()
+        status, payload, _ = request(small, "/api/recognize", {"frames": _frames(n_frames=3)})
+        assert status == 422 and "too few" in payload["error"]
+
+
+def test_start_conditioning_is_refused_until_synthesize_supports_it(server, models):
+    status, payload, _ = synthesize(server, "point", (0.1, 0.25), start=",".join(["0.1"] * 21))
+    assert status == 422
+    assert "start conditioning needs ParametricHMM.synthesize(start=...)" in payload["error"]
+
+
+# ------------------------------------------------------------------- start-up errors
+
+
+def test_model_files_are_named_by_their_stem(models, tmp_path):
+    for name, model in models.items():
+        ph.save(model, tmp_path / f"{name}.phmm")
+    loaded = load_models([tmp_path / "grasp.phmm", tmp_path / "point.phmm"])
+    assert list(loaded) == ["grasp", "point"]
+    np.testing.assert_array_equal(
+        loaded["point"].synthesize([0.1, 0.2]), models["point"].synthesize([0.1, 0.2])
+    )
+    (tmp_path / "other").mkdir()
+    ph.save(models["point"], tmp_path / "other" / "grasp.phmm")
+    with pytest.raises(ValueError, match="two model files are named 'grasp'"):
+        load_models([tmp_path / "grasp.phmm", tmp_path / "other" / "grasp.phmm"])
+    with pytest.raises(ValueError, match="give at least one model file"):
+        load_models([])
+
+
+def test_the_viewer_refuses_plain_hmms_and_recordings_of_other_points(models, recordings):
+    with pytest.raises(TypeError, match="the viewer needs a ParametricHMM"):
+        ViewerService({"point": models["point"].model_at([0.1, 0.2])})
+    narrow = recordings.map(lambda X: X[:, :18])
+    with pytest.raises(
+        ValueError, match="the recordings have 18 columns per frame but the models 21"
+    ):
+        ViewerService(models, narrow)
