@@ -393,7 +393,9 @@ def test_model_files_are_named_by_their_stem(models, tmp_path):
 def test_the_viewer_refuses_plain_hmms_and_recordings_of_other_points(models, recordings):
     with pytest.raises(TypeError, match="the viewer needs a ParametricHMM"):
         ViewerService({"point": models["point"].model_at([0.1, 0.2])})
-    narrow = recordings.map(lambda X: X[:, :18])
+    narrow = ph.MovementSet(
+        [X[:, :18] for X in recordings], recordings.labels, recordings.parameters, rate=60.0
+    )
     with pytest.raises(
         ValueError, match="the recordings have 18 columns per frame but the models 21"
     ):

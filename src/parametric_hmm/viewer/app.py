@@ -48,21 +48,30 @@ def _error(message: str, status: int) -> Response:
 
 
 async def _read_body(request: Request, limit: int) -> bytes:
-    """The request body, refused once it exceeds ``limit`` bytes (even without Content-Length)."""
+    """The request body, refused with 413 once it exceeds ``limit`` bytes.
+
+    An oversized body is still read (and dropped) up to four times the limit,
+    so that a client which sends all of it before reading the answer gets the
+    413 message rather than a reset connection; beyond that the connection is
+    closed.
+    """
     too_large = RequestError(
         f"the request body is larger than {limit} bytes; send one movement per request, "
         "or resample long recordings first.",
         413,
     )
     declared = request.headers.get("content-length", "")
-    if declared.isdigit() and int(declared) > limit:
+    if declared.isdigit() and int(declared) > 4 * limit:
         raise too_large
     chunks, size = [], 0
     async for chunk in request.stream():
         size += len(chunk)
-        if size > limit:
-            raise too_large
-        chunks.append(chunk)
+        if size > 4 * limit:
+            break
+        if size <= limit:
+            chunks.append(chunk)
+    if size > limit:
+        raise too_large
     return b"".join(chunks)
 
 

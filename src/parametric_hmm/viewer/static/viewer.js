@@ -12,7 +12,7 @@ const state = {
   frame: 0,            // index into the movement being shown
   clock: 0,            // animation time, seconds
   lastTick: null,
-  view: { azimuth: -0.6, elevation: 0.45 },
+  view: { azimuth: -0.5, elevation: 0.75 },
   bounds: null,        // 3-D bounding box of what has been shown for this model
   inFlight: false,     // a synthesis request is under way
   pending: null,       // the setting to synthesize when it returns
@@ -65,9 +65,16 @@ function growBounds(frames, layout) {
   state.bounds = b;
 }
 
-function projector(canvas) {
-  // Orthographic view turned by azimuth about z (up) and tilted by elevation.
-  const b = state.bounds;
+function projector(canvas, plane) {
+  // Orthographic view turned by azimuth about z (up) and tilted by elevation,
+  // framing what has been shown (and the setting plane when it is drawn).
+  const b = { lo: state.bounds.lo.slice(), hi: state.bounds.hi.slice() };
+  if (plane) {
+    for (let a = 0; a < 2; a++) {
+      b.lo[a] = Math.min(b.lo[a], plane.lower[a]);
+      b.hi[a] = Math.max(b.hi[a], plane.upper[a]);
+    }
+  }
   const centre = [0, 1, 2].map((a) => (b.lo[a] + b.hi[a]) / 2);
   const size = Math.max(...[0, 1, 2].map((a) => b.hi[a] - b.lo[a]), 1e-9);
   const scale = 0.8 * Math.min(canvas.width, canvas.height) / size;
@@ -271,6 +278,44 @@ function tipSigma(std, layout) {
   return Math.sqrt(sum / layout.width);
 }
 
+let tubeBuffer = null;
+function tubeCanvas(canvas) {
+  if (!tubeBuffer) tubeBuffer = document.createElement("canvas");
+  tubeBuffer.width = canvas.width; tubeBuffer.height = canvas.height;
+  return tubeBuffer;
+}
+
+function settingPlaneOnFloor(layout) {
+  // Two setting coordinates that look like x, y positions in the points' frame (the
+  // table-top targets of the simulator): the plane is drawn at z = 0 with the setting.
+  if (state.model.n_parameters !== 2 || layout.width !== 3) return null;
+  const { lower, upper } = state.model.plane, b = state.bounds;
+  const overlaps = lower[0] < b.hi[0] && upper[0] > b.lo[0] && lower[1] < b.hi[1] && upper[1] > b.lo[1];
+  return overlaps && b.lo[2] <= 0 && b.hi[2] >= 0 ? { lower, upper } : null;
+}
+
+function drawSettingPlane(ctx, proj, plane) {
+  const { lower, upper } = plane;
+  const corners = [[lower[0], lower[1]], [upper[0], lower[1]], [upper[0], upper[1]], [lower[0], upper[1]]];
+  ctx.fillStyle = "rgba(52, 152, 219, 0.12)"; ctx.strokeStyle = "#7fb3d5"; ctx.lineWidth = 1;
+  ctx.beginPath();
+  corners.forEach(([x, y], i) => {
+    const xy = proj.project([x, y, 0]);
+    if (i === 0) ctx.moveTo(...xy); else ctx.lineTo(...xy);
+  });
+  ctx.closePath(); ctx.fill(); ctx.stroke();
+  ctx.fillStyle = "#555";
+  for (const s of state.model.exemplar_settings) {
+    const xy = proj.project([s[0], s[1], 0]);
+    ctx.fillRect(xy[0] - 1.5, xy[1] - 1.5, 3, 3);
+  }
+  const p = proj.project([state.movement.setting[0], state.movement.setting[1], 0]);
+  drawMarker(ctx, p, "#c0392b", "cross");
+  ctx.fillStyle = "#5d8aa8"; ctx.font = "11px sans-serif"; ctx.textAlign = "left";
+  const label = proj.project([upper[0], upper[1], 0]);
+  ctx.fillText("setting plane, z = 0", label[0] - 100, label[1] - 6);
+}
+
 function drawSkeleton() {
   const canvas = $("skeleton");
   const ctx = canvas.getContext("2d");
@@ -278,18 +323,26 @@ function drawSkeleton() {
   const movement = state.movement;
   if (!movement || !state.bounds) return;
   const layout = pointLayout(state.model);
-  const proj = projector(canvas);
-  drawFloor(ctx, proj);
+  const plane = settingPlaneOnFloor(layout);
+  const proj = projector(canvas, plane);
+  if (plane) drawSettingPlane(ctx, proj, plane); else drawFloor(ctx, proj);
   const frames = movement.frames;
-  // The +-sigma tube: each path segment as wide as two fingertip standard deviations.
-  ctx.strokeStyle = "rgba(231, 76, 60, 0.18)"; ctx.lineCap = "round";
+  // The +-sigma tube: each path segment as wide as two fingertip standard deviations,
+  // drawn opaque off screen and laid on translucently so overlaps do not darken it.
+  const tube = tubeCanvas(canvas);
+  const tctx = tube.getContext("2d");
+  tctx.clearRect(0, 0, tube.width, tube.height);
+  tctx.strokeStyle = "#e74c3c"; tctx.lineCap = "round";
   for (let i = 1; i < frames.length; i++) {
-    ctx.lineWidth = Math.max(1, 2 * proj.scale * tipSigma(movement.std[i], layout));
-    ctx.beginPath();
-    ctx.moveTo(...proj.project(pointAt(frames[i - 1], layout.tip, layout.width)));
-    ctx.lineTo(...proj.project(pointAt(frames[i], layout.tip, layout.width)));
-    ctx.stroke();
+    tctx.lineWidth = Math.max(1, 2 * proj.scale * tipSigma(movement.std[i], layout));
+    tctx.beginPath();
+    tctx.moveTo(...proj.project(pointAt(frames[i - 1], layout.tip, layout.width)));
+    tctx.lineTo(...proj.project(pointAt(frames[i], layout.tip, layout.width)));
+    tctx.stroke();
   }
+  ctx.globalAlpha = 0.22;
+  ctx.drawImage(tube, 0, 0);
+  ctx.globalAlpha = 1;
   ctx.strokeStyle = "#e74c3c"; ctx.lineWidth = 1.2;
   ctx.beginPath();
   frames.forEach((frame, i) => {
@@ -389,9 +442,12 @@ function drawSurface(surface) {
   const ctx = canvas.getContext("2d");
   ctx.clearRect(0, 0, canvas.width, canvas.height);
   const g = planeGeometry();
+  // Colour: nats below the maximum on a log scale, from red (the maximum) to white
+  // (as far below as the 20th percentile, or further).
   const values = surface.log_likelihood.flat().filter((v) => v !== null).sort((a, b) => a - b);
   const top = values[values.length - 1];
-  const floor = values[Math.floor(0.2 * (values.length - 1))];
+  const span = Math.log1p(Math.max(top - values[Math.floor(0.2 * (values.length - 1))], 1e-9));
+  const shadeOf = (v) => Math.max(0, 1 - Math.log1p(top - v) / span);
   const [xs, ys] = [surface.axes[0], surface.axes[1] || [state.model.plane.lower[1] || 0]];
   const dx = (xs[1] - xs[0]) / 2, dy = ys.length > 1 ? (ys[1] - ys[0]) / 2 : 0;
   const setting = state.model.plane.lower.slice();
@@ -400,7 +456,7 @@ function drawSurface(surface) {
     for (let j = 0; j < ys.length; j++) {
       const v = surface.axes.length > 1 ? surface.log_likelihood[i][j] : surface.log_likelihood[i];
       if (v === null) continue;
-      const t = Math.max(0, (v - floor) / Math.max(top - floor, 1e-12));
+      const t = shadeOf(v);
       setting[0] = xs[i] - dx; setting[1] = ys[j] + dy;
       const a = g.toCanvas(setting);
       setting[0] = xs[i] + dx; setting[1] = ys[j] - dy;
@@ -419,8 +475,8 @@ function drawSurface(surface) {
   }
   $("surface-caption").hidden = false;
   $("surface-caption").textContent =
-    `log P(movement | ${surface.model} at p): white at or below the 20th percentile ` +
-    `(${floor.toFixed(0)}), red at the maximum (${top.toFixed(0)}). ` +
+    `log P(movement | ${surface.model} at p): red at the maximum (${top.toFixed(0)} nats), ` +
+    `white ${Math.expm1(span).toFixed(0)} nats below it or more (log scale). ` +
     "Cross: the estimate; circle: the recording's true setting.";
 }
 
@@ -488,10 +544,10 @@ function wirePlane() {
   const plane = $("plane");
   let dragging = false;
   const at = (event) => {
-    const rect = plane.getBoundingClientRect();
+    // offsetX/Y: CSS pixels from the canvas's content edge (inside its border).
     const g = planeGeometry();
-    const cx = (event.clientX - rect.left) * (plane.width / rect.width);
-    const cy = (event.clientY - rect.top) * (plane.height / rect.height);
+    const cx = event.offsetX * (plane.width / plane.clientWidth);
+    const cy = event.offsetY * (plane.height / plane.clientHeight);
     setSetting(g.toSetting(cx, cy));
   };
   plane.addEventListener("pointerdown", (event) => {
