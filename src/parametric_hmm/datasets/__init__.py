@@ -18,6 +18,14 @@ from .simulator import (
     simulate_table_top,
     table_raster,
 )
+from .vr_pointing import (
+    VR_POINTING_POINTS,
+    DroppedTrialsWarning,
+    VRPointingParticipant,
+    load_vr_pointing,
+    load_vr_pointing_participants,
+    vr_pointing_targets,
+)
 
 __all__ = [
     "KINDS",
@@ -26,10 +34,13 @@ __all__ = [
     "POINT_NAMES",
     "TABLE_REGION",
     "UNITS",
+    "VR_POINTING_POINTS",
     "DiagnosticBaseline",
+    "DroppedTrialsWarning",
     "MovementSet",
     "Session",
     "SessionMovement",
+    "VRPointingParticipant",
     "Variability",
     "center_on",
     "diagnostic_baseline",
@@ -41,6 +52,8 @@ __all__ = [
     "load_movements",
     "load_numpy",
     "load_table",
+    "load_vr_pointing",
+    "load_vr_pointing_participants",
     "missing_frames",
     "paper_protocol",
     "resample",
@@ -49,4 +62,5 @@ __all__ = [
     "simulate_table_top",
     "table_raster",
     "trim_rest",
+    "vr_pointing_targets",
 ]

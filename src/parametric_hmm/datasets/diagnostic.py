@@ -84,8 +84,7 @@ def diagnostic_baseline(
             raise TypeError(f"{name} must be a MovementSet (got {type(movements).__name__})")
     if train.point_names != test.point_names:
         raise ValueError(
-            f"train and test must track the same points: {train.point_names} vs "
-            f"{test.point_names}"
+            f"train and test must track the same points: {train.point_names} vs {test.point_names}"
         )
     columns = train.point_columns(point)
     known = np.array([diagnostic_feature(X, columns) for X in train])

@@ -146,9 +146,7 @@ def _spline(t: np.ndarray, values: np.ndarray):
 def _names(point_names, n_dims: int) -> list[str]:
     if point_names is None:
         if n_dims % 3:
-            raise ValueError(
-                f"cannot split {n_dims} columns into 3-D points; pass point_names"
-            )
+            raise ValueError(f"cannot split {n_dims} columns into 3-D points; pass point_names")
         return [f"p{k}" for k in range(n_dims // 3)]
     names = [str(name) for name in point_names]
     if not names or n_dims % len(names):

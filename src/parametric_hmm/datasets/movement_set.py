@@ -552,8 +552,7 @@ def _check_point_names(point_names, n_dims: int) -> tuple[str, ...]:
     if point_names is None:
         if n_dims % 3:
             raise ValueError(
-                f"cannot name points for D={n_dims} columns (not a multiple of 3); "
-                "pass point_names"
+                f"cannot name points for D={n_dims} columns (not a multiple of 3); pass point_names"
             )
         return tuple(f"p{k}" for k in range(n_dims // 3))
     names = _check_strings(point_names, len(tuple(point_names)), "point_names")

@@ -101,7 +101,13 @@ __all__ = [
 ]
 
 POINT_NAMES: tuple[str, ...] = (
-    "sternum", "shoulder", "elbow", "wrist", "index_tip", "index_knuckle", "thumb_tip",
+    "sternum",
+    "shoulder",
+    "elbow",
+    "wrist",
+    "index_tip",
+    "index_knuckle",
+    "thumb_tip",
 )
 """The seven tracked points of the paper, in column order (3 columns each)."""
 
@@ -396,9 +402,7 @@ def simulate_table_top(
     if not isinstance(subject, str):
         raise TypeError(f"subject must be a str (got {type(subject).__name__})")
     body = _body(_check_height(height))
-    streams = np.random.SeedSequence(seed) if not isinstance(
-        seed, np.random.SeedSequence
-    ) else seed
+    streams = np.random.SeedSequence(seed) if not isinstance(seed, np.random.SeedSequence) else seed
     children = streams.spawn(len(targets) * repetitions)
     sequences, parameters = [], []
     for p, target in enumerate(targets):
@@ -465,16 +469,27 @@ def paper_protocol(
     for split, (positions, repetitions) in design.items():
         parts = [
             simulate_table_top(
-                kind, positions, repetitions, next(streams), rate,
-                marker_noise=marker_noise, height=height, variability=variability,
+                kind,
+                positions,
+                repetitions,
+                next(streams),
+                rate,
+                marker_noise=marker_noise,
+                height=height,
+                variability=variability,
             )
             for kind in KINDS
         ]
         combined = MovementSet.concat(parts)
         metadata = combined.metadata | {"protocol": f"paper/{split}", "seed": int(seed)}
         protocol[split] = MovementSet(
-            combined.sequences, combined.labels, combined.parameters, combined.rate,
-            point_names=combined.point_names, subjects=combined.subjects, metadata=metadata,
+            combined.sequences,
+            combined.labels,
+            combined.parameters,
+            combined.rate,
+            point_names=combined.point_names,
+            subjects=combined.subjects,
+            metadata=metadata,
         )
     return protocol
 
@@ -677,8 +692,14 @@ def _state_points(body: _Body, state: _State) -> np.ndarray:
     """The seven points of one state, shape (21,)."""
     swivel, joint = _key(body, state)
     return _points(
-        body, state.wrist, joint[None], state.flex[None], state.thumb[None],
-        state.lean, state.yaw, swivel,
+        body,
+        state.wrist,
+        joint[None],
+        state.flex[None],
+        state.thumb[None],
+        state.lean,
+        state.yaw,
+        swivel,
     )[0]
 
 
@@ -820,8 +841,11 @@ def _natural_swivel(body: _Body, shoulder, wrist, hand: np.ndarray) -> float:
     """
     n = len(_SWIVEL_GRID)
     elbows = _elbow(
-        np.repeat(shoulder[None], n, 0), np.repeat(wrist[None], n, 0),
-        body.upper_arm, body.forearm, _SWIVEL_GRID,
+        np.repeat(shoulder[None], n, 0),
+        np.repeat(wrist[None], n, 0),
+        body.upper_arm,
+        body.forearm,
+        _SWIVEL_GRID,
     )
     forearm = (wrist - elbows) / body.forearm
     bend = np.arccos(np.clip(forearm @ hand[:, 0], -1.0, 1.0))
@@ -996,11 +1020,21 @@ def _simulate_one(kind, target_xy, body: _Body, var: Variability, rate: float, r
     out = times < leave
     at_end = _key(body, end)
     reach = _reach(
-        body, (times[out] - t_before) / t_reach, before, to_via, end,
-        (_key(body, before), at_end), grips,
+        body,
+        (times[out] - t_before) / t_reach,
+        before,
+        to_via,
+        end,
+        (_key(body, before), at_end),
+        grips,
     )
     back = _reach(
-        body, 1.0 - (times[~out] - leave) / t_return, after, from_via, end,
-        (_key(body, after), at_end), release,
+        body,
+        1.0 - (times[~out] - leave) / t_return,
+        after,
+        from_via,
+        end,
+        (_key(body, after), at_end),
+        release,
     )
     return _points(body, *(np.concatenate(pair) for pair in zip(reach, back, strict=True)))
