@@ -3,6 +3,10 @@
 import http.client
 import json
 import re
+import select
+import signal
+import subprocess
+import sys
 import urllib.error
 import urllib.parse
 import urllib.request
@@ -400,3 +404,40 @@ def test_the_viewer_refuses_plain_hmms_and_recordings_of_other_points(models, re
         ValueError, match="the recordings have 18 columns per frame but the models 21"
     ):
         ViewerService(models, narrow)
+
+
+# ------------------------------------------------------------------------- phmm view
+
+
+def test_phmm_view_serves_model_files_and_recordings_until_interrupted(
+    models, recordings, tmp_path
+):
+    for name, model in models.items():
+        ph.save(model, tmp_path / f"{name}.phmm")
+    recordings.save(tmp_path / "recordings.npz")
+    command = [sys.executable, "-m", "parametric_hmm.cli", "view", str(tmp_path / "point.phmm")]
+    command += [str(tmp_path / "grasp.phmm"), "--data", str(tmp_path / "recordings.npz")]
+    command += ["--port", "0", "--no-browser"]
+    process = subprocess.Popen(command, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    try:
+        ready, _, _ = select.select([process.stdout], [], [], 120)
+        assert ready, "phmm view printed no address within 120 s"
+        line = process.stdout.readline()
+        match = re.fullmatch(
+            r"phmm view: point, grasp at (http://127\.0\.0\.1:\d+/)  \(Ctrl-C stops\)\n", line
+        )
+        assert match, line
+        with urllib.request.urlopen(match[1] + "api/recordings", timeout=30) as response:
+            listed = json.loads(response.read())["recordings"]
+        assert [r["label"] for r in listed] == ["point", "grasp"]
+        with urllib.request.urlopen(match[1], timeout=30) as response:
+            assert b'data-testid="setting-plane"' in response.read()
+    finally:
+        process.send_signal(signal.SIGINT)
+        _, stderr = process.communicate(timeout=60)
+    assert process.returncode == 0, stderr
+
+
+def test_phmm_view_reports_a_missing_model_file(tmp_path, capsys):
+    assert cli.main(["view", str(tmp_path / "nothing.phmm"), "--no-browser"]) == 2
+    assert "nothing.phmm" in capsys.readouterr().err

@@ -14,7 +14,7 @@ command.
 - ``simulate``: ``phmm simulate``; ``data``: ``phmm data info``;
   ``train``: ``phmm train``, ``phmm synthesize``; ``recognize``: ``phmm
   recognize``, ``phmm stream``; ``reproduce``: ``phmm reproduce``, ``phmm
-  demo``; ``robot``: ``phmm robot-demo``; ``benchmark/``: ``phmm benchmark
+  demo``; ``robot``: ``phmm robot-demo``; ``view``: ``phmm view``; ``benchmark/``: ``phmm benchmark
   KIND``, one module per benchmark (``benchmark/lasa.py``).
 
 Adding a command
@@ -45,6 +45,7 @@ COMMANDS = (
     "train",
     "simulate",
     "data",
+    "view",
 )
 
 
