@@ -27,6 +27,7 @@ import numpy as np
 import parametric_hmm as ph
 from parametric_hmm.datasets import paper_protocol
 from parametric_hmm.datasets.session import simulate_session
+from parametric_hmm.experiments.training import fit_per_type
 
 TARGETS_MS = {"recognize": 20.0, "stream update": 1.0}
 
@@ -63,10 +64,7 @@ def main(argv=None):
     n_test, n_dense, repeats = (6, 2, 3) if args.quick else (40, 6, 5)
 
     data = paper_protocol(seed=0)
-    models = {
-        kind: ph.ParametricHMM().fit(data["train"].select(label=kind))
-        for kind in ("point", "grasp")
-    }
+    models = fit_per_type(data["train"], ("point", "grasp"))
     recognizer = ph.MovementRecognizer(models)
     test = data["test"]
     picks = np.linspace(0, len(test) - 1, n_test).astype(int)

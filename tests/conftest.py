@@ -65,5 +65,6 @@ def paper_data():
 @pytest.fixture(scope="session")
 def paper_models(paper_data):
     """Default 3x3 ParametricHMMs for pointing and grasping on the paper protocol."""
-    train = paper_data["train"]
-    return {kind: ph.ParametricHMM().fit(train.select(label=kind)) for kind in ("point", "grasp")}
+    from parametric_hmm.experiments.training import fit_per_type
+
+    return fit_per_type(paper_data["train"], ("point", "grasp"))

@@ -73,6 +73,33 @@ def test_reproduce_quick_json_holds_finite_numbers_for_the_whole_summary(quick_r
     assert surface.shape == paper.QUICK.surface_shape
 
 
+@pytest.mark.slow
+def test_reproduce_quick_reaches_the_papers_results(quick_run):
+    """Loose anchors: a reproduction half as good as ours fails them.
+
+    Calibrated on `phmm reproduce --quick` at seeds 0-3 (December 2026):
+    classification 100 % for both models and at every noise level; 3x3
+    inner synthesis error 1.6-3.5 cm per type (mean over the two types
+    1.9-2.7 cm), always below the 2x2 model's (2.9-4.2 cm); position error
+    0.83-0.90 cm (3x3) and 1.4-1.9 cm (2x2); 2.3-2.8 cm at 15 cm noise. The
+    bounds leave room for other seeds and small changes of the method.
+    """
+    _, out = quick_run
+    results = _strict_json((out / "results.json").read_text(encoding="utf-8"))
+    for name in ("full", "corners"):
+        assert results["recognition"][name]["classification_rate"] >= 0.95, name
+    assert results["recognition"]["full"]["position_error_cm"] < 1.5
+    assert results["recognition"]["corners"]["position_error_cm"] < 2.5
+    inner = {name: results["synthesis"][name] for name in ("full", "corners")}
+    assert np.mean([v["inner_cm"] for v in inner["full"].values()]) < 3.0
+    for kind, values in inner["full"].items():
+        assert values["inner_cm"] < inner["corners"][kind]["inner_cm"], kind
+    for row in results["noise"]:
+        assert row["classification_rate"] >= 0.95, row
+    assert results["noise"][-1]["sigma_cm"] == 15.0
+    assert results["noise"][-1]["position_error_cm"] < 4.0
+
+
 def test_reproduce_quick_report_embeds_every_figure(quick_run):
     _, out = quick_run
     report = (out / "report.md").read_text(encoding="utf-8")

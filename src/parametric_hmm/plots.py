@@ -10,9 +10,20 @@ cell's value.
 
 from __future__ import annotations
 
+from collections.abc import Mapping, Sequence
+from typing import TYPE_CHECKING
+
 import numpy as np
+from numpy.typing import ArrayLike
 
 from . import gaussian
+
+if TYPE_CHECKING:  # annotations only: matplotlib is imported where a figure is drawn
+    from matplotlib.axes import Axes
+    from matplotlib.figure import Figure
+
+    from .datasets import MovementSet
+    from .parametric import ParametricHMM
 
 __all__ = [
     "plot_loglik_surface",
@@ -108,8 +119,14 @@ def _nearest_sequences(movement_set, setting):
 
 
 def plot_state_gaussians(
-    phmm, movement_set=None, point="index_tip", setting=None, *, n_std=2.0, ax=None
-):
+    phmm: ParametricHMM,
+    movement_set: MovementSet | None = None,
+    point: str | int = "index_tip",
+    setting: ArrayLike | None = None,
+    *,
+    n_std: float = 2.0,
+    ax: Axes | None = None,
+) -> Figure:
     """State Gaussians of the global and exemplar models over the hand paths (paper Fig. 2).
 
     Every state is drawn as the ``n_std``-sigma ellipse (default 2 sigma) of
@@ -199,7 +216,15 @@ def plot_state_gaussians(
     return figure
 
 
-def plot_synthesis(phmm, p, movement_set=None, point="index_tip", *, clip=False, fig=None):
+def plot_synthesis(
+    phmm: ParametricHMM,
+    p: ArrayLike,
+    movement_set: MovementSet | None = None,
+    point: str | int = "index_tip",
+    *,
+    clip: bool = False,
+    fig: Figure | None = None,
+) -> Figure:
     """A synthesized movement beside the real ones recorded nearest to its setting.
 
     Left: the path of ``point`` in the plane of its first two coordinates
@@ -298,7 +323,16 @@ def _cell_edges(centres):
     return np.concatenate([[2 * centres[0] - middle[0]], middle, [2 * centres[-1] - middle[-1]]])
 
 
-def plot_raster_maps(maps, xs, ys, *, inner=None, title="", unit="cm", fig=None):
+def plot_raster_maps(
+    maps: Mapping[str, Mapping[str, ArrayLike]],
+    xs: ArrayLike,
+    ys: ArrayLike,
+    *,
+    inner: ArrayLike | None = None,
+    title: str = "",
+    unit: str = "cm",
+    fig: Figure | None = None,
+) -> Figure:
     """Heat maps of one value per raster position, side by side (paper Fig. 4 and 5 right).
 
     Parameters
@@ -389,7 +423,16 @@ def plot_raster_maps(maps, xs, ys, *, inner=None, title="", unit="cm", fig=None)
     return figure
 
 
-def plot_loglik_surface(xs, ys, loglik, *, estimate=None, truth=None, title="", ax=None):
+def plot_loglik_surface(
+    xs: ArrayLike,
+    ys: ArrayLike,
+    loglik: ArrayLike,
+    *,
+    estimate: ArrayLike | None = None,
+    truth: ArrayLike | None = None,
+    title: str = "",
+    ax: Axes | None = None,
+) -> Figure:
     """The log-likelihood of one movement over the table, with the estimate (paper Fig. 5 left).
 
     Parameters
@@ -460,8 +503,13 @@ def plot_loglik_surface(xs, ys, loglik, *, estimate=None, truth=None, title="", 
 
 
 def plot_noise_curves(
-    sigma_cm, classification_rate, position_error_cm, *, paper_limit_cm=15.0, fig=None
-):
+    sigma_cm: ArrayLike,
+    classification_rate: ArrayLike,
+    position_error_cm: ArrayLike,
+    *,
+    paper_limit_cm: float = 15.0,
+    fig: Figure | None = None,
+) -> Figure:
     """Classification rate and position error against tracker noise.
 
     Parameters
@@ -513,8 +561,14 @@ def plot_noise_curves(
 
 
 def plot_synthesized_vs_recorded(
-    synthesized, recorded, point_names, *, points=None, titles=None, fig=None
-):
+    synthesized: Sequence[ArrayLike],
+    recorded: Sequence[Sequence[ArrayLike]],
+    point_names: Sequence[str],
+    *,
+    points: Sequence[str] | None = None,
+    titles: Sequence[str] | None = None,
+    fig: Figure | None = None,
+) -> Figure:
     """Synthesized movements (bold) in 3-D beside recorded ones (thin) at the same settings.
 
     Parameters
@@ -583,7 +637,14 @@ def plot_synthesized_vs_recorded(
 # --------------------------------------------------------------------------
 
 
-def plot_movements(movement_set, *, points=("index_tip",), labels=None, table=True, fig=None):
+def plot_movements(
+    movement_set: MovementSet,
+    *,
+    points: str | Sequence[str] = ("index_tip",),
+    labels: Sequence[str] | None = None,
+    table: bool = True,
+    fig: Figure | None = None,
+) -> Figure:
     """The 3-D paths of chosen points, one panel per movement type.
 
     Parameters

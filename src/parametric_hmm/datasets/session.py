@@ -8,6 +8,7 @@ frames.
 
 from __future__ import annotations
 
+from collections.abc import Sequence
 from typing import NamedTuple
 
 import numpy as np
@@ -40,15 +41,15 @@ class SessionRecording(NamedTuple):
 
 
 def simulate_session(
-    n_movements=30,
+    n_movements: int = 30,
     *,
-    kinds=KINDS,
-    tracker_noise=0.03,
-    drop_rate=0.02,
-    rest=(0.8, 1.6),
-    rate=60.0,
-    seed=0,
-):
+    kinds: Sequence[str] = KINDS,
+    tracker_noise: float = 0.03,
+    drop_rate: float = 0.02,
+    rest: tuple[float, float] = (0.8, 1.6),
+    rate: float = 60.0,
+    seed: int = 0,
+) -> SessionRecording:
     """Simulate a session of movements at random table positions.
 
     Parameters

@@ -4,11 +4,11 @@ from __future__ import annotations
 
 from collections.abc import Sequence
 
-from parametric_hmm.parametric import ParametricHMM
+from parametric_hmm import MovementSet, ParametricHMM
 
 
 def fit_per_type(
-    movements,
+    movements: MovementSet,
     kinds: Sequence[str] | None = None,
     *,
     progress: bool = False,

@@ -82,7 +82,7 @@ QUICK = Protocol(
 # ---------------------------------------------------------------------------
 
 
-def load_data(path=None, *, seed: int = 0) -> dict:
+def load_data(path: str | Path | None = None, *, seed: int = 0) -> dict:
     """The training and test sets: simulated, or read from a folder.
 
     Parameters

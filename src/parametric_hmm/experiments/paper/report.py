@@ -11,9 +11,9 @@ from typing import NamedTuple
 
 import numpy as np
 
+from parametric_hmm import ParametricHMM
 from parametric_hmm.experiments.paper.protocol import MODELS, PAPER
 from parametric_hmm.experiments.paper.raster import Raster, inner_mask
-from parametric_hmm.parametric import ParametricHMM
 
 
 class SummaryRow(NamedTuple):
@@ -349,7 +349,7 @@ def _movement_examples(models, test, raster: Raster, points) -> dict:
     }
 
 
-def demo_message(results: Mapping, out) -> str:
+def demo_message(results: Mapping, out: str | Path) -> str:
     """What ``phmm demo`` prints: the summary table and where the report is."""
     return (
         "Quick reproduction of the paper's evaluation on simulated pointing and grasping\n"

@@ -39,11 +39,11 @@ from parametric_hmm.experiments.timing import Stopwatch
 
 
 def run_reproduction(
-    out="results/reproduce",
+    out: str | Path = "results/reproduce",
     *,
     quick: bool = False,
     seed: int = 0,
-    data=None,
+    data: str | Path | None = None,
     protocol: Protocol | None = None,
     progress: bool = True,
 ) -> dict:

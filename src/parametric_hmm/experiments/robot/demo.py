@@ -56,7 +56,7 @@ def train_human_recognizer(train, *, noise: float, rate: float = RATE, progress:
 
 
 def run_robot_demo(
-    out,
+    out: str | Path,
     *,
     n_objects: int = 5,
     noise: float = 0.03,

@@ -5,12 +5,12 @@ from __future__ import annotations
 import numpy as np
 from scipy.spatial.transform import Rotation
 
+from parametric_hmm import ParametricHMM
 from parametric_hmm.datasets.simulator.motion import minimum_jerk
 from parametric_hmm.experiments.robot.demonstrations import Demonstrations
 from parametric_hmm.experiments.robot.frames import RATE
 from parametric_hmm.experiments.robot.paths import home_position, repeated, tau_steps
 from parametric_hmm.experiments.robot.world import GRIPPER_OPEN, TOP_DOWN, PandaWorld
-from parametric_hmm.parametric import ParametricHMM
 
 
 class PHMMPolicy:
