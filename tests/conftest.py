@@ -56,6 +56,13 @@ def toy_grasp_model():
     return toy_model("grasp", seed=1)
 
 
+def pytest_collection_modifyitems(items):
+    """Tests that use the PHMMs trained on the full paper protocol are slow."""
+    for item in items:
+        if "paper_models" in getattr(item, "fixturenames", ()):
+            item.add_marker(pytest.mark.slow)
+
+
 @pytest.fixture(scope="session")
 def paper_data():
     """The built-in simulated paper protocol (train 3x3 x 10, test 5x7 x 4, both kinds)."""

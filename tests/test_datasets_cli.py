@@ -9,6 +9,7 @@ from parametric_hmm.cli import main
 from parametric_hmm.datasets import POINT_NAMES, MovementSet, paper_protocol, simulate_table_top
 
 
+@pytest.mark.slow
 def test_simulate_writes_the_papers_training_and_test_sets(tmp_path, capsys):
     out = tmp_path / "sim"
     assert main(["simulate", "--out", str(out), "--seed", "2", "--marker-noise", "0"]) == 0

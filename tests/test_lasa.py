@@ -314,6 +314,7 @@ def test_unknown_method_names_are_rejected():
 
 
 @needs_lasa
+@pytest.mark.slow
 def test_benchmark_writes_results_and_figures(tmp_path):
     results = bench.run_lasa_benchmark(
         SHAPES, tmp_path, methods=["mean_demo", "nearest_demo"], classify=False, progress=False

@@ -31,6 +31,7 @@ def quick_run(tmp_path_factory):
     return code, out
 
 
+@pytest.mark.slow
 def test_reproduce_quick_writes_every_file(quick_run):
     code, out = quick_run
     assert code == 0
@@ -42,6 +43,7 @@ def test_reproduce_quick_writes_every_file(quick_run):
         assert (out / name).read_bytes()[:8] == b"\x89PNG\r\n\x1a\n", name
 
 
+@pytest.mark.slow
 def test_reproduce_quick_json_holds_finite_numbers_for_the_whole_summary(quick_run):
     _, out = quick_run
     results = _strict_json((out / "results.json").read_text(encoding="utf-8"))
@@ -100,6 +102,7 @@ def test_reproduce_quick_reaches_the_papers_results(quick_run):
     assert results["noise"][-1]["position_error_cm"] < 4.0
 
 
+@pytest.mark.slow
 def test_reproduce_quick_report_embeds_every_figure(quick_run):
     _, out = quick_run
     report = (out / "report.md").read_text(encoding="utf-8")

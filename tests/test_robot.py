@@ -24,6 +24,9 @@ from parametric_hmm.experiments.robot.world import (
     require_pybullet,
 )
 
+# Demonstrations, physics and trained joint-space PHMMs: the whole module is slow.
+pytestmark = pytest.mark.slow
+
 TRAIN_RASTER = np.array([(x, y) for x in (0.35, 0.5, 0.65) for y in (-0.4, 0.0, 0.4)])
 
 

@@ -190,6 +190,7 @@ def test_joints_stay_in_their_range_of_motion(exact):
     assert np.median(wrist_bends) < 40.0
 
 
+@pytest.mark.slow
 def test_same_seed_same_data_other_seed_other_data():
     a = simulate_table_top("point", table_raster(2, 2), 2, seed=4)
     b = simulate_table_top("point", table_raster(2, 2), 2, seed=4)
