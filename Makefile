@@ -3,7 +3,7 @@
 PYTHON ?= python3
 VENV   := .venv
 BIN    := $(VENV)/bin
-EXTRAS := test,c3d,lasa,bench,robot
+EXTRAS := test,c3d,lasa,bench,robot,dask
 STAMP  := $(VENV)/.installed
 
 .PHONY: demo test test-numpy lint bench clean

@@ -14,6 +14,7 @@ import warnings
 import numpy as np
 
 from . import _kernels, gaussian
+from .parallel import map_chunks
 
 __all__ = ["ConvergenceWarning", "LeftRightHMM"]
 
@@ -257,10 +258,17 @@ class LeftRightHMM:
         log_b = gaussian.log_densities(check_sequence(X, self.n_dims), factors)
         return _kernels.prefix_log_likelihood(log_b, log_durations)
 
-    def score_many(self, sequences):
-        """Log-likelihoods of many complete movements in one call, array of shape (K,)."""
+    def score_many(self, sequences, *, n_jobs=None):
+        """Log-likelihoods of many complete movements in one call, array of shape (K,).
+
+        ``n_jobs`` threads (``-1``: every core) score chunks of the sequences
+        at once; the kernels release the GIL, and the values are identical.
+        """
         factors, log_durations = self._inference_args()
         sequences = check_sequences(sequences, self.n_dims)
+        if n_jobs not in (None, 1):
+            scores = map_chunks(LeftRightHMM.score_many, sequences, shared=self, n_jobs=n_jobs)
+            return np.array(scores, dtype=float)
         offsets = np.cumsum([0] + [len(X) for X in sequences])
         log_b = gaussian.log_densities(np.concatenate(sequences), factors)
         return _kernels.score_batch(log_b, offsets, log_durations)

@@ -19,6 +19,7 @@ import numpy as np
 from . import _kernels, gaussian
 from .grid import OutOfRangeError, make_layout
 from .hmm import LeftRightHMM, check_sequence, check_sequences
+from .parallel import Each, map_chunks
 
 __all__ = ["ParameterEstimate", "ParametricHMM"]
 
@@ -238,7 +239,9 @@ class ParametricHMM:
             tol=self.tol,
         )
 
-    def fit(self, sequences, parameters=None, *, groups=None, rate=None, progress=False):
+    def fit(
+        self, sequences, parameters=None, *, groups=None, rate=None, progress=False, n_jobs=None
+    ):
         """Train the global and the synchronized exemplar models.
 
         Parameters
@@ -256,6 +259,10 @@ class ParametricHMM:
             frames at their mean rate.
         progress : bool
             Show a progress bar over the exemplars.
+        n_jobs : int, optional
+            Threads that train the exemplar models at once (``-1``: every
+            core); the global model before them is one EM run. The models are
+            identical to the serial ones.
 
         Returns
         -------
@@ -298,7 +305,7 @@ class ParametricHMM:
         global_model.fit(normalised)
         members = [np.flatnonzero(groups == e) for e in range(n_exemplars)]
         datasets = [[normalised[k] for k in rows] for rows in members]
-        exemplars = self._synchronized_exemplars(global_model, datasets, progress)
+        exemplars = self._synchronized_exemplars(global_model, datasets, progress, n_jobs)
 
         self.global_model_ = global_model
         self.exemplar_models_ = exemplars
@@ -309,38 +316,51 @@ class ParametricHMM:
         self._build()
         return self
 
-    def _synchronized_exemplars(self, global_model, datasets, progress):
+    def _synchronized_exemplars(self, global_model, datasets, progress, n_jobs=None):
         """One local model per exemplar's (time-normalised) sequences, DESIGN.md §1.2."""
         # Step 1, per exemplar: one EM step from the global model, whose
         # E-step aligns state i of every exemplar to the same phase.
-        exemplars = []
-        for data in datasets:
-            local = self._hmm()
-            local._fit_em(data, init=global_model, fixed=(), n_iter=1)
-            exemplars.append(local)
+        # The exemplars are independent and EM is kernel time (the kernels
+        # release the GIL), so n_jobs threads train them at once.
+        starts = [(global_model, data) for data in datasets]
+        exemplars = map_chunks(
+            Each(ParametricHMM._start_exemplar), starts, shared=self, n_jobs=n_jobs, chunk_size=1
+        )
         # The shrinkage target is the within-exemplar covariance pooled over
         # exemplars (weighted by their sequence counts): the global model's
         # covariances also hold the spread *between* settings, which would
         # blur exactly what recognition measures.
         counts = np.array([len(data) for data in datasets], dtype=float)
         pooled = _weighted_sum(counts / counts.sum(), np.stack([m.covars_ for m in exemplars]))
-        alpha = self.covariance_shrinkage
         # Step 2: means frozen, covariances (shrunk) and durations re-estimated.
-        pairs = list(zip(exemplars, datasets, strict=True))
-        for local, data in _progress(pairs, progress, "exemplar models"):
-            local.covars_ = (1 - alpha) * local.covars_ + alpha * pooled
-            if self.local_iter > 0:
-                local._fit_em(
-                    data,
-                    init=local,
-                    fixed=("means",),
-                    n_iter=self.local_iter,
-                    shrinkage=(pooled, alpha),
-                )
-            local.duration_probs_ = floor_duration_probs(
-                local.duration_probs_, self.duration_floor, *local._bounds()
+        jobs = [(local, data, pooled) for local, data in zip(exemplars, datasets, strict=True)]
+        return map_chunks(
+            Each(ParametricHMM._refine_exemplar), jobs, shared=self, n_jobs=n_jobs, chunk_size=1,
+            progress=progress, description="exemplar models",
+        )  # fmt: skip
+
+    def _start_exemplar(self, job):
+        global_model, data = job
+        local = self._hmm()
+        local._fit_em(data, init=global_model, fixed=(), n_iter=1)
+        return local
+
+    def _refine_exemplar(self, job):
+        local, data, pooled = job
+        alpha = self.covariance_shrinkage
+        local.covars_ = (1 - alpha) * local.covars_ + alpha * pooled
+        if self.local_iter > 0:
+            local._fit_em(
+                data,
+                init=local,
+                fixed=("means",),
+                n_iter=self.local_iter,
+                shrinkage=(pooled, alpha),
             )
-        return exemplars
+        local.duration_probs_ = floor_duration_probs(
+            local.duration_probs_, self.duration_floor, *local._bounds()
+        )
+        return local
 
     def _build(self):
         """Stack exemplar parameters and build the layout (after fit or load)."""
@@ -625,11 +645,3 @@ class ParametricHMM:
                 length *= rate / self.rate_
             n_frames = max(2, round(length))
         return model.mean_trajectory(n_frames, return_std=return_std)
-
-
-def _progress(items, enabled, description):
-    if not enabled:
-        return items
-    from tqdm.auto import tqdm
-
-    return tqdm(items, desc=description, unit="exemplar")

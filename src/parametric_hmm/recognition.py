@@ -19,6 +19,7 @@ from scipy.special import logsumexp
 
 from .grid import RectilinearGrid
 from .hmm import LeftRightHMM, check_sequence
+from .parallel import Each, map_chunks
 from .parametric import ParameterEstimate, ParametricHMM
 
 __all__ = [
@@ -345,14 +346,36 @@ class MovementRecognizer:
             return Recognition(None, None, log_likelihoods, parameters, probabilities)
         return Recognition(best, parameters[best], log_likelihoods, parameters, probabilities)
 
-    def recognize_many(self, sequences, *, progress=False):
-        """:meth:`recognize` for every sequence, list of Recognition."""
-        sequences = list(sequences)
-        if progress:
-            from tqdm.auto import tqdm
+    def recognize_many(
+        self, sequences, *, n_jobs=None, client=None, chunk_size=None, rate=None, progress=False
+    ):
+        """:meth:`recognize` for every sequence, list of Recognition in input order.
 
-            sequences = tqdm(sequences, desc="recognize", unit="movement")
-        return [self.recognize(X) for X in sequences]
+        Parameters
+        ----------
+        sequences : iterable of arrays of shape (n_frames, n_dims), or of paths
+            A path (str or path-like) names a file of one movement, loaded
+            where it is recognized (see :func:`parametric_hmm.parallel.load_sequence`).
+        n_jobs : int, optional
+            Worker processes on this machine (``-1``: every core). The
+            search holds the GIL most of the time, so processes, not threads.
+        client : dask.distributed.Client, optional
+            Recognize on this Dask cluster instead: the models travel to each
+            worker once per call, the sequences in chunks.
+        chunk_size : int, optional
+            Sequences per task (default: a few tasks per worker).
+        rate : float, optional
+            Frame rate (Hz) of path items whose files do not state one.
+        progress : bool
+            A progress bar over recognized movements.
+
+        The results are identical whichever way they are computed.
+        """
+        task = Each(MovementRecognizer.recognize, paths=True, rate=rate)
+        return map_chunks(
+            task, list(sequences), shared=self, n_jobs=n_jobs, prefer="processes", client=client,
+            chunk_size=chunk_size, progress=progress, description="recognize",
+        )  # fmt: skip
 
     def calibrate_rejection(self, sequences, labels, *, quantile=0.01, margin=None):
         """Set ``reject_below`` from movements of known types.
