@@ -47,6 +47,8 @@ from concurrent.futures import (
 )
 from typing import Any
 
+from ._tasks import checked_chunk, progress_bar, run_chunk
+
 __all__ = [
     "PREFER",
     "Each",
@@ -163,11 +165,11 @@ def map_chunks(
         n_chunks = CHUNKS_PER_WORKER * n_workers
     slices = chunk_slices(len(items), n_chunks)
     if n_workers == 1:
-        with _progress_bar(len(items), progress, description) as bar:
-            return [r for s in slices for r in _checked(function(shared, items[s]), s, bar)]
+        with progress_bar(len(items), progress, description) as bar:
+            return [r for s in slices for r in _advance(bar, function(shared, items[s]), s)]
     if prefer == "threads":
         with ThreadPoolExecutor(n_workers) as executor:
-            return _gather(executor, _run_chunk, function, shared, items, slices, progress,
+            return _gather(executor, run_chunk, function, shared, items, slices, progress,
                            description)  # fmt: skip
     call = _SharedInProcess(uuid.uuid4().hex, pickle.dumps(shared, pickle.HIGHEST_PROTOCOL))
     try:
@@ -251,7 +253,7 @@ def shutdown() -> None:
 def _gather(executor: Executor, runner, function, shared, items, slices, progress, description):
     """Submit one task per slice and collect the results in item order as they complete."""
     results: list = [None] * len(slices)
-    with _progress_bar(len(items), progress, description) as bar:
+    with progress_bar(len(items), progress, description) as bar:
         pending = {
             executor.submit(runner, function, shared, items[s]): k for k, s in enumerate(slices)
         }
@@ -260,26 +262,17 @@ def _gather(executor: Executor, runner, function, shared, items, slices, progres
                 done, _ = wait(pending, return_when=FIRST_COMPLETED)
                 for future in done:
                     k = pending.pop(future)
-                    results[k] = _checked(future.result(), slices[k], bar)
+                    results[k] = _advance(bar, future.result(), slices[k])
         finally:
             for future in pending:
                 future.cancel()
     return [r for chunk in results for r in chunk]
 
 
-def _checked(results, s: slice, bar) -> list:
-    results = list(results)
-    if len(results) != s.stop - s.start:
-        raise RuntimeError(
-            f"a chunk of {s.stop - s.start} items returned {len(results)} results; "
-            "the chunk function must return one result per item."
-        )
+def _advance(bar, results, s: slice) -> list:
+    results = checked_chunk(results, s.stop - s.start)
     bar.update(len(results))
     return results
-
-
-def _run_chunk(function, shared, chunk):
-    return function(shared, chunk)
 
 
 class _SharedInProcess:
@@ -312,22 +305,3 @@ def _drop_pool(n_workers: int) -> None:
     pool = _POOLS.pop(n_workers, None)
     if pool is not None:
         pool.shutdown(wait=True, cancel_futures=True)
-
-
-class _NoBar:
-    def update(self, n):
-        pass
-
-    def __enter__(self):
-        return self
-
-    def __exit__(self, *exc):
-        return False
-
-
-def _progress_bar(total: int, enabled: bool, description: str):
-    if not enabled:
-        return _NoBar()
-    from tqdm.auto import tqdm
-
-    return tqdm(total=total, desc=description or None, unit="item")

@@ -1,0 +1,136 @@
+"""Recognition on a real Dask LocalCluster of 2 worker processes: the local results."""
+
+import os
+import signal
+import threading
+import time
+
+import numpy as np
+import pytest
+
+import parametric_hmm as ph
+from conftest import reach
+from parametric_hmm.distributed import (
+    MAX_TASK_BYTES,
+    TASKS_PER_THREAD,
+    connect,
+    map_chunks_on_cluster,
+    task_chunk_size,
+)
+
+pytest.importorskip("distributed", reason="needs the dask extra")
+
+
+def _movements(n, seed=5):
+    rng = np.random.default_rng(seed)
+    kinds = ["point", "grasp"] * (n // 2)
+    return [reach(rng.uniform([0.0, 0.2], [0.8, 0.5]), rng=rng, kind=k) for k in kinds]
+
+
+def _same_recognitions(a, b):
+    assert len(a) == len(b)
+    for x, y in zip(a, b, strict=True):
+        assert x.label == y.label
+        assert x.log_likelihoods == y.log_likelihoods
+        assert x.probabilities == y.probabilities
+        for label in x.parameters:
+            np.testing.assert_array_equal(x.parameters[label], y.parameters[label])
+
+
+def _echo(shared, chunk):
+    return [(shared, item) for item in chunk]
+
+
+@pytest.fixture(scope="module")
+def client():
+    with connect("local:2") as client:
+        client.wait_for_workers(2, timeout=120)
+        yield client
+
+
+@pytest.fixture(scope="module")
+def recognizer(toy_point_model, toy_grasp_model):
+    return ph.MovementRecognizer({"point": toy_point_model, "grasp": toy_grasp_model})
+
+
+def test_task_chunk_size_gives_a_few_tasks_per_thread_within_the_byte_limit():
+    assert task_chunk_size(1000, 2) == -(-1000 // (2 * TASKS_PER_THREAD))
+    assert task_chunk_size(3, 8) == 1
+    item_bytes = MAX_TASK_BYTES / 10
+    assert task_chunk_size(10_000, 2, item_bytes) == 10
+
+
+def test_cluster_returns_results_in_input_order(client):
+    items = list(range(37))
+    assert map_chunks_on_cluster(client, _echo, items, shared="m", chunk_size=3) == [
+        ("m", item) for item in items
+    ]
+    assert map_chunks_on_cluster(client, _echo, [], shared="m") == []
+    with pytest.raises(ValueError, match="chunk_size must be a positive number"):
+        map_chunks_on_cluster(client, _echo, items, chunk_size=0)
+
+
+def test_recognize_many_on_the_cluster_equals_the_local_run(client, recognizer):
+    movements = _movements(16)
+    local = recognizer.recognize_many(movements)
+    _same_recognitions(recognizer.recognize_many(movements, client=client), local)
+    _same_recognitions(recognizer.recognize_many(movements, client=client, chunk_size=3), local)
+
+
+def test_recognize_many_on_the_cluster_reads_paths_on_the_workers(client, recognizer, tmp_path):
+    movements = _movements(6)
+    paths = []
+    for k, X in enumerate(movements):
+        paths.append(str(tmp_path / f"m{k}.npy"))
+        np.save(paths[-1], X)
+    local = recognizer.recognize_many(movements)
+    _same_recognitions(recognizer.recognize_many(paths, rate=60.0, client=client), local)
+
+
+def test_a_workers_error_reaches_the_caller(client, recognizer):
+    movements = _movements(4)
+    movements[1] = movements[1][:, :2]
+    with pytest.raises(ValueError, match="has 2 dimensions, the model expects 3"):
+        recognizer.recognize_many(movements, client=client, chunk_size=1)
+
+
+def test_a_worker_killed_mid_run_loses_and_duplicates_no_result(client, recognizer):
+    movements = _movements(40, seed=11)
+    local = recognizer.recognize_many(movements)
+    pids = client.run(os.getpid)
+    killed = {}
+
+    def kill_a_busy_worker():
+        deadline = time.monotonic() + 60
+        while time.monotonic() < deadline and not killed:
+            for address, keys in client.processing().items():
+                if keys and address in pids:
+                    killed[address] = list(keys)
+                    os.kill(pids[address], signal.SIGKILL)
+                    return
+            time.sleep(0.005)
+
+    killer = threading.Thread(target=kill_a_busy_worker)
+    killer.start()
+    remote = recognizer.recognize_many(movements, client=client, chunk_size=2)
+    killer.join()
+    assert killed, "no worker was busy to be killed"
+    (tasks,) = killed.values()
+    assert any(key.startswith("recognize-") for key in tasks)
+    _same_recognitions(remote, local)
+    # The nanny restarted the killed worker: the cluster is whole again.
+    client.wait_for_workers(2, timeout=120)
+    assert set(client.run(os.getpid).values()) != set(pids.values())
+
+
+def test_connect_fails_fast_with_a_clear_message_when_no_scheduler_answers():
+    with pytest.raises(ConnectionError, match=r"cannot reach a Dask scheduler at 'tcp://127\.0"):
+        with connect("tcp://127.0.0.1:1", timeout=0.5):
+            pass
+
+
+@pytest.mark.parametrize("bad", ["local:0", "local:two", "", None])
+def test_connect_refuses_a_malformed_scheduler(bad):
+    with pytest.raises(ValueError, match=r"local:N|scheduler must be an address"):
+        with connect(bad):
+            pass

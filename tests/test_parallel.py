@@ -1,0 +1,172 @@
+"""n_jobs: threads and processes give exactly the serial results, in input order."""
+
+import os
+
+import numpy as np
+import pytest
+from hypothesis import given
+from hypothesis import strategies as st
+
+import parametric_hmm as ph
+from conftest import reach, training_set
+from parametric_hmm.parallel import (
+    Each,
+    chunk_slices,
+    effective_n_jobs,
+    load_sequence,
+    map_chunks,
+)
+
+
+def _tag(shared, chunk):
+    """A chunk function that shows which items it saw, with the shared object."""
+    return [(shared, item, len(chunk)) for item in chunk]
+
+
+def _one_short(shared, chunk):
+    return chunk[:-1]
+
+
+def _movements(n=12, seed=3):
+    rng = np.random.default_rng(seed)
+    kinds = ["point", "grasp"] * (n // 2)
+    return [reach(rng.uniform([0.0, 0.2], [0.8, 0.5]), rng=rng, kind=k) for k in kinds]
+
+
+def _same_recognitions(a, b):
+    assert len(a) == len(b)
+    for x, y in zip(a, b, strict=True):
+        assert x.label == y.label
+        assert x.log_likelihoods == y.log_likelihoods
+        assert x.probabilities == y.probabilities
+        for label in x.parameters:
+            np.testing.assert_array_equal(x.parameters[label], y.parameters[label])
+
+
+@pytest.fixture(scope="module")
+def recognizer(toy_point_model, toy_grasp_model):
+    return ph.MovementRecognizer({"point": toy_point_model, "grasp": toy_grasp_model})
+
+
+def test_effective_n_jobs_counts_every_core_for_minus_one():
+    cores = len(os.sched_getaffinity(0)) if hasattr(os, "sched_getaffinity") else os.cpu_count()
+    assert effective_n_jobs(None) == 1
+    assert effective_n_jobs(3) == 3
+    assert effective_n_jobs(-1) == cores
+    assert effective_n_jobs(-2) == max(1, cores - 1)
+    assert effective_n_jobs(-1000) == 1
+
+
+@pytest.mark.parametrize("bad", [0, 1.5, True, "2"])
+def test_effective_n_jobs_refuses_what_is_not_a_worker_count(bad):
+    with pytest.raises(ValueError, match="n_jobs must be a positive number of workers"):
+        effective_n_jobs(bad)
+
+
+@given(st.integers(0, 200), st.integers(1, 50))
+def test_chunk_slices_cover_the_items_in_order_in_near_equal_pieces(n_items, n_chunks):
+    slices = chunk_slices(n_items, n_chunks)
+    covered = [i for s in slices for i in range(s.start, s.stop)]
+    assert covered == list(range(n_items))
+    assert len(slices) <= n_chunks
+    sizes = [s.stop - s.start for s in slices]
+    assert all(size > 0 for size in sizes)
+    if sizes:
+        assert max(sizes) - min(sizes) <= 1
+
+
+@pytest.mark.parametrize("prefer", ["threads", "processes"])
+@pytest.mark.parametrize("chunk_size", [None, 1, 4])
+def test_map_chunks_returns_each_items_result_in_input_order(prefer, chunk_size):
+    items = list(range(23))
+    results = map_chunks(
+        _tag, items, shared="models", n_jobs=2, prefer=prefer, chunk_size=chunk_size
+    )
+    assert [item for _, item, _ in results] == items
+    assert {shared for shared, _, _ in results} == {"models"}
+    if chunk_size is not None:
+        assert max(size for _, _, size in results) <= chunk_size
+
+
+def test_map_chunks_serial_is_one_batch_call():
+    results = map_chunks(_tag, list(range(7)), shared=0)
+    assert [size for _, _, size in results] == [7] * 7
+
+
+@pytest.mark.parametrize("prefer", ["threads", "processes"])
+def test_map_chunks_refuses_a_chunk_function_that_drops_results(prefer):
+    with pytest.raises(RuntimeError, match="must return one result per item"):
+        map_chunks(_one_short, list(range(10)), n_jobs=2, prefer=prefer)
+
+
+def test_map_chunks_refuses_an_unknown_worker_kind_and_bad_chunk_size():
+    with pytest.raises(ValueError, match="prefer must be one of"):
+        map_chunks(_tag, [1, 2], n_jobs=2, prefer="fibres")
+    with pytest.raises(ValueError, match="chunk_size must be a positive number"):
+        map_chunks(_tag, [1, 2], n_jobs=2, chunk_size=0)
+
+
+def test_score_many_in_threads_equals_serial_exactly(toy_point_model):
+    model = toy_point_model.model_at([0.3, 0.3])
+    sequences = [ph.resample(X, 100) for X in _movements(30)]
+    serial = model.score_many(sequences)
+    for n_jobs in (2, -1):
+        np.testing.assert_array_equal(model.score_many(sequences, n_jobs=n_jobs), serial)
+    # And each value is the single-sequence score (independent of the batching).
+    np.testing.assert_array_equal(serial, [model.score(X) for X in sequences])
+
+
+def test_recognize_many_in_processes_equals_serial_exactly(recognizer):
+    movements = _movements(12)
+    serial = recognizer.recognize_many(movements)
+    _same_recognitions(recognizer.recognize_many(movements, n_jobs=2), serial)
+    _same_recognitions(recognizer.recognize_many(movements, n_jobs=-1, chunk_size=5), serial)
+
+
+def test_recognize_many_reads_paths_on_the_workers(recognizer, tmp_path):
+    movements = _movements(6)
+    paths = []
+    for k, X in enumerate(movements):
+        paths.append(tmp_path / f"movement_{k}.npy")
+        np.save(paths[-1], X)
+    serial = recognizer.recognize_many(movements)
+    _same_recognitions(recognizer.recognize_many(paths, rate=60.0, n_jobs=2), serial)
+    mixed = [str(paths[0]), *movements[1:]]
+    _same_recognitions(recognizer.recognize_many(mixed, rate=60.0), serial)
+
+
+def test_recognize_many_in_processes_raises_the_workers_error(recognizer):
+    movements = _movements(4)
+    movements[2] = movements[2][:, :2]
+    with pytest.raises(ValueError, match="has 2 dimensions, the model expects 3"):
+        recognizer.recognize_many(movements, n_jobs=2)
+
+
+def test_load_sequence_refuses_a_file_of_several_movements(tmp_path):
+    path = tmp_path / "two.npz"
+    np.savez(path, a=_movements(2)[0], b=_movements(2)[1])
+    with pytest.raises(ValueError, match="holds 2 movements; a path stands for one movement"):
+        load_sequence(path, rate=60.0)
+    np.save(tmp_path / "one.npy", _movements(2)[0])
+    np.testing.assert_array_equal(load_sequence(tmp_path / "one.npy", 60.0), _movements(2)[0])
+
+
+def test_each_loads_paths_only_when_asked(tmp_path):
+    np.save(tmp_path / "one.npy", np.zeros((3, 3)))
+    assert Each(_shape_of)(None, [str(tmp_path / "one.npy")]) == [None]
+    assert Each(_shape_of, paths=True, rate=1.0)(None, [str(tmp_path / "one.npy")]) == [(3, 3)]
+
+
+def _shape_of(shared, item):
+    return getattr(item, "shape", None)
+
+
+def test_fit_with_threads_gives_the_serial_exemplar_models():
+    sequences, parameters = training_set("point", repetitions=4)
+    options = dict(n_states=10, min_duration=8, max_duration=12, n_samples=None)
+    serial = ph.ParametricHMM(**options).fit(sequences, parameters)
+    threaded = ph.ParametricHMM(**options).fit(sequences, parameters, n_jobs=2)
+    for a, b in zip(serial.exemplar_models_, threaded.exemplar_models_, strict=True):
+        np.testing.assert_array_equal(a.means_, b.means_)
+        np.testing.assert_array_equal(a.covars_, b.covars_)
+        np.testing.assert_array_equal(a.duration_probs_, b.duration_probs_)
