@@ -10,6 +10,7 @@ import pytest
 
 import parametric_hmm as ph
 from conftest import reach
+from parametric_hmm.cli import main
 from parametric_hmm.distributed import (
     MAX_TASK_BYTES,
     TASKS_PER_THREAD,
@@ -134,3 +135,35 @@ def test_connect_refuses_a_malformed_scheduler(bad):
     with pytest.raises(ValueError, match=r"local:N|scheduler must be an address"):
         with connect(bad):
             pass
+
+
+@pytest.fixture(scope="module")
+def cli_files(tmp_path_factory, toy_point_model, toy_grasp_model):
+    folder = tmp_path_factory.mktemp("cli")
+    models = []
+    for name, model in (("point", toy_point_model), ("grasp", toy_grasp_model)):
+        models.append(str(folder / f"{name}.phmm"))
+        ph.save(model, models[-1])
+    movements = _movements(10, seed=13)
+    data = folder / "test.npz"
+    ph.MovementSet(
+        movements, ["point", "grasp"] * 5, np.zeros((10, 2)), 60.0, point_names=["hand"]
+    ).save(data)
+    return [*models, str(data)]
+
+
+def test_phmm_recognize_on_a_scheduler_prints_the_local_output(client, cli_files, capsys):
+    assert main(["recognize", *cli_files, "--json", "--no-progress"]) == 0
+    local = capsys.readouterr().out
+    address = client.scheduler.address
+    assert main(["recognize", *cli_files, "--json", "--scheduler", address]) == 0
+    assert capsys.readouterr().out == local
+    assert main(["recognize", *cli_files, "--json", "--no-progress", "--jobs", "2"]) == 0
+    assert capsys.readouterr().out == local
+
+
+def test_phmm_recognize_on_an_unreachable_scheduler_fails_with_a_clear_message(cli_files, capsys):
+    assert main(["recognize", *cli_files, "--scheduler", "tcp://127.0.0.1:1"]) == 2
+    assert "phmm: error: cannot reach a Dask scheduler at 'tcp://127.0.0.1:1'" in (
+        capsys.readouterr().err
+    )

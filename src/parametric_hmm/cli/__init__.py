@@ -25,8 +25,9 @@ options from ``options``, ``set_defaults(run=_run)``) and add ``"<name>"`` to
 ``register(kinds)`` and one line in ``BENCHMARKS`` of ``cli/benchmark``; a
 new action of ``phmm data`` is a parser added in ``data.register``. Errors
 the user can fix (``ValueError``, ``FileNotFoundError``, ``ImportError`` of a
-missing extra) are printed by ``main`` as ``phmm: error: ...`` with exit code
-2; raise them with a message that says what to do.
+missing extra, ``ConnectionError`` of an unreachable cluster) are printed by
+``main`` as ``phmm: error: ...`` with exit code 2; raise them with a message
+that says what to do.
 """
 
 from __future__ import annotations
@@ -73,7 +74,8 @@ def main(argv: list[str] | None = None) -> int:
     args = parser.parse_args(argv)
     try:
         return int(args.run(args) or 0)
-    except (ValueError, FileNotFoundError, ImportError) as error:  # ImportError: a missing extra
+    # ImportError: a missing extra; ConnectionError: a cluster that cannot be reached.
+    except (ValueError, FileNotFoundError, ImportError, ConnectionError) as error:
         print(f"phmm: error: {error}", file=sys.stderr)
         return 2
 

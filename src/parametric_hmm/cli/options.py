@@ -7,6 +7,7 @@ A command module calls these instead of spelling the option out again, so
 from __future__ import annotations
 
 import argparse
+import contextlib
 import math
 from collections.abc import Iterable
 from importlib import import_module
@@ -84,6 +85,38 @@ def add_input_rate(parser: argparse.ArgumentParser, *, help: str) -> None:
 def add_model_files(parser: argparse.ArgumentParser) -> None:
     """``--models MODEL.phmm...``: trained model files (from ``phmm train``)."""
     parser.add_argument("--models", nargs="+", metavar="MODEL.phmm", help="trained model files")
+
+
+def add_compute(parser: argparse.ArgumentParser) -> None:
+    """``--jobs N`` or ``--scheduler ADDRESS``: where the work runs; see :func:`compute`."""
+    where = parser.add_mutually_exclusive_group()
+    where.add_argument(
+        "--jobs",
+        type=int,
+        metavar="N",
+        help="worker processes on this machine (-1: every core; default: this process only)",
+    )
+    where.add_argument(
+        "--scheduler",
+        metavar="ADDRESS",
+        help="run on a Dask cluster: a scheduler address such as tcp://host:8786, or "
+        "local:N for N worker processes on this machine (needs the dask extra)",
+    )
+
+
+@contextlib.contextmanager
+def compute(args: argparse.Namespace):
+    """The ``n_jobs=`` or ``client=`` keyword that ``--jobs``/``--scheduler`` ask for.
+
+    A Dask client is open while the ``with`` block runs and closed after it.
+    """
+    if args.scheduler is None:
+        yield {"n_jobs": args.jobs}
+        return
+    from parametric_hmm.distributed import connect
+
+    with connect(args.scheduler) as client:
+        yield {"client": client}
 
 
 def setting_argument(text: str) -> tuple[float, ...]:

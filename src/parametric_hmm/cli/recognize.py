@@ -26,6 +26,7 @@ def _register_recognize(commands) -> None:
     )
     options.add_noise(recognize, default=0.0, help="tracker noise per coordinate in data units")
     options.add_progress(recognize)
+    options.add_compute(recognize)
     recognize.set_defaults(run=_run_recognize)
 
 
@@ -60,7 +61,10 @@ def _run_recognize(args) -> int:
         (path, k, label) for path, data in sets.items() for k, label in enumerate(data.labels)
     ]
     sequences = [X for data in sets.values() for X in data.sequences]
-    results = recognizer.recognize_many(sequences, progress=args.progress and len(sequences) > 1)
+    with options.compute(args) as where:
+        results = recognizer.recognize_many(
+            sequences, progress=args.progress and len(sequences) > 1, **where
+        )
     rows = [
         {
             "file": path,
