@@ -134,7 +134,7 @@ def test_recognition_gives_the_recognizers_answer_and_its_likelihood_surface(
         assert surface["model"] == label and surface["fixed"] == []
         xs, ys = (np.array(axis) for axis in surface["axes"])
         values = np.array(surface["log_likelihood"], dtype=float)  # None -> NaN
-        assert values.shape == (len(xs), len(ys)) == (30, 11)
+        assert values.shape == (len(xs), len(ys)) == (24, 9)
         mesh = np.stack(np.meshgrid(xs, ys, indexing="ij"), axis=-1)
         np.testing.assert_allclose(
             values, models[label].loglik_surface(X, mesh), rtol=1e-12, equal_nan=True

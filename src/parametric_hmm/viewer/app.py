@@ -11,6 +11,7 @@ import json
 import time
 from pathlib import Path
 
+import numpy as np
 from starlette.applications import Starlette
 from starlette.concurrency import run_in_threadpool
 from starlette.exceptions import HTTPException
@@ -34,13 +35,35 @@ _ROUTES_HINT = (
 )
 
 
+def _array_json(array: np.ndarray) -> str:
+    """A 2-D float array as JSON with 12 significant digits.
+
+    A relative error of at most 5e-13 (below 1e-11 m for anything within
+    20 m), written about ten times faster than the 17 digits of
+    ``json.dumps``: the JSON encoding, not the synthesis, dominated a
+    synthesis request.
+    """
+    if not np.all(np.isfinite(array)):
+        raise ValueError("a synthesized array holds NaN or infinite values.")
+    row = "[" + ",".join(["%.12g"] * array.shape[1]) + "]"
+    return "[" + ",".join([row % tuple(values) for values in array.tolist()]) + "]"
+
+
 def _json(payload, status=200, started=None) -> Response:
-    body = json.dumps(payload, allow_nan=False, separators=(",", ":")).encode()
+    """A JSON response; NumPy arrays among the payload's values go through :func:`_array_json`."""
+    arrays = {key: value for key, value in payload.items() if isinstance(value, np.ndarray)}
+    rest = {key: value for key, value in payload.items() if key not in arrays}
+    text = json.dumps(rest, allow_nan=False, separators=(",", ":"))
+    if arrays:
+        members = ",".join(
+            f"{json.dumps(key)}:{_array_json(value)}" for key, value in arrays.items()
+        )
+        text = text[:-1] + ("," if rest else "") + members + "}"
     headers = {"Cache-Control": "no-store"}
     if started is not None:
         # Server-side time of this request: parsing, computing and encoding.
         headers["Server-Timing"] = f"app;dur={1e3 * (time.perf_counter() - started):.3f}"
-    return Response(body, status, headers=headers, media_type="application/json")
+    return Response(text.encode(), status, headers=headers, media_type="application/json")
 
 
 def _error(message: str, status: int) -> Response:

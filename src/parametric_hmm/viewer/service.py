@@ -1,11 +1,12 @@
 """What the viewer's JSON API computes, independent of the web framework.
 
 Every function takes request values (strings, decoded JSON) and returns a
-JSON-ready dict, or raises :class:`RequestError` with the HTTP status and a
-message that says what was wrong and what to do. The numbers come from the
-public library API only (:meth:`ParametricHMM.synthesize`,
-:meth:`MovementRecognizer.recognize`, :meth:`ParametricHMM.loglik_surface`),
-so a script gets the same numbers from the API as from ``phmm synthesize``.
+JSON-ready dict (NumPy arrays for the long float tables), or raises
+:class:`RequestError` with the HTTP status and a message that says what was
+wrong and what to do. The numbers come from the public library API only
+(:meth:`ParametricHMM.synthesize`, :meth:`MovementRecognizer.recognize`,
+:meth:`ParametricHMM.loglik_surface`), so a script gets the same numbers
+from the API as from ``phmm synthesize``.
 """
 
 from __future__ import annotations
@@ -29,7 +30,7 @@ __all__ = ["PLANE_MARGIN", "RequestError", "ViewerService", "load_models"]
 PLANE_MARGIN = 0.1
 """The drawn setting plane extends the exemplars' bounding box by this fraction per side."""
 
-SURFACE_POINTS = 30
+SURFACE_POINTS = 24
 """Log-likelihood surface samples along the longer axis of the plane."""
 
 
@@ -255,21 +256,21 @@ class ViewerService:
         with self._lock:
             used, clipped = setting, False
             try:
-                model.interpolation(setting)
+                frames, std = model.synthesize(setting, return_std=True, **kwargs)
             except OutOfRangeError as error:
                 if not clip:
                     raise RequestError(
                         f"{error} In this API: pick a setting inside, or add &clip=1.", 422
                     ) from None
                 used, clipped = model.interpolation(setting, clip=True).setting, True
-            frames, std = model.synthesize(used, return_std=True, **kwargs)
+                frames, std = model.synthesize(used, return_std=True, **kwargs)
         return {
             "model": name,
             "setting": used.tolist(),
             "clipped": clipped,
             "rate": model.rate_,
-            "frames": frames.tolist(),
-            "std": std.tolist(),
+            "frames": frames,
+            "std": std,
         }
 
     def list_recordings(self) -> dict:
