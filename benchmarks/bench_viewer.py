@@ -28,7 +28,6 @@ from __future__ import annotations
 import argparse
 import json
 import os
-import shutil
 import time
 import urllib.parse
 import urllib.request
@@ -39,6 +38,7 @@ import numpy as np
 import parametric_hmm as ph
 from parametric_hmm.datasets import TABLE_REGION, paper_protocol
 from parametric_hmm.viewer import ViewerService, create_app, start_server
+from parametric_hmm.viewer.browser import chromium_paths, headless_chromium
 
 SYNTHESIS_TARGET_MS = 10.0
 
@@ -116,16 +116,10 @@ def bench_recognition(server, service, test, n_movements):
 
 
 def bench_drag(server, n_moves):
-    from selenium import webdriver
-    from selenium.webdriver.chrome.service import Service
     from selenium.webdriver.common.action_chains import ActionChains
     from selenium.webdriver.common.by import By
 
-    options = webdriver.ChromeOptions()
-    options.binary_location = shutil.which("chromium")
-    for argument in ("--headless=new", "--no-sandbox", "--disable-gpu", "--window-size=1400,1000"):
-        options.add_argument(argument)
-    driver = webdriver.Chrome(options=options, service=Service(shutil.which("chromedriver")))
+    driver = headless_chromium()
     try:
         driver.get(server.url)
         deadline = time.monotonic() + 60
@@ -181,7 +175,7 @@ def main(argv=None):
             f"{1e3 * library:.0f} ms, API server side {1e3 * server_side:.0f} ms "
             f"({server_side / library:.2f}x) (medians)"
         )
-        if shutil.which("chromium") and shutil.which("chromedriver"):
+        if chromium_paths() is not None:
             fps, syntheses, seconds = bench_drag(server, args.moves)
             print(
                 f"page while dragging (headless Chromium, {args.moves} pointer moves in "

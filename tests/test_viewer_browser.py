@@ -5,7 +5,6 @@ the browser or its driver is not installed (``.ci/run`` installs both).
 """
 
 import json
-import shutil
 import time
 import urllib.parse
 import urllib.request
@@ -15,8 +14,6 @@ import pytest
 
 pytest.importorskip("starlette", reason="the viewer extra is not installed")
 
-from selenium import webdriver
-from selenium.webdriver.chrome.service import Service
 from selenium.webdriver.common.action_chains import ActionChains
 from selenium.webdriver.common.by import By
 from selenium.webdriver.support.ui import Select
@@ -24,12 +21,10 @@ from selenium.webdriver.support.ui import Select
 import parametric_hmm as ph
 from _viewer_models import table_top_models
 from parametric_hmm.viewer import create_app, start_server
-
-CHROMIUM = shutil.which("chromium")
-CHROMEDRIVER = shutil.which("chromedriver")
+from parametric_hmm.viewer.browser import chromium_paths, headless_chromium
 
 pytestmark = pytest.mark.skipif(
-    CHROMIUM is None or CHROMEDRIVER is None,
+    chromium_paths() is None,
     reason="headless Chromium is not installed: apt-get install chromium chromium-driver "
     "(.ci/run does this)",
 )
@@ -66,15 +61,7 @@ def server(models, recordings):
 
 @pytest.fixture(scope="module")
 def browser():
-    options = webdriver.ChromeOptions()
-    options.binary_location = CHROMIUM
-    for argument in ("--headless=new", "--no-sandbox", "--disable-gpu", "--disable-dev-shm-usage"):
-        options.add_argument(argument)
-    options.add_argument("--window-size=1400,1000")
-    options.set_capability("goog:loggingPrefs", {"browser": "ALL"})
-    driver = webdriver.Chrome(options=options, service=Service(CHROMEDRIVER))
-    driver.set_page_load_timeout(60)
-    driver.set_script_timeout(60)
+    driver = headless_chromium()
     yield driver
     driver.quit()
 

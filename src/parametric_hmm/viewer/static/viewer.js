@@ -312,8 +312,8 @@ function drawSettingPlane(ctx, proj, plane) {
   const p = proj.project([state.movement.setting[0], state.movement.setting[1], 0]);
   drawMarker(ctx, p, "#c0392b", "cross");
   ctx.fillStyle = "#5d8aa8"; ctx.font = "11px sans-serif"; ctx.textAlign = "left";
-  const label = proj.project([upper[0], upper[1], 0]);
-  ctx.fillText("setting plane, z = 0", label[0] - 100, label[1] - 6);
+  const label = proj.project([lower[0], upper[1], 0]);
+  ctx.fillText("setting plane, z = 0", label[0] + 4, label[1] - 6);
 }
 
 function drawSkeleton() {
