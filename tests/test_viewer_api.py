@@ -18,7 +18,7 @@ pytest.importorskip("starlette", reason="the viewer extra is not installed")
 pytest.importorskip("uvicorn", reason="the viewer extra is not installed")
 
 import parametric_hmm as ph
-from _viewer_models import table_top_models
+from _viewer_models import table_top_models, three_setting_model
 from parametric_hmm import cli
 from parametric_hmm.viewer import ViewerService, create_app, load_models, start_server
 
@@ -441,3 +441,34 @@ def test_phmm_view_serves_model_files_and_recordings_until_interrupted(
 def test_phmm_view_reports_a_missing_model_file(tmp_path, capsys):
     assert cli.main(["view", str(tmp_path / "nothing.phmm"), "--no-browser"]) == 2
     assert "nothing.phmm" in capsys.readouterr().err
+
+
+# -------------------------------------------------------------- three setting coordinates
+
+
+def test_a_model_of_three_setting_coordinates_is_synthesized_and_recognized_in_slices():
+    model = three_setting_model()
+    with start_server(create_app({"reach": model}), port=0) as server3:
+        described = request(server3, "/api/models")[1]["models"][0]
+        assert described["n_parameters"] == 3 and described["point_names"] == []
+        status, payload, _ = synthesize(server3, "reach", (0.1, 0.3, 0.25))
+        assert status == 200
+        np.testing.assert_allclose(
+            payload["frames"], model.synthesize([0.1, 0.3, 0.25]), rtol=0, atol=1e-9
+        )
+        X = model.synthesize([0.3, 0.25, 0.15])
+        status, result, _ = request(server3, "/api/recognize", {"frames": X.tolist()})
+        assert status == 200 and result["label"] == "reach" and result["duration"] is None
+        estimate = ph.MovementRecognizer({"reach": model}).recognize(X).parameter
+        np.testing.assert_allclose(result["setting"], estimate, rtol=0, atol=1e-12)
+        surface = result["surface"]
+        np.testing.assert_allclose(surface["fixed"], estimate[2:], rtol=0, atol=1e-12)
+        xs, ys = (np.array(axis) for axis in surface["axes"])
+        mesh = np.stack(np.meshgrid(xs, ys, indexing="ij"), axis=-1)
+        cut = np.concatenate([mesh, np.full((*mesh.shape[:2], 1), estimate[2])], axis=-1)
+        np.testing.assert_allclose(
+            np.array(surface["log_likelihood"], dtype=float),
+            model.loglik_surface(X, cut),
+            rtol=1e-12,
+            equal_nan=True,
+        )

@@ -19,7 +19,7 @@ from selenium.webdriver.common.by import By
 from selenium.webdriver.support.ui import Select
 
 import parametric_hmm as ph
-from _viewer_models import table_top_models
+from _viewer_models import table_top_models, three_setting_model
 from parametric_hmm.viewer import create_app, start_server
 from parametric_hmm.viewer.browser import chromium_paths, headless_chromium
 
@@ -219,3 +219,27 @@ def test_a_recording_is_recognized_with_probabilities_and_its_likelihood_surface
     surface = page.find_element(By.CSS_SELECTOR, '[data-testid="likelihood-surface"]')
     assert surface.is_displayed()
     assert console_errors(page) == []
+
+
+def test_a_third_setting_coordinate_has_its_own_slider(browser):
+    model = three_setting_model()
+    with start_server(create_app({"reach": model}), port=0) as server3:
+        browser.get(server3.url)
+        wait_until(lambda: browser.execute_script("return window.phmmViewer.movement !== null"))
+        slider = browser.find_element(By.CSS_SELECTOR, '[data-testid="third-slider"]')
+        assert slider.is_displayed()
+        plane = viewer_state(browser, "model.plane")
+        browser.execute_script(
+            'const s = document.querySelector("[data-testid=third-slider]");'
+            's.value = "750"; s.dispatchEvent(new Event("input"));'
+        )
+        height = plane["lower"][2] + 0.75 * (plane["upper"][2] - plane["lower"][2])
+        wait_until(
+            lambda: abs(shown_setting(browser)[1][2] - height) < 1e-3, what="the third coordinate"
+        )
+        _, setting = shown_setting(browser)
+        np.testing.assert_allclose(setting[:2], [0.2, 0.35], atol=1e-3)  # the others unchanged
+        movement = viewer_state(browser, "movement")
+        expected = api_synthesis(server3, "reach", movement["setting"])
+        np.testing.assert_allclose(movement["frames"], expected["frames"], rtol=0, atol=1e-9)
+        assert console_errors(browser) == []
