@@ -237,11 +237,11 @@ def test_fit_names_a_sequence_of_infeasible_length_and_suggests_resampling():
     ("X", "message"),
     [
         (np.zeros((10, 3)), "has 3 dimensions, the model expects 2"),
-        (np.zeros(10), "must be a 2-D array"),
+        (np.zeros(10), r"must have shape \(n_frames, n_dims\)"),
         (np.zeros((0, 2)), "is empty"),
         (
             np.array([[0.0, 1.0], [np.nan, 0.0]] * 4),
-            r"NaN or infinite values in frames \[1, 3, 5, 7\]",
+            r"NaN or infinite values in rows \[1, 3, 5, 7\]",
         ),
     ],
 )

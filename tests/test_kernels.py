@@ -42,12 +42,12 @@ def enumerate_paths(log_b, log_d):
     return np.array(joints), paths
 
 
-def enumerate_prefixes(log_b, log_d):
-    """log p(x is the start of a movement) by enumerating unfinished segmentations."""
+def enumerate_prefix_paths(log_b, log_d):
+    """Every unfinished segmentation: its log joint, durations and frame-by-frame states."""
     n_frames, n_states = log_b.shape
     max_duration = log_d.shape[1]
     probs = np.exp(log_d)
-    terms = []
+    terms, paths = [], []
     for last in range(n_states):
         for durations in itertools.product(range(1, max_duration + 1), repeat=last + 1):
             if sum(durations) != n_frames:
@@ -59,7 +59,14 @@ def enumerate_prefixes(log_b, log_d):
                 continue
             states = np.repeat(np.arange(last + 1), durations)
             terms.append(completed + np.log(survival) + log_b[np.arange(n_frames), states].sum())
-    return logsumexp(terms) if terms else -np.inf
+            paths.append((durations, states))
+    return np.array(terms), paths
+
+
+def enumerate_prefixes(log_b, log_d):
+    """log p(x is the start of a movement) by enumerating unfinished segmentations."""
+    terms, _ = enumerate_prefix_paths(log_b, log_d)
+    return logsumexp(terms) if terms.size else -np.inf
 
 
 CASES = [
@@ -106,10 +113,11 @@ def test_kernels_equal_enumeration_of_all_segmentations(
 
     if not feasible:
         return
-    beta = implementation["backward"](log_b, log_d)
-    posteriors, durations = implementation["segment_posteriors"](
-        log_b, log_d, alpha, beta, log_likelihood
+    beta = implementation["backward"](log_b, log_d, *_kernels.complete_ending(log_d))
+    posteriors, durations, last = implementation["segment_posteriors"](
+        log_b, log_d, log_d, alpha, beta, log_likelihood
     )
+    durations = durations + last
     weights = np.exp(joints - logsumexp(joints))
     expected_posteriors = np.zeros_like(log_b)
     expected_durations = np.zeros_like(log_d)
@@ -119,6 +127,34 @@ def test_kernels_equal_enumeration_of_all_segmentations(
             expected_durations[i, d - 1] += weight
     np.testing.assert_allclose(posteriors, expected_posteriors, atol=1e-10)
     np.testing.assert_allclose(durations, expected_durations, atol=1e-10)
+
+
+@pytest.mark.parametrize(("n_states", "n_frames", "max_duration", "min_duration"), CASES)
+@pytest.mark.parametrize("backend", ["loops", "numpy"])
+def test_prefix_posteriors_equal_enumeration_of_unfinished_segmentations(
+    monkeypatch, backend, n_states, n_frames, max_duration, min_duration
+):
+    monkeypatch.setattr(_kernels, "_ACTIVE", _kernels.IMPLEMENTATIONS[backend])
+    rng = np.random.default_rng(n_states * 100 + n_frames * 10 + max_duration + 1)
+    log_b, log_d = random_problem(rng, n_states, n_frames, max_duration, min_duration)
+    terms, paths = enumerate_prefix_paths(log_b, log_d)
+    result = _kernels.forward_backward(log_b, log_d, complete=False)
+    if not terms.size:
+        assert result.log_likelihood == -np.inf
+        return
+    assert result.log_likelihood == pytest.approx(logsumexp(terms), abs=1e-10)
+    weights = np.exp(terms - logsumexp(terms))
+    posteriors = np.zeros_like(log_b)
+    finished = np.zeros_like(log_d)
+    unfinished = np.zeros_like(log_d)
+    for weight, (segment_lengths, path) in zip(weights, paths, strict=True):
+        posteriors[np.arange(n_frames), path] += weight
+        for i, d in enumerate(segment_lengths[:-1]):
+            finished[i, d - 1] += weight
+        unfinished[len(segment_lengths) - 1, segment_lengths[-1] - 1] += weight
+    np.testing.assert_allclose(result.state_posteriors, posteriors, atol=1e-10)
+    np.testing.assert_allclose(result.duration_posteriors, finished, atol=1e-10)
+    np.testing.assert_allclose(result.open_posteriors, unfinished, atol=1e-10)
 
 
 def test_forward_backward_reports_infeasible_length_without_nan():
@@ -134,7 +170,8 @@ def test_forward_backward_reports_infeasible_length_without_nan():
 def test_compiled_and_numpy_kernels_agree_on_larger_problems(name):
     rng = np.random.default_rng(7)
     log_b, log_d = random_problem(rng, n_states=12, n_frames=150, max_duration=9, min_duration=3)
-    compiled, fallback = LOOPS[name](log_b, log_d), NUMPY[name](log_b, log_d)
+    extra = _kernels.complete_ending(log_d) if name == "backward" else ()
+    compiled, fallback = LOOPS[name](log_b, log_d, *extra), NUMPY[name](log_b, log_d, *extra)
     if name == "viterbi":
         assert compiled[0] == pytest.approx(fallback[0], abs=1e-9)
         np.testing.assert_array_equal(compiled[1], fallback[1])
@@ -149,13 +186,18 @@ def test_compiled_and_numpy_posteriors_and_batch_agree():
     rng = np.random.default_rng(8)
     log_b, log_d = random_problem(rng, n_states=10, n_frames=70, max_duration=8, min_duration=4)
     alpha = LOOPS["forward"](log_b, log_d)
-    beta = LOOPS["backward"](log_b, log_d)
-    for compiled, fallback in zip(
-        LOOPS["segment_posteriors"](log_b, log_d, alpha, beta, alpha[-1, -1]),
-        NUMPY["segment_posteriors"](log_b, log_d, alpha, beta, alpha[-1, -1]), strict=False,
-    ):
-        np.testing.assert_allclose(compiled, fallback, atol=1e-12)
     survival = _kernels.log_survival(log_d)
+    for ending in (_kernels.complete_ending(log_d), _kernels.prefix_ending(log_d)):
+        beta = LOOPS["backward"](log_b, log_d, *ending)
+        np.testing.assert_allclose(beta, NUMPY["backward"](log_b, log_d, *ending), atol=1e-9)
+        complete = ending[1][0] == -np.inf
+        log_likelihood = alpha[-1, -1] if complete else LOOPS["prefix"](log_b, survival, alpha)
+        for compiled, fallback in zip(
+            LOOPS["segment_posteriors"](log_b, log_d, ending[0], alpha, beta, log_likelihood),
+            NUMPY["segment_posteriors"](log_b, log_d, ending[0], alpha, beta, log_likelihood),
+            strict=True,
+        ):
+            np.testing.assert_allclose(compiled, fallback, atol=1e-12)
     assert LOOPS["prefix"](log_b, survival, alpha) == pytest.approx(
         NUMPY["prefix"](log_b, survival, alpha), abs=1e-9
     )

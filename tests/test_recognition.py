@@ -7,7 +7,7 @@ import pytest
 
 import parametric_hmm as ph
 from conftest import GRID, reach, toy_model, training_set
-from parametric_hmm.recognition import _search
+from parametric_hmm.search import box_search
 
 
 @pytest.fixture(scope="module")
@@ -70,12 +70,12 @@ def test_box_search_finds_the_minimum_of_a_quadratic_inside_and_on_the_bounds():
         r = x - target
         return 0.5 * r @ curvature @ r, curvature @ r
 
-    x, _, converged, _ = _search(
+    x, _, converged, _ = box_search(
         f, np.zeros(2), np.array([-1.0, -1.0]), np.array([2.0, 2.0]), gtol=1e-9, xtol=1e-12
     )
     assert converged
     np.testing.assert_allclose(x, target, atol=1e-5)
-    x, _, converged, _ = _search(
+    x, _, converged, _ = box_search(
         f, np.zeros(2), np.array([-1.0, -1.0]), np.array([2.0, 1.0]), gtol=1e-9, xtol=1e-12
     )
     assert converged and x[1] == 1.0
@@ -156,7 +156,8 @@ def test_rejection_flags_movements_that_fit_no_model(toy_point_model, toy_grasp_
     recognizer = ph.MovementRecognizer({"point": toy_point_model, "grasp": toy_grasp_model})
     sequences, _ = training_set("point", repetitions=1, seed=8)
     threshold = recognizer.calibrate_rejection(sequences, ["point"] * len(sequences))
-    assert recognizer.reject_below == threshold
+    assert recognizer.reject_below_ == threshold
+    assert recognizer.reject_below is None  # the constructor argument is left alone
     rng = np.random.default_rng(9)
     walk = np.cumsum(rng.normal(0, 0.02, (100, 3)), axis=0) + [0.3, 0.3, 0.3]
     assert recognizer.recognize(walk).label is None
@@ -164,13 +165,19 @@ def test_rejection_flags_movements_that_fit_no_model(toy_point_model, toy_grasp_
     assert recognizer.recognize(held_out).label == "point"
 
 
-def test_recognizer_rejects_bad_configuration(toy_point_model):
+def test_recognizer_rejects_bad_configuration_when_used(toy_point_model):
+    # scikit-learn convention: the constructor stores, fit/recognize validate.
+    X = reach([0.3, 0.3])
     with pytest.raises(TypeError, match="non-empty dict"):
-        ph.MovementRecognizer({})
+        ph.MovementRecognizer({}).recognize(X)
     with pytest.raises(TypeError, match="expected a ParametricHMM or a LeftRightHMM"):
-        ph.MovementRecognizer({"point": object()})
+        ph.MovementRecognizer({"point": object()}).recognize(X)
     with pytest.raises(ValueError, match="positive probability for every model label"):
-        ph.MovementRecognizer({"point": toy_point_model}, priors={"grasp": 1.0})
+        ph.MovementRecognizer({"point": toy_point_model}, priors={"grasp": 1.0}).recognize(X)
+    with pytest.raises(ValueError, match="observation_noise must be >= 0"):
+        ph.MovementRecognizer({"point": toy_point_model}, observation_noise=-1).recognize(X)
+    with pytest.raises(ValueError, match="not trained yet"):
+        ph.MovementRecognizer({"point": ph.ParametricHMM()}).recognize(X)
     recognizer = ph.MovementRecognizer({"point": toy_point_model})
     with pytest.raises(ValueError, match="has 2 dimensions, the model expects 3"):
         recognizer.recognize(np.zeros((100, 2)))

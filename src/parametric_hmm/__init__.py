@@ -8,20 +8,15 @@ interpolated over the setting space.
 
 from __future__ import annotations
 
-from importlib.metadata import PackageNotFoundError, version
-
 from . import datasets, evaluation, plots
+from ._version import __version__
 from .datasets import MovementSet, resample
 from .grid import OutOfRangeError
 from .hmm import ConvergenceWarning, LeftRightHMM
 from .parametric import ParameterEstimate, ParametricHMM
 from .persistence import load, save
-from .recognition import Event, MovementRecognizer, Recognition, StreamingRecognizer
-
-try:
-    __version__ = version("parametric-hmm")
-except PackageNotFoundError:  # running from a source tree without install
-    __version__ = "0.0.0+unknown"
+from .recognition import MovementRecognizer, Recognition
+from .streaming import Event, StreamingRecognizer
 
 __all__ = [
     "ConvergenceWarning",

@@ -39,9 +39,11 @@ from ._jit import BACKEND, compile_kernel
 __all__ = [
     "ForwardBackward",
     "Viterbi",
+    "complete_ending",
     "forward",
     "forward_backward",
     "log_survival",
+    "prefix_ending",
     "prefix_log_likelihood",
     "score_batch",
     "viterbi",
@@ -54,11 +56,16 @@ class ForwardBackward(NamedTuple):
     """Result of a forward-backward pass over one sequence."""
 
     log_likelihood: float
-    """``log p(x_0..x_{T-1})`` with the chain ending exactly at the last frame."""
+    """``log p(x_0..x_{T-1})``: the chain ends exactly at the last frame (complete) or
+    the frames are the start of a movement (prefix)."""
     state_posteriors: np.ndarray
     """(n_frames, n_states): ``P(state at t = i | x)``; rows sum to one."""
     duration_posteriors: np.ndarray
-    """(n_states, max_duration): expected number of visits of state i lasting d frames."""
+    """(n_states, max_duration): expected number of finished visits of state i lasting d
+    frames (in a complete pass every visit, the last state's included)."""
+    open_posteriors: np.ndarray
+    """(n_states, max_duration): prefix pass only (zeros otherwise): probability that the
+    movement is in state i at the last frame, having been there for e frames (column e-1)."""
 
 
 class Viterbi(NamedTuple):
@@ -146,12 +153,20 @@ def _forward_loops(log_emissions, log_durations):
 
 
 @compile_kernel
-def _backward_loops(log_emissions, log_durations):
-    """beta[t, i] = log p(x_{t+1}..x_{T-1} | state i ends at frame t)."""
+def _backward_loops(log_emissions, log_durations, log_last, log_terminal):
+    """beta[t, i] = log p(x_{t+1}..x_{T-1} | state i ends at frame t).
+
+    A segment that ends at the last frame takes its duration term from
+    ``log_last`` (``log_durations`` for a complete movement, the log survival
+    for a prefix), and ``beta[T-1, i] = log_terminal[i]`` says where the
+    chain may stop (only the last state for a complete movement, any state
+    for a prefix).
+    """
     n_frames, n_states = log_emissions.shape
     max_duration = log_durations.shape[1]
     beta = np.full((n_frames, n_states), NEG_INF)
-    beta[n_frames - 1, n_states - 1] = 0.0
+    for i in range(n_states):
+        beta[n_frames - 1, i] = log_terminal[i]
     candidates = np.empty(max_duration)
     for i in range(n_states - 2, -1, -1):
         nxt = i + 1
@@ -161,7 +176,7 @@ def _backward_loops(log_emissions, log_durations):
             for d in range(1, min(max_duration, n_frames - 1 - t) + 1):
                 end = t + d
                 segment += log_emissions[end, nxt]
-                log_p = log_durations[nxt, d - 1]
+                log_p = log_last[nxt, d - 1] if end == n_frames - 1 else log_durations[nxt, d - 1]
                 following = beta[end, nxt]
                 if log_p == NEG_INF or following == NEG_INF:
                     continue
@@ -172,35 +187,40 @@ def _backward_loops(log_emissions, log_durations):
 
 
 @compile_kernel
-def _segment_posteriors_loops(log_emissions, log_durations, alpha, beta, log_likelihood):
+def _segment_posteriors_loops(log_emissions, log_durations, log_last, alpha, beta, log_likelihood):
     """State and duration posteriors from the forward and backward tables.
 
     A segment (state i from frame s to frame e) has posterior
-    ``exp(alpha[s-1, i-1] + log P_i(e-s+1) + sum log b + beta[e, i] - log L)``.
-    Its weight is added to the duration counts and, through a difference
-    array, to every frame it covers.
+    ``exp(alpha[s-1, i-1] + log P_i(e-s+1) + sum log b + beta[e, i] - log L)``
+    (``log_last`` in place of ``log P`` for a segment ending at the last
+    frame). Its weight is added to the duration counts (``open`` for the
+    segments ending at the last frame) and, through a difference array, to
+    every frame it covers.
     """
     n_frames, n_states = log_emissions.shape
     max_duration = log_durations.shape[1]
     durations = np.zeros((n_states, max_duration))
+    last = np.zeros((n_states, max_duration))
     difference = np.zeros((n_frames + 1, n_states))
     for i in range(n_states):
         for t in range(n_frames):
             following = beta[t, i]
             if following == NEG_INF:
                 continue
+            table = log_last if t == n_frames - 1 else log_durations
+            counts = last if t == n_frames - 1 else durations
             segment = 0.0
             for d in range(1, min(max_duration, t + 1) + 1):
                 start = t - d + 1
                 segment += log_emissions[start, i]
-                log_p = log_durations[i, d - 1]
+                log_p = table[i, d - 1]
                 if log_p == NEG_INF:
                     continue
                 previous = _entry(alpha, i, start)
                 if previous == NEG_INF:
                     continue
                 weight = np.exp(previous + log_p + segment + following - log_likelihood)
-                durations[i, d - 1] += weight
+                counts[i, d - 1] += weight
                 difference[start, i] += weight
                 difference[t + 1, i] -= weight
     posteriors = np.empty((n_frames, n_states))
@@ -209,7 +229,7 @@ def _segment_posteriors_loops(log_emissions, log_durations, alpha, beta, log_lik
         for t in range(n_frames):
             running += difference[t, i]
             posteriors[t, i] = running
-    return posteriors, durations
+    return posteriors, durations, last
 
 
 @compile_kernel
@@ -332,11 +352,11 @@ def _forward_numpy(log_emissions, log_durations):
     return alpha
 
 
-def _backward_numpy(log_emissions, log_durations):
+def _backward_numpy(log_emissions, log_durations, log_last, log_terminal):
     n_frames, n_states = log_emissions.shape
     max_duration = log_durations.shape[1]
     beta = np.full((n_frames, n_states), NEG_INF)
-    beta[n_frames - 1, n_states - 1] = 0.0
+    beta[n_frames - 1] = log_terminal
     for i in range(n_states - 2, -1, -1):
         nxt = i + 1
         # Reverse time so the next state's segments become backward-looking sums.
@@ -347,31 +367,38 @@ def _backward_numpy(log_emissions, log_durations):
             terms[d - 1, : n_frames - d] = (
                 log_durations[nxt, d - 1] + sums[d - 1, 1 : n_frames - d + 1] + beta[d:, nxt]
             )
-        beta[:, i] = _logsumexp(terms, axis=0)
-        beta[n_frames - 1, i] = NEG_INF
+            # the one that ends at the last frame (t = T-1-d) takes log_last.
+            terms[d - 1, n_frames - 1 - d] = (
+                log_last[nxt, d - 1] + sums[d - 1, n_frames - d] + beta[n_frames - 1, nxt]
+            )
+        beta[: n_frames - 1, i] = _logsumexp(terms, axis=0)[: n_frames - 1]
     return beta
 
 
-def _segment_posteriors_numpy(log_emissions, log_durations, alpha, beta, log_likelihood):
+def _segment_posteriors_numpy(log_emissions, log_durations, log_last, alpha, beta, log_likelihood):
     n_frames, n_states = log_emissions.shape
     max_duration = log_durations.shape[1]
     durations = np.zeros((n_states, max_duration))
+    last = np.zeros((n_states, max_duration))
     difference = np.zeros((n_frames + 1, n_states))
     for i in range(n_states):
+        table = np.repeat(log_durations[i][:, None], n_frames, axis=1)
+        table[:, -1] = log_last[i]
         log_weights = (
             _entries(alpha, i, max_duration)
-            + log_durations[i][:, None]
+            + table
             + _segment_sums(log_emissions[:, i], max_duration)
             + beta[:, i][None, :]
             - log_likelihood
         )
         weights = np.exp(log_weights)  # (max_duration, n_frames), indexed by segment end
-        durations[i] = weights.sum(axis=1)
+        durations[i] = weights[:, :-1].sum(axis=1)
+        last[i] = weights[:, -1]
         for d in range(1, min(max_duration, n_frames) + 1):
             # segments of length d ending at t = d-1 .. T-1 start at 0 .. T-d.
             difference[: n_frames - d + 1, i] += weights[d - 1, d - 1 :]
         difference[1:, i] -= weights.sum(axis=0)
-    return np.cumsum(difference[:n_frames], axis=0), durations
+    return np.cumsum(difference[:n_frames], axis=0), durations, last
 
 
 def _viterbi_numpy(log_emissions, log_durations):
@@ -458,8 +485,28 @@ def forward(log_emissions, log_durations):
     return _ACTIVE["forward"](log_emissions, log_durations)
 
 
-def forward_backward(log_emissions, log_durations):
+def complete_ending(log_durations):
+    """``(log_last, log_terminal)`` of a complete movement: the last state ends last."""
+    terminal = np.full(log_durations.shape[0], NEG_INF)
+    terminal[-1] = 0.0
+    return log_durations, terminal
+
+
+def prefix_ending(log_durations):
+    """``(log_last, log_terminal)`` of a prefix: any state, still under way at the last frame."""
+    return log_survival(log_durations), np.zeros(log_durations.shape[0])
+
+
+def forward_backward(log_emissions, log_durations, *, complete=True):
     """State posteriors and expected duration counts of one sequence.
+
+    Parameters
+    ----------
+    log_emissions : array of shape (n_frames, n_states)
+    log_durations : array of shape (n_states, max_duration)
+    complete : bool
+        ``True``: the movement ends exactly at the last frame. ``False``: the
+        frames are the start of a movement (see :func:`prefix_log_likelihood`).
 
     Returns
     -------
@@ -467,18 +514,24 @@ def forward_backward(log_emissions, log_durations):
         With ``log_likelihood = -inf`` and NaN-free zero posteriors when the
         sequence length is infeasible.
     """
+    n_frames, n_states = log_emissions.shape
     alpha = _ACTIVE["forward"](log_emissions, log_durations)
-    log_likelihood = float(alpha[-1, -1])
+    if complete:
+        log_last, log_terminal = complete_ending(log_durations)
+        log_likelihood = float(alpha[-1, -1])
+    else:
+        log_last, log_terminal = prefix_ending(log_durations)
+        log_likelihood = float(_ACTIVE["prefix"](log_emissions, log_last, alpha))
     if log_likelihood == NEG_INF:
-        n_frames, n_states = log_emissions.shape
-        return ForwardBackward(
-            log_likelihood, np.zeros((n_frames, n_states)), np.zeros(log_durations.shape)
-        )
-    beta = _ACTIVE["backward"](log_emissions, log_durations)
-    posteriors, durations = _ACTIVE["segment_posteriors"](
-        log_emissions, log_durations, alpha, beta, log_likelihood
+        zeros = np.zeros(log_durations.shape)
+        return ForwardBackward(log_likelihood, np.zeros((n_frames, n_states)), zeros, zeros)
+    beta = _ACTIVE["backward"](log_emissions, log_durations, log_last, log_terminal)
+    posteriors, durations, last = _ACTIVE["segment_posteriors"](
+        log_emissions, log_durations, log_last, alpha, beta, log_likelihood
     )
-    return ForwardBackward(log_likelihood, posteriors, durations)
+    if complete:
+        return ForwardBackward(log_likelihood, posteriors, durations + last, np.zeros_like(last))
+    return ForwardBackward(log_likelihood, posteriors, durations, last)
 
 
 def viterbi(log_emissions, log_durations):

@@ -23,6 +23,7 @@ from typing import NamedTuple
 import numpy as np
 
 from ._jit import BACKEND, compile_kernel
+from .arrays import check_frames
 from .datasets.preprocessing import resample
 from .hmm import LeftRightHMM
 
@@ -94,29 +95,6 @@ class ConfusionMatrix(NamedTuple):
 # ---------------------------------------------------------------------------
 # Input checks
 # ---------------------------------------------------------------------------
-
-
-def _as_frames(x, name: str, *, rows: str = "n_frames", allow_1d: bool = False) -> np.ndarray:
-    """Return ``x`` as a finite C-contiguous float array of shape (n_rows, n_dims)."""
-    shape = f"({rows}, n_dims)"
-    try:
-        arr = np.asarray(x, dtype=float)
-    except (TypeError, ValueError) as error:
-        raise TypeError(f"{name} must be a numeric array of shape {shape}; {error}") from None
-    if allow_1d and arr.ndim == 1:
-        arr = arr[:, None]
-    if arr.ndim != 2:
-        shapes = f"({rows},) or {shape}" if allow_1d else shape
-        raise ValueError(f"{name} must have shape {shapes} (got an array of shape {arr.shape})")
-    if arr.shape[0] == 0 or arr.shape[1] == 0:
-        raise ValueError(f"{name} is empty (shape {arr.shape}); it needs at least one row")
-    if not np.all(np.isfinite(arr)):
-        bad = np.flatnonzero(~np.all(np.isfinite(arr), axis=1))
-        raise ValueError(
-            f"{name} contains NaN or infinite values in rows {bad[:5].tolist()}"
-            f"{' ...' if bad.size > 5 else ''}; fill or drop them first"
-        )
-    return np.ascontiguousarray(arr)
 
 
 def _check_same_dims(a: np.ndarray, b: np.ndarray, names: str) -> None:
@@ -327,8 +305,8 @@ def dtw(a, b, window: int | None = None) -> DTWResult:
     >>> result.path.tolist()
     [[0, 0], [1, 1], [1, 2], [2, 3]]
     """
-    a = _as_frames(a, "a", allow_1d=True)
-    b = _as_frames(b, "b", allow_1d=True)
+    a = check_frames(a, "a", allow_1d=True)
+    b = check_frames(b, "b", allow_1d=True)
     _check_same_dims(a, b, "a and b")
     n, m = a.shape[0], b.shape[0]
     if window is None:
@@ -400,8 +378,8 @@ def synthesis_error(
         widths, the layout does not split the frame, ``trim`` is outside
         ``[0, 0.5)``, or ``trim`` leaves no reference frame.
     """
-    synth = _as_frames(synth, "synth")
-    reference = _as_frames(reference, "reference")
+    synth = check_frames(synth, "synth")
+    reference = check_frames(reference, "reference")
     _check_same_dims(synth, reference, "synth and reference")
     n_points, point_dim = _point_layout(synth.shape[1], n_points, point_dim)
     if not isinstance(trim, numbers.Real) or not 0.0 <= trim < 0.5:
@@ -507,7 +485,7 @@ def _as_repetitions(sequences) -> list[np.ndarray]:
             "sequences must be a list of (n_frames, n_dims) arrays, not one 2-D array; "
             "wrap a single repetition as [X]"
         )
-    repetitions = [_as_frames(x, f"sequences[{k}]") for k, x in enumerate(sequences)]
+    repetitions = [check_frames(x, f"sequences[{k}]") for k, x in enumerate(sequences)]
     if not repetitions:
         raise ValueError("sequences is empty; pass at least one repetition")
     for k, x in enumerate(repetitions):
@@ -538,8 +516,8 @@ def position_error(estimated, true) -> np.ndarray:
     ValueError
         If the arrays are not 2-D, empty, non-finite or of different shapes.
     """
-    estimated = _as_frames(estimated, "estimated", rows="n_items")
-    true = _as_frames(true, "true", rows="n_items")
+    estimated = check_frames(estimated, "estimated", rows="n_items")
+    true = check_frames(true, "true", rows="n_items")
     if estimated.shape != true.shape:
         raise ValueError(
             f"estimated and true must have the same shape (got {estimated.shape} and {true.shape})"

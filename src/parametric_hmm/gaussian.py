@@ -23,10 +23,12 @@ from ._jit import BACKEND, compile_kernel
 __all__ = [
     "COVARIANCE_TYPES",
     "GaussianFactors",
+    "add_variance",
     "as_full",
     "check_covariances",
     "factorize",
     "log_densities",
+    "log_density_gradients",
     "weighted_covariances",
     "weighted_means",
     "whitened_moments",
@@ -80,6 +82,14 @@ def check_covariances(covars, covariance_type, n_states, n_dims):
             f"{covariance_type!r} covars must be positive; states {bad.tolist()} are not."
         )
     return covars
+
+
+def add_variance(covars, variance):
+    """Covariances with ``variance`` added to every variance (``variance * I`` for full ones)."""
+    covars = np.asarray(covars, dtype=float)
+    if covars.ndim == 3:
+        return covars + variance * np.eye(covars.shape[-1])
+    return covars + variance
 
 
 def as_full(covars, covariance_type, n_dims):
@@ -368,6 +378,42 @@ def _diag_moments_numpy(X, weights, means, inverse_std):
     z = (X[None, :, :] - means[:, None, :]) * inverse_std[:, None, :]
     weighted = z * weights.T[:, :, None]
     return weighted.sum(axis=1), np.sum(weighted * z, axis=1)
+
+
+def log_density_gradients(X, weights, factors, covariance_type):
+    """Gradients of ``sum_ti w_ti log N(x_t | mu_i, Sigma_i)`` for the means and covariances.
+
+    With whitened residuals ``z_ti = W_i (x_t - mu_i)``, ``Sigma_i^{-1} = W_i^T W_i``
+    and mass ``n_i = sum_t w_ti``: ``W_i^T sum_t w_ti z_ti`` for the means and
+    ``0.5 W_i^T (sum_t w_ti z_ti z_ti^T - n_i I) W_i`` for the covariances
+    (its diagonal for ``"diag"``, its trace for ``"spherical"``).
+
+    Parameters
+    ----------
+    X : array of shape (n_frames, n_dims)
+    weights : array of shape (n_frames, n_states)
+    factors : GaussianFactors
+    covariance_type : str
+
+    Returns
+    -------
+    means : array of shape (n_states, n_dims)
+    covars : array in the shape of the covariances of ``covariance_type``
+        For ``"full"`` the symmetric gradient G, ``dl = sum(G * dSigma)``.
+    """
+    mass = np.asarray(weights).sum(axis=0)
+    first, second = whitened_moments(X, weights, factors)
+    whitening = factors.whitening
+    if whitening.ndim == 3:
+        n_dims = whitening.shape[1]
+        second[:, np.arange(n_dims), np.arange(n_dims)] -= mass[:, None]
+        d_means = np.einsum("ir,irs->is", first, whitening)
+        return d_means, 0.5 * (np.swapaxes(whitening, 1, 2) @ second @ whitening)
+    d_means = first * whitening
+    diagonal = 0.5 * (second - mass[:, None]) * whitening**2
+    if covariance_type == "spherical":
+        return d_means, diagonal.sum(axis=1)
+    return d_means, diagonal
 
 
 MOMENT_IMPLEMENTATIONS = {"loops": _full_moments_loops, "numpy": _full_moments_numpy}

@@ -10,60 +10,39 @@ each state is learned (``duration_probs_``); emissions are Gaussian.
 from __future__ import annotations
 
 import warnings
+from typing import NamedTuple
 
 import numpy as np
 
 from . import _kernels, gaussian
+from .arrays import check_frames, check_sequences
+from .estimator import ParamsMixin, fresh_copy
 
-__all__ = ["ConvergenceWarning", "LeftRightHMM"]
+__all__ = ["ConvergenceWarning", "LeftRightHMM", "ScoreGradient"]
 
 
 class ConvergenceWarning(UserWarning):
     """Baum-Welch stopped at ``n_iter`` before the log-likelihood converged."""
 
 
+class ScoreGradient(NamedTuple):
+    """Result of :meth:`LeftRightHMM.score_gradient`: a log-likelihood and its gradients."""
+
+    log_likelihood: float
+    means: np.ndarray
+    """(n_states, n_dims): d l / d means_."""
+    covars: np.ndarray
+    """d l / d covars_, in the shape of ``covars_``; for full covariances the symmetric
+    matrix G with ``dl = sum(G * dSigma)`` for every symmetric change dSigma."""
+    log_durations: np.ndarray
+    """(n_states, max_duration): d l / d eta for duration log-weights eta with
+    ``duration_probs_ = softmax(eta)`` over each state's possible durations (zero elsewhere;
+    rows sum to zero)."""
+
+
 # --------------------------------------------------------------------------
-# Input checks
+# Hyperparameter checks
 # --------------------------------------------------------------------------
-
-
-def check_sequence(X, n_dims=None, name="X"):
-    """Return ``X`` as a C-contiguous float64 (n_frames, n_dims) array or raise."""
-    try:
-        X = np.ascontiguousarray(X, dtype=float)
-    except (TypeError, ValueError) as error:
-        raise TypeError(f"{name} must be a numeric array of shape (n_frames, n_dims).") from error
-    if X.ndim != 2:
-        raise ValueError(
-            f"{name} must be a 2-D array of shape (n_frames, n_dims), got shape {X.shape}; "
-            "reshape a single coordinate with X[:, None]."
-        )
-    if X.shape[0] == 0:
-        raise ValueError(f"{name} is empty (0 frames).")
-    if n_dims is not None and X.shape[1] != n_dims:
-        raise ValueError(f"{name} has {X.shape[1]} dimensions, the model expects {n_dims}.")
-    if not np.all(np.isfinite(X)):
-        rows = np.flatnonzero(~np.all(np.isfinite(X), axis=1))
-        raise ValueError(
-            f"{name} contains NaN or infinite values in frames {rows[:10].tolist()}"
-            f"{' ...' if rows.size > 10 else ''}; fill gaps first (the loaders' gap filling)."
-        )
-    return X
-
-
-def check_sequences(sequences, n_dims=None):
-    """Validate a non-empty list of (n_frames, n_dims) arrays of one dimension."""
-    if isinstance(sequences, np.ndarray) and sequences.ndim == 2:
-        raise TypeError("sequences must be a list of (n_frames, n_dims) arrays; wrap one as [X].")
-    sequences = list(sequences)
-    if not sequences:
-        raise ValueError("sequences is empty: give at least one (n_frames, n_dims) array.")
-    checked = []
-    for k, X in enumerate(sequences):
-        X = check_sequence(X, n_dims, name=f"sequence {k}")
-        n_dims = X.shape[1]
-        checked.append(X)
-    return checked
 
 
 def _duration_bounds(value, n_states, name):
@@ -86,7 +65,7 @@ def _duration_bounds(value, n_states, name):
 # --------------------------------------------------------------------------
 
 
-class LeftRightHMM:
+class LeftRightHMM(ParamsMixin):
     """Left-right Gaussian HMM whose states last a bounded number of frames.
 
     Parameters
@@ -123,14 +102,14 @@ class LeftRightHMM:
     def __init__(
         self,
         *,
-        n_states=20,
-        min_duration=4,
-        max_duration=6,
-        covariance_type="full",
-        min_covar=1e-6,
-        n_iter=50,
-        tol=1e-4,
-        random_state=None,
+        n_states: int = 20,
+        min_duration: int | np.ndarray = 4,
+        max_duration: int | np.ndarray = 6,
+        covariance_type: str = "full",
+        min_covar: float = 1e-6,
+        n_iter: int = 50,
+        tol: float = 1e-4,
+        random_state: int | np.random.Generator | None = None,
     ):
         self.n_states = n_states
         self.min_duration = min_duration
@@ -150,9 +129,13 @@ class LeftRightHMM:
     # ---------------------------------------------------------------- set-up
 
     def _bounds(self):
-        """Validated per-state (min_duration, max_duration) integer arrays."""
+        """Validated hyperparameters; returns the per-state (min_duration, max_duration)."""
         if not isinstance(self.n_states, (int, np.integer)) or self.n_states < 1:
             raise ValueError(f"n_states must be a positive integer, got {self.n_states!r}.")
+        if not isinstance(self.n_iter, (int, np.integer)) or self.n_iter < 1:
+            raise ValueError(f"n_iter must be a positive integer, got {self.n_iter!r}.")
+        if not self.tol >= 0:
+            raise ValueError(f"tol must be >= 0, got {self.tol!r}.")
         low = _duration_bounds(self.min_duration, self.n_states, "min_duration")
         high = _duration_bounds(self.max_duration, self.n_states, "max_duration")
         if np.any(low > high):
@@ -165,13 +148,14 @@ class LeftRightHMM:
         return low, high
 
     @property
-    def length_range(self):
+    def length_range(self) -> tuple[int, int]:
         """(shortest, longest) number of frames a complete movement may have."""
         low, high = self._bounds()
         return int(low.sum()), int(high.sum())
 
     @property
-    def n_dims(self):
+    def n_dims(self) -> int:
+        """Dimension of a frame."""
         self._check_fitted()
         return self.means_.shape[1]
 
@@ -207,6 +191,25 @@ class LeftRightHMM:
         model.duration_probs_ = probs
         return model
 
+    def with_observation_noise(self, sigma: float) -> LeftRightHMM:
+        """This model observed through i.i.d. Gaussian noise on every coordinate.
+
+        ``sigma**2`` (``sigma``: standard deviation, data units) is added to
+        every state variance, which makes the likelihood the exact one of
+        noisy observations. Returns a new model sharing the means and
+        durations; ``self`` when ``sigma`` is 0.
+        """
+        if not sigma >= 0:
+            raise ValueError(f"observation noise must be >= 0, got {sigma!r}.")
+        if not sigma:
+            return self
+        self._check_fitted()
+        noisy = fresh_copy(self)
+        noisy.means_ = self.means_
+        noisy.covars_ = gaussian.add_variance(self.covars_, float(sigma) ** 2)
+        noisy.duration_probs_ = self.duration_probs_
+        return noisy
+
     def _check_fitted(self):
         if self.means_ is None:
             raise ValueError(
@@ -229,14 +232,14 @@ class LeftRightHMM:
             self._cache = (key, factors, log_durations)
         return self._cache[1], self._cache[2]
 
-    def log_emissions(self, X):
+    def log_emissions(self, X) -> np.ndarray:
         """``log N(x_t | state i)`` of every frame, array of shape (n_frames, n_states)."""
         factors, _ = self._inference_args()
-        return gaussian.log_densities(check_sequence(X, self.n_dims), factors)
+        return gaussian.log_densities(check_frames(X, n_dims=self.n_dims), factors)
 
     # ------------------------------------------------------------- inference
 
-    def score(self, X):
+    def score(self, X) -> float:
         """``log P(X | model)`` for a complete movement; ``-inf`` if len(X) is infeasible.
 
         Parameters
@@ -244,20 +247,74 @@ class LeftRightHMM:
         X : array of shape (n_frames, n_dims)
         """
         factors, log_durations = self._inference_args()
-        log_b = gaussian.log_densities(check_sequence(X, self.n_dims), factors)
+        log_b = gaussian.log_densities(check_frames(X, n_dims=self.n_dims), factors)
         return float(_kernels.forward(log_b, log_durations)[-1, -1])
 
-    def score_prefix(self, X):
+    def score_prefix(self, X) -> float:
         """``log P(X is the beginning of a movement)``: the frames so far, any state at the end.
 
         Use it for movements still under way (online recognition). ``-inf``
         once X is longer than the longest complete movement.
         """
         factors, log_durations = self._inference_args()
-        log_b = gaussian.log_densities(check_sequence(X, self.n_dims), factors)
+        log_b = gaussian.log_densities(check_frames(X, n_dims=self.n_dims), factors)
         return _kernels.prefix_log_likelihood(log_b, log_durations)
 
-    def score_many(self, sequences):
+    def score_gradient(self, X, *, complete: bool = True) -> ScoreGradient:
+        """The log-likelihood and its exact gradients, from one forward-backward pass.
+
+        By Fisher's identity the gradient of a log-likelihood is the
+        posterior expectation of the gradient of the complete-data log
+        density. With state posteriors ``g_ti``, whitened residuals
+        ``z_ti = W_i (x_t - mu_i)`` (``Sigma_i^{-1} = W_i^T W_i``) and
+        posterior mass ``n_i = sum_t g_ti``:
+
+        ``dl/dmu_i = W_i^T sum_t g_ti z_ti``,
+        ``dl/dSigma_i = 0.5 W_i^T (sum_t g_ti z_ti z_ti^T - n_i I) W_i``,
+        and for the duration log-weights ``dl/deta_i(d) = c_i(d) - P_i(d) sum_d' c_i(d')``
+        with ``c_i(d) = dl/dlog P_i(d)``: the expected number of finished
+        visits of length d, plus for an unfinished movement the survival
+        term ``P_i(d) sum_{e<=d} k_i(e) / S_i(e)`` of the visit still under
+        way (``k_i(e)``: probability that state i has lasted e frames at the
+        end; ``S_i(e)`` its survival probability).
+
+        Parameters
+        ----------
+        X : array of shape (n_frames, n_dims)
+        complete : bool
+            ``True``: X is a whole movement (:meth:`score`); ``False``: the
+            start of one, any state at the end (:meth:`score_prefix`).
+
+        Returns
+        -------
+        ScoreGradient
+
+        Raises
+        ------
+        ValueError
+            If X has probability zero (an infeasible length).
+        """
+        factors, log_durations = self._inference_args()
+        X = check_frames(X, n_dims=self.n_dims)
+        result = _kernels.forward_backward(
+            gaussian.log_densities(X, factors), log_durations, complete=complete
+        )
+        if result.log_likelihood == -np.inf:
+            self._raise_infeasible(X, complete=complete)
+        d_means, d_covars = gaussian.log_density_gradients(
+            X, result.state_posteriors, factors, self.covariance_type
+        )
+        probs = self.duration_probs_
+        d_log_probs = result.duration_posteriors
+        if not complete:
+            survival = np.exp(_kernels.log_survival(log_durations))
+            with np.errstate(divide="ignore", invalid="ignore"):
+                ratio = np.where(survival > 0, result.open_posteriors / survival, 0.0)
+            d_log_probs = d_log_probs + probs * np.cumsum(ratio, axis=1)
+        d_eta = d_log_probs - probs * d_log_probs.sum(axis=1, keepdims=True)
+        return ScoreGradient(result.log_likelihood, d_means, d_covars, d_eta)
+
+    def score_many(self, sequences) -> np.ndarray:
         """Log-likelihoods of many complete movements in one call, array of shape (K,)."""
         factors, log_durations = self._inference_args()
         sequences = check_sequences(sequences, self.n_dims)
@@ -265,7 +322,7 @@ class LeftRightHMM:
         log_b = gaussian.log_densities(np.concatenate(sequences), factors)
         return _kernels.score_batch(log_b, offsets, log_durations)
 
-    def posteriors(self, X):
+    def posteriors(self, X) -> np.ndarray:
         """State posteriors ``P(state at frame t = i | X)``, array of shape (n_frames, n_states).
 
         Raises
@@ -273,17 +330,14 @@ class LeftRightHMM:
         ValueError
             If X has a length the model cannot produce.
         """
-        result = self._forward_backward(check_sequence(X, self.n_dims))
-        return result.state_posteriors
-
-    def _forward_backward(self, X):
+        X = check_frames(X, n_dims=self.n_dims)
         factors, log_durations = self._inference_args()
         result = _kernels.forward_backward(gaussian.log_densities(X, factors), log_durations)
         if result.log_likelihood == -np.inf:
             self._raise_infeasible(X)
-        return result
+        return result.state_posteriors
 
-    def decode(self, X):
+    def decode(self, X) -> tuple[float, np.ndarray]:
         """Most probable state sequence (Viterbi).
 
         Returns
@@ -293,18 +347,25 @@ class LeftRightHMM:
         states : int array of shape (n_frames,)
         """
         factors, log_durations = self._inference_args()
-        X = check_sequence(X, self.n_dims)
+        X = check_frames(X, n_dims=self.n_dims)
         result = _kernels.viterbi(gaussian.log_densities(X, factors), log_durations)
         if result.log_probability == -np.inf:
             self._raise_infeasible(X)
         return result.log_probability, result.states
 
-    def _raise_infeasible(self, X, name="X"):
+    def _raise_infeasible(self, X, name="X", *, complete=True):
         low, high = self.length_range
+        if not complete:
+            low = 1
         if low <= len(X) <= high:
             raise ValueError(
                 f"{name} has probability zero under the model although its length {len(X)} is "
                 f"feasible ({low}..{high}); an emission density underflowed: check units."
+            )
+        if not complete:
+            raise ValueError(
+                f"{name} has {len(X)} frames, more than the longest movement of the model "
+                f"({high} frames), so it cannot be the start of one."
             )
         raise ValueError(
             f"{name} has {len(X)} frames but the model accepts {low} to {high} frames "
@@ -314,7 +375,7 @@ class LeftRightHMM:
 
     # ------------------------------------------------------------ trajectory
 
-    def mean_trajectory(self, n_frames=None, *, return_std=False):
+    def mean_trajectory(self, n_frames: int | None = None, *, return_std: bool = False):
         """The curve through the state means placed at their expected-duration times.
 
         State i starts at ``s_i = sum_{k<i} E[d_k]`` frames and its mean sits at
@@ -365,7 +426,7 @@ class LeftRightHMM:
 
     # -------------------------------------------------------------- sampling
 
-    def sample(self, n_sequences=1, random_state=None):
+    def sample(self, n_sequences: int = 1, random_state=None) -> list:
         """Draw complete movements from the model.
 
         Returns
@@ -395,13 +456,15 @@ class LeftRightHMM:
 
     # -------------------------------------------------------------- training
 
-    def fit(self, sequences, *, init=None, fixed=()):
+    def fit(self, sequences, y=None, *, init: LeftRightHMM | None = None, fixed=()) -> LeftRightHMM:
         """Estimate the parameters by Baum-Welch.
 
         Parameters
         ----------
         sequences : list of arrays of shape (n_frames_k, n_dims)
             Complete movements; every length must lie in :attr:`length_range`.
+        y : None
+            Ignored (scikit-learn's ``fit(X, y)`` convention).
         init : LeftRightHMM, optional
             Start from this model's parameters instead of a uniform
             segmentation of every sequence into ``n_states`` equal parts.

@@ -12,123 +12,25 @@ setting blends the exemplar models with the weights of an exemplar layout
 
 from __future__ import annotations
 
-from typing import NamedTuple
-
 import numpy as np
 
-from . import _kernels, gaussian
+from .arrays import check_frames, check_sequences, group_settings
+from .blending import (
+    blend_covariances,
+    blend_duration_probs,
+    blend_means,
+    floor_duration_probs,
+    weighted_sum,
+)
+from .datasets.preprocessing import resample
+from .estimator import ParamsMixin
 from .grid import OutOfRangeError, make_layout
-from .hmm import LeftRightHMM, check_sequence, check_sequences
+from .hmm import LeftRightHMM
+from .search import ParameterEstimate, estimate_setting
 
 __all__ = ["ParameterEstimate", "ParametricHMM"]
 
-
-class ParameterEstimate(NamedTuple):
-    """Result of :meth:`ParametricHMM.estimate`."""
-
-    parameter: np.ndarray
-    """(d,) the estimated setting."""
-    log_likelihood: float
-    """``log P(X | model_at(parameter))``."""
-    n_evaluations: int
-    """Forward-backward passes spent."""
-    converged: bool
-
-
-# --------------------------------------------------------------------------
-# Blending exemplar parameters (pure functions)
-# --------------------------------------------------------------------------
-
-
-def _weighted_sum(weights, stack):
-    """sum_c w_c stack[c] for a stack of arrays (one matrix product, no tensordot overhead)."""
-    return (weights @ stack.reshape(len(stack), -1)).reshape(stack.shape[1:])
-
-
-def blend_means(means, indices, weights):
-    """sum_c w_c mu^c, array of shape (n_states, n_dims); means is (E, n_states, n_dims)."""
-    return _weighted_sum(weights, means[indices])
-
-
-def blend_covariances(covars, indices, weights, covariance_type, floor):
-    """sum_c w_c Sigma^c, kept positive definite when weights are negative.
-
-    Inside a cell (all weights >= 0) the blend of positive definite matrices
-    is positive definite. When extrapolating, a negative weight can make a
-    state's blend indefinite; only then are that state's eigenvalues raised
-    to ``floor`` (the model's covariance floor), the smallest change in the
-    Frobenius norm that restores definiteness.
-    """
-    blended = _weighted_sum(weights, covars[indices])
-    if np.all(weights >= 0):
-        return blended
-    if covariance_type != "full":
-        return np.maximum(blended, floor)
-    try:
-        np.linalg.cholesky(blended)
-        return blended
-    except np.linalg.LinAlgError:
-        pass
-    for i, matrix in enumerate(blended):
-        values, vectors = np.linalg.eigh(matrix)
-        if values[0] <= floor:
-            blended[i] = (vectors * np.maximum(values, floor)) @ vectors.T
-    return blended
-
-
-def blend_duration_probs(duration_probs, indices, weights):
-    """Duration distributions blended in the log domain and renormalised.
-
-    ``log P(d) = sum_c w_c log P^c(d) + const`` is a proper distribution for
-    any weights, negative ones included, and equals an exemplar's own
-    distribution at its setting. Durations impossible for any blended
-    exemplar stay impossible.
-    """
-    chosen = duration_probs[indices]  # (m, n_states, max_duration)
-    possible = np.all(chosen > 0, axis=0)
-    if not np.all(possible.any(axis=1)):
-        raise ValueError("the blended exemplars share no possible state duration.")
-    logs = np.log(np.where(possible, chosen, 1.0))
-    blended = np.where(possible, _weighted_sum(weights, logs), -np.inf)
-    blended -= blended.max(axis=1, keepdims=True)
-    probs = np.exp(blended)
-    return probs / probs.sum(axis=1, keepdims=True)
-
-
-def floor_duration_probs(duration_probs, floor, min_duration, max_duration):
-    """Give every duration inside the bounds at least ``floor`` (renormalised).
-
-    Exemplars recorded with very regular timing learn near-degenerate
-    duration distributions (probabilities of 1e-50 or exact zeros from
-    underflow are common); blending them in the log domain would then make
-    timings between the exemplars' impossible. The floor keeps every
-    duration in ``[min_duration, max_duration]`` possible.
-
-    Parameters
-    ----------
-    duration_probs : array of shape (n_states, max_duration)
-    floor : float
-    min_duration, max_duration : int arrays of shape (n_states,)
-    """
-    durations = np.arange(1, duration_probs.shape[-1] + 1)
-    allowed = (durations >= min_duration[:, None]) & (durations <= max_duration[:, None])
-    floored = np.where(allowed, np.maximum(duration_probs, floor), 0.0)
-    return floored / floored.sum(axis=-1, keepdims=True)
-
-
-def _group_settings(parameters, tol):
-    """Exemplar index of every sequence: settings within tol (max-norm) share one."""
-    groups = np.empty(len(parameters), dtype=np.int64)
-    representatives = []
-    for k, p in enumerate(parameters):
-        for e, q in enumerate(representatives):
-            if np.max(np.abs(p - q)) <= tol:
-                groups[k] = e
-                break
-        else:
-            groups[k] = len(representatives)
-            representatives.append(p)
-    return groups
+LAYOUTS = ("auto", "grid", "scattered", "linear")
 
 
 # --------------------------------------------------------------------------
@@ -136,7 +38,7 @@ def _group_settings(parameters, tol):
 # --------------------------------------------------------------------------
 
 
-class ParametricHMM:
+class ParametricHMM(ParamsMixin):
     """A movement type over a continuous setting, from exemplars at a few settings.
 
     Parameters
@@ -188,20 +90,20 @@ class ParametricHMM:
     def __init__(
         self,
         *,
-        n_states=20,
-        min_duration=4,
-        max_duration=6,
-        n_samples=100,
-        covariance_type="full",
-        min_covar=1e-6,
-        n_iter=100,
-        tol=1e-4,
-        local_iter=3,
-        covariance_shrinkage=0.5,
-        layout="auto",
-        extrapolation=0.1,
-        duration_floor=1e-4,
-        setting_tol=1e-3,
+        n_states: int = 20,
+        min_duration: int | np.ndarray = 4,
+        max_duration: int | np.ndarray = 6,
+        n_samples: int | None = 100,
+        covariance_type: str = "full",
+        min_covar: float = 1e-6,
+        n_iter: int = 100,
+        tol: float = 1e-4,
+        local_iter: int = 3,
+        covariance_shrinkage: float = 0.5,
+        layout: str = "auto",
+        extrapolation: float = 0.1,
+        duration_floor: float = 1e-4,
+        setting_tol: float = 1e-3,
     ):
         self.n_states = n_states
         self.min_duration = min_duration
@@ -224,6 +126,8 @@ class ParametricHMM:
         self.rate_ = None
         self.layout_ = None
         self.point_names_ = None
+        self._means = self._covars = self._duration_probs = None
+        self._corner_layout = None
 
     # -------------------------------------------------------------- training
 
@@ -238,7 +142,37 @@ class ParametricHMM:
             tol=self.tol,
         )
 
-    def fit(self, sequences, parameters=None, *, groups=None, rate=None, progress=False):
+    def _check_hyperparameters(self):
+        """Raise a clear error for a bad hyperparameter before any training is spent."""
+        low, high = self._hmm()._bounds()
+        if self.n_samples is not None:
+            shortest, longest = int(low.sum()), int(high.sum())
+            if not isinstance(self.n_samples, (int, np.integer)) or not (
+                shortest <= self.n_samples <= longest
+            ):
+                raise ValueError(
+                    f"n_samples must be None or an integer the model can produce "
+                    f"({shortest}..{longest} frames for {self.n_states} states x "
+                    f"{self.min_duration}..{self.max_duration}), got {self.n_samples!r}."
+                )
+        if not isinstance(self.local_iter, (int, np.integer)) or self.local_iter < 0:
+            raise ValueError(f"local_iter must be an integer >= 0, got {self.local_iter!r}.")
+        if not 0.0 <= self.covariance_shrinkage <= 1.0:
+            raise ValueError(
+                f"covariance_shrinkage must lie in [0, 1], got {self.covariance_shrinkage!r}."
+            )
+        if self.layout not in LAYOUTS:
+            raise ValueError(f"layout must be one of {LAYOUTS}, got {self.layout!r}.")
+        if not self.extrapolation >= 0:
+            raise ValueError(f"extrapolation must be >= 0, got {self.extrapolation!r}.")
+        if not 0.0 <= self.duration_floor < 1.0:
+            raise ValueError(f"duration_floor must lie in [0, 1), got {self.duration_floor!r}.")
+        if not self.setting_tol >= 0:
+            raise ValueError(f"setting_tol must be >= 0, got {self.setting_tol!r}.")
+
+    def fit(
+        self, sequences, parameters=None, *, groups=None, rate=None, progress: bool = False
+    ) -> ParametricHMM:
         """Train the global and the synchronized exemplar models.
 
         Parameters
@@ -261,6 +195,7 @@ class ParametricHMM:
         -------
         self
         """
+        self._check_hyperparameters()
         point_names = None
         if hasattr(sequences, "sequences") and hasattr(sequences, "parameters"):
             if parameters is not None:
@@ -273,10 +208,6 @@ class ParametricHMM:
             raise TypeError("fit needs the setting of every sequence: fit(sequences, parameters).")
         sequences = check_sequences(sequences)
         parameters = self._check_parameters(parameters, len(sequences))
-        if not 0.0 <= self.covariance_shrinkage <= 1.0:
-            raise ValueError(
-                f"covariance_shrinkage must lie in [0, 1], got {self.covariance_shrinkage!r}."
-            )
         lengths = np.array([len(X) for X in sequences], dtype=float)
         if rate is not None:
             rates = np.broadcast_to(np.asarray(rate, dtype=float), lengths.shape)
@@ -285,7 +216,7 @@ class ParametricHMM:
             rate = float(rates.mean())
             lengths = lengths / rates * rate
         if groups is None:
-            groups = _group_settings(parameters, self.setting_tol)
+            groups = group_settings(parameters, self.setting_tol).index
         else:
             groups = np.asarray(groups)
             if groups.shape != (len(sequences),):
@@ -323,7 +254,7 @@ class ParametricHMM:
         # covariances also hold the spread *between* settings, which would
         # blur exactly what recognition measures.
         counts = np.array([len(data) for data in datasets], dtype=float)
-        pooled = _weighted_sum(counts / counts.sum(), np.stack([m.covars_ for m in exemplars]))
+        pooled = weighted_sum(counts / counts.sum(), np.stack([m.covars_ for m in exemplars]))
         alpha = self.covariance_shrinkage
         # Step 2: means frozen, covariances (shrunk) and durations re-estimated.
         pairs = list(zip(exemplars, datasets, strict=True))
@@ -369,11 +300,7 @@ class ParametricHMM:
         return parameters
 
     def _normalise(self, X):
-        if self.n_samples is None:
-            return X
-        from .datasets import resample
-
-        return resample(X, self.n_samples)
+        return X if self.n_samples is None else resample(X, self.n_samples)
 
     def _normalise_all(self, sequences):
         return [self._normalise(X) for X in sequences]
@@ -387,18 +314,18 @@ class ParametricHMM:
     # ---------------------------------------------------------- interpolation
 
     @property
-    def n_dims(self):
+    def n_dims(self) -> int:
         """Dimension of a frame (stacked point coordinates)."""
         self._check_fitted()
         return self.global_model_.n_dims
 
     @property
-    def n_parameters(self):
+    def n_parameters(self) -> int:
         """Dimension d of the setting space."""
         self._check_fitted()
         return self.exemplar_settings_.shape[1]
 
-    def get_layout(self, layout="full"):
+    def _layout(self, layout="full"):
         """The exemplar layout: ``"full"`` or ``"corners"`` (outermost exemplars only)."""
         self._check_fitted()
         if layout == "full":
@@ -409,93 +336,107 @@ class ParametricHMM:
             return self._corner_layout
         raise ValueError(f"layout must be 'full' or 'corners', got {layout!r}.")
 
-    def interpolation(self, p, *, clip=False, layout="full"):
-        """Exemplar indices, weights and their gradient at setting p."""
-        return self.get_layout(layout).interpolate(p, clip=clip)
+    def interpolation(self, p, *, clip: bool = False, layout: str = "full"):
+        """Exemplar indices, weights and their Jacobian at setting p.
 
-    def blend(self, indices, weights, *, observation_noise=0.0):
+        Returns
+        -------
+        Interpolation
+            ``indices`` (m,), ``weights`` (m,), ``jacobian`` (m, d) = d weights / d p,
+            ``setting`` (d,); :meth:`blend` turns the first two into a model.
+        """
+        return self._layout(layout).interpolate(p, clip=clip)
+
+    def blend(self, indices, weights) -> LeftRightHMM:
         """The LeftRightHMM blending the given exemplars with the given weights.
 
-        ``observation_noise`` (standard deviation, data units) is added to
-        every state covariance as ``sigma^2 I``: the exact likelihood of data
-        observed with independent Gaussian tracker noise.
+        Means and covariances blend linearly (:func:`blend_covariances` keeps a
+        covariance positive definite under negative weights), durations in
+        the log domain (:func:`blend_duration_probs`).
+
+        Parameters
+        ----------
+        indices : int array of shape (m,)
+            Exemplars, as in :attr:`exemplar_models_`.
+        weights : array of shape (m,)
+            Summing to one (negative when extrapolating).
         """
+        self._check_fitted()
         model = self._hmm()
         model.means_ = blend_means(self._means, indices, weights)
-        covars = blend_covariances(
+        model.covars_ = blend_covariances(
             self._covars, indices, weights, self.covariance_type, self.min_covar
         )
-        if observation_noise:
-            noise = float(observation_noise) ** 2
-            covars = covars + (noise * np.eye(self.n_dims) if covars.ndim == 3 else noise)
-        model.covars_ = covars
         model.duration_probs_ = blend_duration_probs(self._duration_probs, indices, weights)
         return model
 
-    def prepare(self, X):
-        """Validate a sequence and time-normalise it to ``n_samples`` frames."""
-        return self._normalise(check_sequence(X, self.n_dims))
+    def time_normalise(self, X, *, complete: bool = True) -> np.ndarray:
+        """Validate a sequence and time-normalise it like the training sequences.
 
-    def weight_gradient(self, X, indices, weights, *, observation_noise=0.0):
-        """``log P(X | blend)`` and its partial derivatives with respect to the blend weights.
-
-        By Fisher's identity the gradient of a log-likelihood is the
-        posterior expectation of the gradient of the complete-data log
-        density, so one forward-backward pass gives it exactly:
-        for state i with posterior mass ``n_i``, whitened residuals
-        ``z_t = W_i (x_t - mu_i)`` and ``Sigma_i^{-1} = W_i^T W_i``,
-
-        ``d l / d w_c = sum_i [ mu_i^c . W_i^T sum_t g_ti z_t
-        + 0.5 < W_i^T (sum_t g_ti z_t z_t^T - n_i I) W_i , Sigma_i^c >
-        + sum_d (xi_i(d) - P_i(d)) log P_i^c(d) ]``
-
-        (the last term from the log-domain blend of the durations). Exact
-        wherever the covariance guard of :func:`blend_covariances` is inactive.
+        A complete movement is resampled to ``n_samples`` frames. The start
+        of one (``complete=False``) is resampled by the same factor as a
+        movement of the exemplars' mean original length would be, so its
+        frames keep their place in the normalised time; X must then be at
+        the training frame rate.
 
         Parameters
         ----------
         X : array of shape (n_frames, n_dims)
-            A time-normalised sequence (see :meth:`prepare`).
-        indices, weights : arrays of shape (m,)
+        complete : bool
+
+        Returns
+        -------
+        array of shape (n_samples, n_dims), or fewer frames for a prefix
+        """
+        X = check_frames(X, n_dims=self.n_dims)
+        if self.n_samples is None:
+            return X
+        if complete:
+            return resample(X, self.n_samples)
+        longest = self.global_model_.length_range[1]
+        n_frames = round(len(X) * self.n_samples / float(np.mean(self.exemplar_lengths_)))
+        return resample(X, int(np.clip(n_frames, 2, longest)))
+
+    def _weight_gradient(self, X, indices, weights, observation_noise=0.0, complete=True):
+        """``log P(X | blend)`` and its partial derivatives with respect to the blend weights.
+
+        The blend is linear in the exemplar means and covariances and, in the
+        log domain, in the duration log-weights, so the chain rule from
+        :meth:`LeftRightHMM.score_gradient` is three dot products with the
+        stacked exemplar arrays:
+
+        ``d l / d w_c = <mu^c, dl/dmu> + <Sigma^c, dl/dSigma> + <log P^c, dl/deta>``
+
+        (duration terms over the durations every blended exemplar allows).
+        Exact wherever the covariance guard of :func:`blend_covariances` is
+        inactive. ``X`` is already time-normalised (:meth:`time_normalise`).
 
         Returns
         -------
         log_likelihood : float
         gradient : array of shape (m,)
         """
-        model = self.blend(indices, weights, observation_noise=observation_noise)
-        factors, log_durations = model._inference_args()
-        result = _kernels.forward_backward(gaussian.log_densities(X, factors), log_durations)
-        if result.log_likelihood == -np.inf:
-            return -np.inf, np.zeros(len(indices))
-        gamma = result.state_posteriors  # (T, N)
-        mass = gamma.sum(axis=0)
-        whitening = factors.whitening
-        z_sum, zz_sum = gaussian.whitened_moments(X, gamma, factors)
+        model = self.blend(indices, weights).with_observation_noise(observation_noise)
+        gradient = model.score_gradient(X, complete=complete)
         m = len(indices)
-        if whitening.ndim == 3:
-            first = np.einsum("ir,irs->is", z_sum, whitening)  # Sigma^{-1} sum g (x - mu)
-            zz_sum[:, np.arange(self.n_dims), np.arange(self.n_dims)] -= mass[:, None]
-            curvature = np.swapaxes(whitening, 1, 2) @ zz_sum @ whitening
-            covariance_term = 0.5 * (self._covars[indices].reshape(m, -1) @ curvature.reshape(-1))
-        else:
-            first = z_sum * whitening
-            diagonal = (zz_sum - mass[:, None]) * whitening**2  # (N, D)
-            exemplar = self._covars[indices]
-            if self.covariance_type == "spherical":
-                covariance_term = 0.5 * (exemplar @ diagonal.sum(axis=1))
-            else:
-                covariance_term = 0.5 * (exemplar.reshape(m, -1) @ diagonal.reshape(-1))
-        mean_term = self._means[indices].reshape(m, -1) @ first.reshape(-1)
         chosen = self._duration_probs[indices]
         possible = np.all(chosen > 0, axis=0)
-        with np.errstate(divide="ignore"):
-            logs = np.where(possible, np.log(np.where(possible, chosen, 1.0)), 0.0)
-        excess = result.duration_posteriors - model.duration_probs_
-        duration_term = logs.reshape(m, -1) @ excess.reshape(-1)
-        return result.log_likelihood, mean_term + covariance_term + duration_term
+        log_probs = np.log(np.where(possible, chosen, 1.0))  # 0 where impossible
+        return gradient.log_likelihood, (
+            self._means[indices].reshape(m, -1) @ gradient.means.ravel()
+            + self._covars[indices].reshape(m, -1) @ gradient.covars.ravel()
+            + log_probs.reshape(m, -1) @ gradient.log_durations.ravel()
+        )
 
-    def log_likelihood_gradient(self, X, p, *, layout="full", observation_noise=0.0):
+    def log_likelihood_gradient(
+        self,
+        X,
+        p,
+        *,
+        layout: str = "full",
+        observation_noise: float = 0.0,
+        complete: bool = True,
+    ) -> tuple[float, np.ndarray]:
         """``log P(X | model_at(p))`` and its exact gradient with respect to p.
 
         Parameters
@@ -503,20 +444,25 @@ class ParametricHMM:
         X : array of shape (n_frames, n_dims)
             A raw sequence; it is time-normalised first.
         p : array of shape (d,)
+        layout : {"full", "corners"}
+        observation_noise : float
+            Tracker noise standard deviation (data units), see :meth:`estimate`.
+        complete : bool
+            ``False``: X is the start of a movement (prefix likelihood).
 
         Returns
         -------
         log_likelihood : float
         gradient : array of shape (d,)
         """
-        X = self.prepare(X)
+        X = self.time_normalise(X, complete=complete)
         interp = self.interpolation(p, layout=layout)
-        value, gradient = self.weight_gradient(
-            X, interp.indices, interp.weights, observation_noise=observation_noise
+        value, gradient = self._weight_gradient(
+            X, interp.indices, interp.weights, observation_noise, complete
         )
         return value, interp.jacobian.T @ gradient
 
-    def model_at(self, p, *, clip=False, layout="full"):
+    def model_at(self, p, *, clip: bool = False, layout: str = "full") -> LeftRightHMM:
         """The LeftRightHMM interpolated at setting p (DESIGN.md §1.3).
 
         Parameters
@@ -538,22 +484,55 @@ class ParametricHMM:
 
     # ------------------------------------------------------------ recognition
 
-    def estimate(self, X, *, start=None, hierarchical=True, observation_noise=0.0):
+    def estimate(
+        self,
+        X,
+        *,
+        start=None,
+        hierarchical: bool = True,
+        observation_noise: float = 0.0,
+        complete: bool = True,
+    ) -> ParameterEstimate:
         """The setting at which X is most likely (DESIGN.md §1.5).
 
-        See :func:`parametric_hmm.recognition.estimate_parameter`.
+        Maximises ``log P(X | model_at(p))`` with its exact gradient
+        (:func:`parametric_hmm.search.estimate_setting`).
+
+        Parameters
+        ----------
+        X : array of shape (n_frames, n_dims)
+            The observed movement (time-normalised internally).
+        start : array of shape (d,), optional
+            Starting setting; skips the coarse stage.
+        hierarchical : bool
+            Grid layouts: search the outer-corner model first, then refine
+            (the paper's procedure). Otherwise start at the best exemplar.
+        observation_noise : float
+            Standard deviation of i.i.d. tracker noise on every coordinate
+            (data units), added to the model covariances.
+        complete : bool
+            ``False``: X is an unfinished movement (its first frames, at the
+            training frame rate); the prefix likelihood (any state at the
+            end, :meth:`LeftRightHMM.score_prefix`) is maximised.
 
         Returns
         -------
         ParameterEstimate
         """
-        from .recognition import estimate_parameter
+        X = self.time_normalise(X, complete=complete)
 
-        return estimate_parameter(
-            self, X, start=start, hierarchical=hierarchical, observation_noise=observation_noise
+        def objective(interp):
+            return self._weight_gradient(
+                X, interp.indices, interp.weights, observation_noise, complete
+            )
+
+        layout = self._layout("full")
+        coarse = self._layout("corners")  # cached on the model
+        return estimate_setting(
+            objective, layout, coarse=coarse, start=start, hierarchical=hierarchical
         )
 
-    def loglik_surface(self, X, settings, *, observation_noise=0.0):
+    def loglik_surface(self, X, settings, *, observation_noise: float = 0.0) -> np.ndarray:
         """``log P(X | model_at(p))`` at many settings (for plots such as the paper's Fig. 5).
 
         Parameters
@@ -566,7 +545,7 @@ class ParametricHMM:
         array of shape (...)
             NaN where a setting lies outside the allowed range.
         """
-        X = self.prepare(X)
+        X = self.time_normalise(X)
         settings = np.asarray(settings, dtype=float)
         if settings.shape[-1] != self.n_parameters:
             raise ValueError(
@@ -579,8 +558,8 @@ class ParametricHMM:
                 interp = self.interpolation(p)
             except OutOfRangeError:
                 continue
-            model = self.blend(interp.indices, interp.weights, observation_noise=observation_noise)
-            values[k] = model.score(X)
+            model = self.blend(interp.indices, interp.weights)
+            values[k] = model.with_observation_noise(observation_noise).score(X)
         return values.reshape(settings.shape[:-1])
 
     # -------------------------------------------------------------- synthesis

@@ -38,6 +38,7 @@ from pathlib import Path
 import numpy as np
 
 from . import gaussian
+from ._version import __version__
 from .hmm import LeftRightHMM
 from .parametric import ParametricHMM
 
@@ -269,8 +270,6 @@ def save(model, path):
     ValueError
         If the model is not fitted.
     """
-    from . import __version__
-
     if type(model) not in _KINDS.values():
         raise TypeError(
             f"save writes a LeftRightHMM or a ParametricHMM, got {type(model).__name__}."

@@ -1410,7 +1410,8 @@ def train_human_recognizer(train, *, noise: float, rate: float = RATE, progress:
     StreamingRecognizer
     """
     from parametric_hmm.parametric import ParametricHMM
-    from parametric_hmm.recognition import MovementRecognizer, StreamingRecognizer
+    from parametric_hmm.recognition import MovementRecognizer
+    from parametric_hmm.streaming import StreamingRecognizer
 
     models = {
         kind: ParametricHMM(**_PHMM_DEFAULTS).fit(train.select(label=kind), progress=progress)

@@ -1,0 +1,142 @@
+"""Checks and small utilities on plain arrays, shared by data, models and metrics.
+
+The bottom of the package: it imports only NumPy, so data containers,
+models and metrics can all use it without importing each other.
+
+:func:`check_frames`
+    one array of frames (the one validator of every public entry point).
+:func:`check_sequences`
+    a list of such arrays of one dimension.
+:func:`group_settings`
+    which sequences share a setting (within a tolerance).
+"""
+
+from __future__ import annotations
+
+from typing import NamedTuple
+
+import numpy as np
+
+__all__ = ["SettingGroups", "check_frames", "check_sequences", "group_settings"]
+
+
+def check_frames(
+    X,
+    name: str = "X",
+    *,
+    n_dims: int | None = None,
+    rows: str = "n_frames",
+    allow_1d: bool = False,
+) -> np.ndarray:
+    """Return ``X`` as a finite C-contiguous float64 array of shape (n_rows, n_dims) or raise.
+
+    Parameters
+    ----------
+    X : array_like of shape (n_rows, n_dims), or (n_rows,) with ``allow_1d``
+    name : str
+        How the error messages call the array.
+    n_dims : int, optional
+        Required number of columns (the model's frame dimension).
+    rows : str
+        What a row is, for the messages (``"n_frames"``, ``"n_items"``).
+    allow_1d : bool
+        Accept a 1-D array as one column.
+
+    Raises
+    ------
+    TypeError
+        If ``X`` is not numeric.
+    ValueError
+        If it has the wrong shape, no rows or columns, the wrong dimension,
+        or NaN or infinite values (the message lists the rows).
+    """
+    shape = f"({rows}, n_dims)"
+    try:
+        X = np.ascontiguousarray(X, dtype=float)
+    except (TypeError, ValueError) as error:
+        raise TypeError(f"{name} must be a numeric array of shape {shape}.") from error
+    if allow_1d and X.ndim == 1:
+        X = np.ascontiguousarray(X[:, None])
+    if X.ndim != 2:
+        raise ValueError(
+            f"{name} must have shape {shape}, got shape {X.shape}; "
+            "reshape a single coordinate with X[:, None]."
+        )
+    if X.shape[0] == 0 or X.shape[1] == 0:
+        raise ValueError(f"{name} is empty (shape {X.shape}): it needs at least one row.")
+    if n_dims is not None and X.shape[1] != n_dims:
+        raise ValueError(f"{name} has {X.shape[1]} dimensions, the model expects {n_dims}.")
+    if not np.all(np.isfinite(X)):
+        bad = np.flatnonzero(~np.all(np.isfinite(X), axis=1))
+        raise ValueError(
+            f"{name} contains NaN or infinite values in rows {bad[:10].tolist()}"
+            f"{' ...' if bad.size > 10 else ''}; fill gaps first "
+            "(parametric_hmm.datasets.fill_gaps) or drop those rows."
+        )
+    return X
+
+
+def check_sequences(sequences, n_dims: int | None = None, name: str = "sequence") -> list:
+    """Validate a non-empty list of (n_frames, n_dims) arrays of one dimension.
+
+    Returns
+    -------
+    list of float64 arrays of shape (n_frames_k, n_dims)
+    """
+    if isinstance(sequences, np.ndarray) and sequences.ndim == 2:
+        raise TypeError("sequences must be a list of (n_frames, n_dims) arrays; wrap one as [X].")
+    sequences = list(sequences)
+    if not sequences:
+        raise ValueError("sequences is empty: give at least one (n_frames, n_dims) array.")
+    checked = []
+    for k, X in enumerate(sequences):
+        X = check_frames(X, f"{name} {k}", n_dims=n_dims)
+        n_dims = X.shape[1]
+        checked.append(X)
+    return checked
+
+
+class SettingGroups(NamedTuple):
+    """Result of :func:`group_settings`."""
+
+    index: np.ndarray
+    """(K,) int: the group of every setting, numbered in order of first appearance."""
+    settings: np.ndarray
+    """(n_groups, d): the first setting of every group."""
+
+
+def group_settings(parameters, tol: float = 1e-3) -> SettingGroups:
+    """Group settings that agree within ``tol`` (max-norm, setting units).
+
+    Greedy in the given order: a setting joins the first group whose first
+    setting is within ``tol`` of it, else starts a new group. ``tol=0``
+    groups exactly equal settings.
+
+    Parameters
+    ----------
+    parameters : array_like of shape (K, d) or (K,)
+    tol : float
+
+    Returns
+    -------
+    SettingGroups
+    """
+    parameters = np.asarray(parameters, dtype=float)
+    if parameters.ndim == 1:
+        parameters = parameters[:, None]
+    if parameters.ndim != 2:
+        raise ValueError(f"parameters must have shape (K, d), got {parameters.shape}.")
+    if not tol >= 0:
+        raise ValueError(f"tol must be >= 0, got {tol!r}.")
+    index = np.empty(len(parameters), dtype=np.int64)
+    representatives: list[np.ndarray] = []
+    for k, p in enumerate(parameters):
+        for e, q in enumerate(representatives):
+            if np.max(np.abs(p - q)) <= tol:
+                index[k] = e
+                break
+        else:
+            index[k] = len(representatives)
+            representatives.append(p)
+    settings = np.array(representatives).reshape(len(representatives), parameters.shape[1])
+    return SettingGroups(index, settings)
