@@ -308,3 +308,53 @@ def test_estimate_on_scattered_and_linear_layouts_recovers_the_setting(layout):
     estimate = model.estimate(reach(p_true, rng=rng))
     assert estimate.converged
     assert np.linalg.norm(estimate.parameter - p_true) < 0.03
+
+
+def test_prefix_gradient_equals_central_finite_differences(toy_point_model):
+    X = reach([0.3, 0.33], rng=np.random.default_rng(16))[:55]
+    p = np.array([0.5, 0.3])
+    value, gradient = toy_point_model.log_likelihood_gradient(X, p, complete=False)
+    assert value == pytest.approx(toy_point_model.model_at(p).score_prefix(X), rel=1e-12)
+    h = 1e-6
+    numeric = [
+        (
+            toy_point_model.log_likelihood_gradient(X, p + h * e, complete=False)[0]
+            - toy_point_model.log_likelihood_gradient(X, p - h * e, complete=False)[0]
+        )
+        / (2 * h)
+        for e in np.eye(2)
+    ]
+    np.testing.assert_allclose(gradient, numeric, rtol=1e-5)
+
+
+@pytest.mark.parametrize("fraction", [0.3, 0.6, 0.8])
+def test_prefix_estimate_reaches_the_dense_raster_maximum_of_the_prefix_likelihood(
+    toy_point_model, fraction
+):
+    p_true = np.array([0.55, 0.3])
+    X = reach(p_true, rng=np.random.default_rng(17))[: int(100 * fraction)]
+    estimate = toy_point_model.estimate(X, complete=False)
+    axes = [np.arange(-0.04, 0.841, 0.01), np.arange(0.185, 0.516, 0.01)]
+    raster = np.stack(np.meshgrid(*axes, indexing="ij"), axis=-1).reshape(-1, 2)
+    values = [toy_point_model.model_at(p).score_prefix(X) for p in raster]
+    best = raster[int(np.argmax(values))]
+    assert estimate.log_likelihood >= max(values) - 1e-6
+    fine = np.stack(
+        np.meshgrid(*[np.arange(b - 0.01, b + 0.0101, 0.001) for b in best], indexing="ij"),
+        axis=-1,
+    ).reshape(-1, 2)
+    fine_values = [toy_point_model.model_at(p, clip=True).score_prefix(X) for p in fine]
+    assert estimate.log_likelihood >= max(fine_values) - 1e-6
+    if fraction >= 0.6:  # past the turning point the target is seen: the setting is known
+        assert np.linalg.norm(estimate.parameter - p_true) < 0.03
+
+
+def test_recognizer_classifies_an_unfinished_movement(toy_point_model, toy_grasp_model):
+    recognizer = ph.MovementRecognizer({"point": toy_point_model, "grasp": toy_grasp_model})
+    X = reach([0.3, 0.4], kind="grasp", rng=np.random.default_rng(18))[:60]
+    result = recognizer.recognize(X, complete=False)
+    assert result.label == "grasp"
+    assert np.linalg.norm(result.parameter - [0.3, 0.4]) < 0.03
+    assert result.log_likelihoods["grasp"] == pytest.approx(
+        toy_grasp_model.model_at(result.parameter).score_prefix(X), rel=1e-9
+    )

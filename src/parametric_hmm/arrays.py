@@ -132,7 +132,7 @@ def group_settings(parameters, tol: float = 1e-3) -> SettingGroups:
     representatives: list[np.ndarray] = []
     for k, p in enumerate(parameters):
         for e, q in enumerate(representatives):
-            if np.max(np.abs(p - q)) <= tol:
+            if np.max(np.abs(p - q), initial=0.0) <= tol:
                 index[k] = e
                 break
         else:

@@ -24,6 +24,8 @@ from pathlib import Path
 
 import numpy as np
 
+from ..arrays import group_settings
+
 __all__ = ["MovementSet"]
 
 _FORMAT = "parametric-hmm/MovementSet"
@@ -269,7 +271,7 @@ class MovementSet:
             raise ValueError(
                 f"no sequence matches label={label!r}, parameter={parameter!r}, "
                 f"subject={subject!r}; labels are {sorted(set(self._labels))}, "
-                f"{len(_unique_rows(self._parameters))} distinct settings"
+                f"{len(group_settings(self._parameters, tol=0.0).settings)} distinct settings"
             )
         return self._subset(np.flatnonzero(keep))
 
@@ -381,7 +383,7 @@ class MovementSet:
         ]
         for label, count in _counts(self._labels).items():
             mask = np.array([name == label for name in self._labels])
-            settings = _unique_rows(self._parameters[mask])
+            settings = group_settings(self._parameters[mask], tol=0.0).settings
             line = (
                 f"label {label!r}: {_plural(count, 'sequence')} at "
                 f"{_plural(len(settings), 'setting')}"
@@ -587,10 +589,6 @@ def _counts(values) -> dict[str, int]:
     for value in values:
         counts[value] = counts.get(value, 0) + 1
     return counts
-
-
-def _unique_rows(array: np.ndarray) -> np.ndarray:
-    return np.unique(array, axis=0) if len(array) else array
 
 
 def _plural(count: int, noun: str) -> str:
