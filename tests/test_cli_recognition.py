@@ -16,8 +16,9 @@ def model_files(tmp_path_factory):
     folder = tmp_path_factory.mktemp("models")
     positions = table_raster(3, 3)
     paths = []
-    for kind in ("point", "grasp"):
-        train = simulate_table_top(kind, positions, repetitions=4, seed=hash(kind) % 1000)
+    # Fixed seeds: hash(str) changes with every process (PYTHONHASHSEED).
+    for seed, kind in enumerate(("point", "grasp")):
+        train = simulate_table_top(kind, positions, repetitions=4, seed=seed)
         path = folder / f"{kind}.phmm"
         ph.save(ph.ParametricHMM().fit(train), path)
         paths.append(str(path))
