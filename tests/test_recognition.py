@@ -7,7 +7,7 @@ import pytest
 
 import parametric_hmm as ph
 from conftest import GRID, reach, toy_model, training_set
-from parametric_hmm.recognition import _search
+from parametric_hmm.search import box_search
 
 
 @pytest.fixture(scope="module")
@@ -70,12 +70,12 @@ def test_box_search_finds_the_minimum_of_a_quadratic_inside_and_on_the_bounds():
         r = x - target
         return 0.5 * r @ curvature @ r, curvature @ r
 
-    x, _, converged, _ = _search(
+    x, _, converged, _ = box_search(
         f, np.zeros(2), np.array([-1.0, -1.0]), np.array([2.0, 2.0]), gtol=1e-9, xtol=1e-12
     )
     assert converged
     np.testing.assert_allclose(x, target, atol=1e-5)
-    x, _, converged, _ = _search(
+    x, _, converged, _ = box_search(
         f, np.zeros(2), np.array([-1.0, -1.0]), np.array([2.0, 1.0]), gtol=1e-9, xtol=1e-12
     )
     assert converged and x[1] == 1.0
@@ -156,7 +156,8 @@ def test_rejection_flags_movements_that_fit_no_model(toy_point_model, toy_grasp_
     recognizer = ph.MovementRecognizer({"point": toy_point_model, "grasp": toy_grasp_model})
     sequences, _ = training_set("point", repetitions=1, seed=8)
     threshold = recognizer.calibrate_rejection(sequences, ["point"] * len(sequences))
-    assert recognizer.reject_below == threshold
+    assert recognizer.reject_below_ == threshold
+    assert recognizer.reject_below is None  # the constructor argument is left alone
     rng = np.random.default_rng(9)
     walk = np.cumsum(rng.normal(0, 0.02, (100, 3)), axis=0) + [0.3, 0.3, 0.3]
     assert recognizer.recognize(walk).label is None
@@ -164,13 +165,19 @@ def test_rejection_flags_movements_that_fit_no_model(toy_point_model, toy_grasp_
     assert recognizer.recognize(held_out).label == "point"
 
 
-def test_recognizer_rejects_bad_configuration(toy_point_model):
+def test_recognizer_rejects_bad_configuration_when_used(toy_point_model):
+    # scikit-learn convention: the constructor stores, fit/recognize validate.
+    X = reach([0.3, 0.3])
     with pytest.raises(TypeError, match="non-empty dict"):
-        ph.MovementRecognizer({})
+        ph.MovementRecognizer({}).recognize(X)
     with pytest.raises(TypeError, match="expected a ParametricHMM or a LeftRightHMM"):
-        ph.MovementRecognizer({"point": object()})
+        ph.MovementRecognizer({"point": object()}).recognize(X)
     with pytest.raises(ValueError, match="positive probability for every model label"):
-        ph.MovementRecognizer({"point": toy_point_model}, priors={"grasp": 1.0})
+        ph.MovementRecognizer({"point": toy_point_model}, priors={"grasp": 1.0}).recognize(X)
+    with pytest.raises(ValueError, match="observation_noise must be >= 0"):
+        ph.MovementRecognizer({"point": toy_point_model}, observation_noise=-1).recognize(X)
+    with pytest.raises(ValueError, match="not trained yet"):
+        ph.MovementRecognizer({"point": ph.ParametricHMM()}).recognize(X)
     recognizer = ph.MovementRecognizer({"point": toy_point_model})
     with pytest.raises(ValueError, match="has 2 dimensions, the model expects 3"):
         recognizer.recognize(np.zeros((100, 2)))
@@ -301,3 +308,53 @@ def test_estimate_on_scattered_and_linear_layouts_recovers_the_setting(layout):
     estimate = model.estimate(reach(p_true, rng=rng))
     assert estimate.converged
     assert np.linalg.norm(estimate.parameter - p_true) < 0.03
+
+
+def test_prefix_gradient_equals_central_finite_differences(toy_point_model):
+    X = reach([0.3, 0.33], rng=np.random.default_rng(16))[:55]
+    p = np.array([0.5, 0.3])
+    value, gradient = toy_point_model.log_likelihood_gradient(X, p, complete=False)
+    assert value == pytest.approx(toy_point_model.model_at(p).score_prefix(X), rel=1e-12)
+    h = 1e-6
+    numeric = [
+        (
+            toy_point_model.log_likelihood_gradient(X, p + h * e, complete=False)[0]
+            - toy_point_model.log_likelihood_gradient(X, p - h * e, complete=False)[0]
+        )
+        / (2 * h)
+        for e in np.eye(2)
+    ]
+    np.testing.assert_allclose(gradient, numeric, rtol=1e-5)
+
+
+@pytest.mark.parametrize("fraction", [0.3, 0.6, 0.8])
+def test_prefix_estimate_reaches_the_dense_raster_maximum_of_the_prefix_likelihood(
+    toy_point_model, fraction
+):
+    p_true = np.array([0.55, 0.3])
+    X = reach(p_true, rng=np.random.default_rng(17))[: int(100 * fraction)]
+    estimate = toy_point_model.estimate(X, complete=False)
+    axes = [np.arange(-0.04, 0.841, 0.01), np.arange(0.185, 0.516, 0.01)]
+    raster = np.stack(np.meshgrid(*axes, indexing="ij"), axis=-1).reshape(-1, 2)
+    values = [toy_point_model.model_at(p).score_prefix(X) for p in raster]
+    best = raster[int(np.argmax(values))]
+    assert estimate.log_likelihood >= max(values) - 1e-6
+    fine = np.stack(
+        np.meshgrid(*[np.arange(b - 0.01, b + 0.0101, 0.001) for b in best], indexing="ij"),
+        axis=-1,
+    ).reshape(-1, 2)
+    fine_values = [toy_point_model.model_at(p, clip=True).score_prefix(X) for p in fine]
+    assert estimate.log_likelihood >= max(fine_values) - 1e-6
+    if fraction >= 0.6:  # past the turning point the target is seen: the setting is known
+        assert np.linalg.norm(estimate.parameter - p_true) < 0.03
+
+
+def test_recognizer_classifies_an_unfinished_movement(toy_point_model, toy_grasp_model):
+    recognizer = ph.MovementRecognizer({"point": toy_point_model, "grasp": toy_grasp_model})
+    X = reach([0.3, 0.4], kind="grasp", rng=np.random.default_rng(18))[:60]
+    result = recognizer.recognize(X, complete=False)
+    assert result.label == "grasp"
+    assert np.linalg.norm(result.parameter - [0.3, 0.4]) < 0.03
+    assert result.log_likelihoods["grasp"] == pytest.approx(
+        toy_grasp_model.model_at(result.parameter).score_prefix(X), rel=1e-9
+    )
