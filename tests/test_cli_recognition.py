@@ -16,7 +16,8 @@ def model_files(tmp_path_factory):
     folder = tmp_path_factory.mktemp("models")
     positions = table_raster(3, 3)
     paths = []
-    for seed, kind in enumerate(("point", "grasp"), start=101):  # fixed seeds, unlike hash(str)
+    # Fixed seeds: hash(str) changes with every process (PYTHONHASHSEED).
+    for seed, kind in enumerate(("point", "grasp")):
         train = simulate_table_top(kind, positions, repetitions=4, seed=seed)
         path = folder / f"{kind}.phmm"
         ph.save(ph.ParametricHMM().fit(train), path)
