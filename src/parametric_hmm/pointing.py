@@ -1,0 +1,312 @@
+"""Pointing at targets in space: features that carry across people, and a recognizer.
+
+Raw world positions of different people pointing at the same target differ by
+body size, standing place and pointing style far more than they differ
+between neighbouring targets, so a ParametricHMM trained on raw positions of
+some people recognises the targets of others poorly. What is the same for
+everyone is the *ray* a person sights along: from the eye (the headset)
+through the fingertip to the target. Its direction still depends on where
+the person's eye is (a 20 cm difference in eye height turns the ray to a
+target 1.75 m away by 6 degrees, a third of the angle between neighbouring
+depths), so the feature used here re-anchors each frame's ray at one
+reference eye:
+
+``u_t = unit(e_t + R * unit(f_t - e_t) - e_ref)``
+
+with ``e_t``, ``f_t`` the eye and fingertip at frame t, ``e_ref`` the mean
+eye of the training people and ``R`` the typical distance from the eye to the
+targets. For a target at distance R from the eye, u is exactly the direction
+from ``e_ref`` to the target whoever points at it and wherever they stand;
+for a target at distance D it is off by about ``|e - e_ref| * |1/R - 1/D|``
+radians (a third of the uncorrected error for the study's targets 1.75 to
+3.75 m away). The feature does not depend on the length of the arm or on
+where along the ray the finger is held.
+
+:class:`PointingFeatures` computes these features; :class:`PointingRecognizer`
+trains a ParametricHMM over the target positions on them and predicts the
+target of a complete or unfinished movement, in the coordinates of the
+training targets.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from .hmm import check_sequence
+from .parametric import ParametricHMM
+
+__all__ = ["PointingFeatures", "PointingRecognizer", "nearest_target", "reanchored_rays"]
+
+
+# --------------------------------------------------------------------------
+# Pure functions
+# --------------------------------------------------------------------------
+
+
+def _unit(vectors, name):
+    norms = np.linalg.norm(vectors, axis=-1, keepdims=True)
+    if np.any(norms == 0):
+        raise ValueError(f"{name} has zero length in some frame: the two points coincide.")
+    return vectors / norms
+
+
+def reanchored_rays(eye, finger, reference_eye, distance):
+    """Directions of the eye-fingertip rays seen from a reference eye.
+
+    Each ray from ``eye`` through ``finger`` is followed for ``distance``
+    metres; the result is the unit direction from ``reference_eye`` to that
+    point.
+
+    Parameters
+    ----------
+    eye, finger : arrays of shape (n_frames, 3), metres
+    reference_eye : array of shape (3,), metres
+    distance : float, metres (> 0)
+
+    Returns
+    -------
+    array of shape (n_frames, 3)
+        Unit vectors.
+    """
+    eye = np.asarray(eye, dtype=float)
+    finger = np.asarray(finger, dtype=float)
+    if eye.shape != finger.shape or eye.shape[-1] != 3:
+        raise ValueError(
+            f"eye and finger must both have shape (n_frames, 3), got {eye.shape} and "
+            f"{finger.shape}."
+        )
+    if not distance > 0:
+        raise ValueError(f"distance must be a positive length in metres, got {distance!r}.")
+    ahead = eye + distance * _unit(finger - eye, "the eye-fingertip ray")
+    return _unit(ahead - np.asarray(reference_eye, dtype=float), "the re-anchored ray")
+
+
+def nearest_target(positions, targets):
+    """Index of the target nearest to each position.
+
+    Parameters
+    ----------
+    positions : array of shape (n, d) or (d,)
+    targets : array of shape (n_targets, d)
+
+    Returns
+    -------
+    int array of shape (n,) (or an int for one position)
+    """
+    positions = np.asarray(positions, dtype=float)
+    targets = np.asarray(targets, dtype=float)
+    distances = np.linalg.norm(positions[..., None, :] - targets, axis=-1)
+    return np.argmin(distances, axis=-1)
+
+
+# --------------------------------------------------------------------------
+# Features
+# --------------------------------------------------------------------------
+
+
+class PointingFeatures:
+    """Re-anchored eye-fingertip rays (see the module docstring).
+
+    Parameters
+    ----------
+    point_names : sequence of str
+        Names of the tracked points in column order (point k occupies
+        columns ``3k:3k+3``), e.g. a MovementSet's ``point_names``.
+    eye, finger : str
+        The point that stands for the sighting eye (a headset) and the
+        pointing fingertip.
+    distance : float or None
+        R, the distance (metres) at which rays are re-anchored; ``None``
+        takes the mean distance of the training targets from the reference
+        eye.
+
+    Attributes
+    ----------
+    reference_eye_ : array of shape (3,)
+        Mean eye position over every frame of the training movements.
+    distance_ : float
+    """
+
+    def __init__(self, point_names, *, eye="hmd", finger="indexfinger", distance=None):
+        names = list(point_names)
+        for role, name in (("eye", eye), ("finger", finger)):
+            if name not in names:
+                raise ValueError(f"the {role} point {name!r} is not among the points {names}.")
+        self.point_names = names
+        self.eye = eye
+        self.finger = finger
+        self.distance = distance
+        self.reference_eye_ = None
+        self.distance_ = None
+
+    @property
+    def n_dims(self):
+        """Dimension of a feature frame."""
+        return 3
+
+    def _columns(self, name):
+        k = self.point_names.index(name)
+        return slice(3 * k, 3 * k + 3)
+
+    def _check(self, X):
+        return check_sequence(X, 3 * len(self.point_names))
+
+    def fit(self, sequences, targets):
+        """Learn the reference eye (and R) from training movements.
+
+        Parameters
+        ----------
+        sequences : list of arrays of shape (n_frames_k, 3 * n_points), metres
+        targets : array of shape (K, 3), metres
+
+        Returns
+        -------
+        self
+        """
+        eyes = np.concatenate([self._check(X)[:, self._columns(self.eye)] for X in sequences])
+        self.reference_eye_ = eyes.mean(axis=0)
+        if self.distance is None:
+            targets = np.asarray(targets, dtype=float)
+            self.distance_ = float(np.linalg.norm(targets - self.reference_eye_, axis=1).mean())
+        else:
+            self.distance_ = float(self.distance)
+        return self
+
+    def transform(self, X):
+        """Features of one movement.
+
+        Parameters
+        ----------
+        X : array of shape (n_frames, 3 * n_points), metres
+
+        Returns
+        -------
+        array of shape (n_frames, 3)
+        """
+        if self.reference_eye_ is None:
+            raise ValueError("these PointingFeatures are not fitted yet: call fit first.")
+        X = self._check(X)
+        return reanchored_rays(
+            X[:, self._columns(self.eye)],
+            X[:, self._columns(self.finger)],
+            self.reference_eye_,
+            self.distance_,
+        )
+
+
+# --------------------------------------------------------------------------
+# Recognizer
+# --------------------------------------------------------------------------
+
+
+class PointingRecognizer:
+    """A ParametricHMM over target positions, trained on pointing features.
+
+    Parameters
+    ----------
+    eye, finger, distance
+        As for :class:`PointingFeatures`.
+    n_states, n_samples, min_duration, max_duration, covariance_shrinkage
+        As for :class:`~parametric_hmm.ParametricHMM`. The defaults were
+        chosen by leave-one-participant-out on a real capture (the README's
+        pointing section): ten states over 50 time-normalised frames, and
+        one covariance per state shared by every target
+        (``covariance_shrinkage=1``), so that a held-out person's offsets
+        do not pull the estimate toward targets whose exemplars happen to
+        be more variable.
+
+    Attributes
+    ----------
+    features_ : PointingFeatures
+    model_ : ParametricHMM
+    targets_ : array of shape (n_exemplars, 3)
+        The training targets (the exemplar settings).
+    """
+
+    def __init__(
+        self,
+        *,
+        eye="hmd",
+        finger="indexfinger",
+        distance=None,
+        n_states=10,
+        n_samples=50,
+        min_duration=3,
+        max_duration=7,
+        covariance_shrinkage=1.0,
+    ):
+        self.eye = eye
+        self.finger = finger
+        self.distance = distance
+        self.n_states = n_states
+        self.n_samples = n_samples
+        self.min_duration = min_duration
+        self.max_duration = max_duration
+        self.covariance_shrinkage = covariance_shrinkage
+        self.features_ = None
+        self.model_ = None
+        self.targets_ = None
+
+    def fit(self, movements, *, progress=False):
+        """Train on recorded pointing movements.
+
+        Parameters
+        ----------
+        movements : MovementSet
+            Its ``parameters`` are the targets (K, 3) in the coordinates of
+            the tracked points, its ``point_names`` name the points.
+        progress : bool
+
+        Returns
+        -------
+        self
+        """
+        if not (hasattr(movements, "point_names") and hasattr(movements, "parameters")):
+            raise TypeError(
+                "fit needs a MovementSet with point_names and the targets as parameters, "
+                f"got {type(movements).__name__}."
+            )
+        targets = np.asarray(movements.parameters, dtype=float)
+        if targets.ndim != 2 or targets.shape[1] != 3:
+            raise ValueError(
+                f"the parameters must be 3-D target positions, shape (K, 3), got {targets.shape}."
+            )
+        sequences = movements.sequences
+        features = PointingFeatures(
+            movements.point_names, eye=self.eye, finger=self.finger, distance=self.distance
+        ).fit(sequences, targets)
+        model = ParametricHMM(
+            n_states=self.n_states,
+            n_samples=self.n_samples,
+            min_duration=self.min_duration,
+            max_duration=self.max_duration,
+            covariance_shrinkage=self.covariance_shrinkage,
+        )
+        model.fit([features.transform(X) for X in sequences], targets, progress=progress)
+        self.features_ = features
+        self.model_ = model
+        self.targets_ = model.exemplar_settings_
+        return self
+
+    def _check_fitted(self):
+        if self.model_ is None:
+            raise ValueError("this PointingRecognizer is not trained yet: call fit(movements).")
+
+    def predict(self, X):
+        """The target position of one complete movement.
+
+        Parameters
+        ----------
+        X : array of shape (n_frames, 3 * n_points), metres
+
+        Returns
+        -------
+        array of shape (3,)
+            The setting estimate, in the coordinates of the training targets.
+        """
+        self._check_fitted()
+        return self.model_.estimate(self.features_.transform(X)).parameter
+
+    def predict_target(self, X):
+        """Index into :attr:`targets_` of the target nearest to :meth:`predict`."""
+        return int(nearest_target(self.predict(X), self.targets_))
