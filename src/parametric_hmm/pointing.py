@@ -31,11 +31,20 @@ training targets.
 from __future__ import annotations
 
 import numpy as np
+from scipy.special import logsumexp
 
+from .datasets import resample
 from .hmm import check_sequence
 from .parametric import ParametricHMM
 
-__all__ = ["PointingFeatures", "PointingRecognizer", "nearest_target", "reanchored_rays"]
+__all__ = [
+    "PointingFeatures",
+    "PointingRecognizer",
+    "log_target_prior",
+    "nearest_target",
+    "newton_step",
+    "reanchored_rays",
+]
 
 
 # --------------------------------------------------------------------------
@@ -99,6 +108,61 @@ def nearest_target(positions, targets):
     return np.argmin(distances, axis=-1)
 
 
+def log_target_prior(p, targets, spread):
+    """Log density of a setting under targets known up to an isotropic spread.
+
+    ``log (1/K) sum_k N(p; t_k, spread^2 I)`` and its gradient with respect to p.
+
+    Parameters
+    ----------
+    p : array of shape (d,)
+    targets : array of shape (K, d)
+    spread : float (> 0), the units of p
+
+    Returns
+    -------
+    value : float
+    gradient : array of shape (d,)
+    """
+    p = np.asarray(p, dtype=float)
+    difference = p - targets  # (K, d)
+    d = p.shape[0]
+    logs = -0.5 * np.sum(difference**2, axis=1) / spread**2
+    logs -= 0.5 * d * np.log(2 * np.pi * spread**2) + np.log(len(targets))
+    value = logsumexp(logs)
+    responsibilities = np.exp(logs - value)
+    return float(value), -(responsibilities @ difference) / spread**2
+
+
+def newton_step(values, step, spread):
+    """Offset maximising a separable quadratic fit plus an isotropic Gaussian prior.
+
+    ``values[i]`` holds the objective at ``-step, 0, +step`` along axis i
+    (the centre value repeated). The fit gives slope g_i and curvature c_i;
+    adding ``-|x|^2 / (2 spread^2)`` and maximising gives
+    ``x_i = g_i / (1/spread^2 - c_i)``, where a convex fit (c_i > 0 beyond
+    the prior's curvature) leaves that axis at 0. The step is held within
+    one ``spread`` per axis (a trust region): the log-likelihood of a whole
+    movement is flat near an exemplar and falls steeply further away, which
+    a quadratic fitted on a small stencil does not see.
+
+    Parameters
+    ----------
+    values : array of shape (d, 3)
+    step, spread : float (> 0)
+
+    Returns
+    -------
+    array of shape (d,)
+    """
+    values = np.asarray(values, dtype=float)
+    slope = (values[:, 2] - values[:, 0]) / (2 * step)
+    curvature = (values[:, 2] - 2 * values[:, 1] + values[:, 0]) / step**2
+    precision = 1.0 / spread**2 - curvature
+    offset = np.where(precision > 0, slope / np.where(precision > 0, precision, 1.0), 0.0)
+    return np.clip(offset, -spread, spread)
+
+
 # --------------------------------------------------------------------------
 # Features
 # --------------------------------------------------------------------------
@@ -117,8 +181,8 @@ class PointingFeatures:
         pointing fingertip.
     distance : float or None
         R, the distance (metres) at which rays are re-anchored; ``None``
-        takes the mean distance of the training targets from the reference
-        eye.
+        takes the distance of the nearest training target from the
+        reference eye (where a wrong eye position turns the ray most).
 
     Attributes
     ----------
@@ -127,7 +191,7 @@ class PointingFeatures:
     distance_ : float
     """
 
-    def __init__(self, point_names, *, eye="hmd", finger="indexfinger", distance=None):
+    def __init__(self, point_names, *, eye="headset", finger="index_finger", distance=None):
         names = list(point_names)
         for role, name in (("eye", eye), ("finger", finger)):
             if name not in names:
@@ -167,7 +231,7 @@ class PointingFeatures:
         self.reference_eye_ = eyes.mean(axis=0)
         if self.distance is None:
             targets = np.asarray(targets, dtype=float)
-            self.distance_ = float(np.linalg.norm(targets - self.reference_eye_, axis=1).mean())
+            self.distance_ = float(np.linalg.norm(targets - self.reference_eye_, axis=1).min())
         else:
             self.distance_ = float(self.distance)
         return self
@@ -226,14 +290,15 @@ class PointingRecognizer:
     def __init__(
         self,
         *,
-        eye="hmd",
-        finger="indexfinger",
+        eye="headset",
+        finger="index_finger",
         distance=None,
         n_states=10,
         n_samples=50,
         min_duration=3,
         max_duration=7,
         covariance_shrinkage=1.0,
+        target_spread=0.1,
     ):
         self.eye = eye
         self.finger = finger
@@ -243,6 +308,7 @@ class PointingRecognizer:
         self.min_duration = min_duration
         self.max_duration = max_duration
         self.covariance_shrinkage = covariance_shrinkage
+        self.target_spread = target_spread
         self.features_ = None
         self.model_ = None
         self.targets_ = None
@@ -292,12 +358,15 @@ class PointingRecognizer:
         if self.model_ is None:
             raise ValueError("this PointingRecognizer is not trained yet: call fit(movements).")
 
-    def predict(self, X):
-        """The target position of one complete movement.
+    def predict(self, X, *, complete=True):
+        """The target position of one movement.
 
         Parameters
         ----------
         X : array of shape (n_frames, 3 * n_points), metres
+        complete : bool
+            ``False``: X is the start of a movement (its first frames, at
+            the training frame rate); its prefix likelihood is maximised.
 
         Returns
         -------
@@ -305,8 +374,51 @@ class PointingRecognizer:
             The setting estimate, in the coordinates of the training targets.
         """
         self._check_fitted()
-        return self.model_.estimate(self.features_.transform(X)).parameter
+        features = self.features_.transform(X)
+        if self.target_spread is None:
+            if not complete:
+                raise ValueError(
+                    "the start of a movement needs target_spread (the prior over the "
+                    "targets); the plain setting search takes complete movements."
+                )
+            return self.model_.estimate(features).parameter
+        return self._estimate_with_targets(features, complete)
 
-    def predict_target(self, X):
+    def _time_normalise(self, features, complete):
+        """Resample like the training movements; a prefix by the mean length's factor."""
+        model = self.model_
+        if complete:
+            return model.prepare(features)
+        n_frames = round(len(features) * model.n_samples / float(np.mean(model.exemplar_lengths_)))
+        longest = model.global_model_.length_range[1]
+        return resample(features, int(np.clip(n_frames, 2, longest)))
+
+    def _estimate_with_targets(self, features, complete):
+        """MAP setting under the prior of targets at the exemplar settings.
+
+        The prior (:func:`log_target_prior`, spread s) puts nearly all its
+        mass within a few s of the targets, so the maximum lies next to the
+        target whose exemplar model scores X highest: that target, moved by
+        one Newton step of ``log P(X | p) + log prior(p)`` fitted on a
+        stencil of +-s/4 around it (:func:`newton_step`).
+        """
+        model, targets, spread = self.model_, self.targets_, self.target_spread
+        X = self._time_normalise(features, complete)
+
+        def score(hmm):
+            return hmm.score(X) if complete else hmm.score_prefix(X)
+
+        best = int(np.argmax([score(hmm) for hmm in model.exemplar_models_]))
+        centre, step = targets[best], 0.25 * spread
+        values = np.empty((3, 3))
+        values[:, 1] = score(model.exemplar_models_[best])
+        for axis in range(3):
+            for column, sign in ((0, -1.0), (2, 1.0)):
+                p = centre.copy()
+                p[axis] += sign * step
+                values[axis, column] = score(model.model_at(p, clip=True))
+        return centre + newton_step(values, step, spread)
+
+    def predict_target(self, X, *, complete=True):
         """Index into :attr:`targets_` of the target nearest to :meth:`predict`."""
-        return int(nearest_target(self.predict(X), self.targets_))
+        return int(nearest_target(self.predict(X, complete=complete), self.targets_))

@@ -1,0 +1,247 @@
+"""Pointing features and the pointing recognizer, on synthetic people with known answers."""
+
+import warnings
+from pathlib import Path
+
+import numpy as np
+import pytest
+from scipy.stats import multivariate_normal
+
+import parametric_hmm as ph
+from parametric_hmm.pointing import (
+    PointingFeatures,
+    PointingRecognizer,
+    log_target_prior,
+    nearest_target,
+    newton_step,
+    reanchored_rays,
+)
+
+REAL = Path(__file__).resolve().parents[1] / ".." / "shared" / "data" / "vr-pointing"
+NAMES = ["finger", "head", "shoulder"]
+# No column straight ahead of the eyes (x = 0): there, targets in line with
+# an eye cannot be told apart by a sighting ray, and the synthetic people
+# below give no other depth cue.
+GRID = np.array(
+    [[x, y, z] for x in (-1.0, 0.4, 1.2) for y in (0.5, 1.5, 2.5) for z in (1.5, 2.5, 3.5)]
+)
+
+
+def unit(v):
+    return v / np.linalg.norm(v, axis=-1, keepdims=True)
+
+
+# --------------------------------------------------------------------------
+# reanchored_rays
+# --------------------------------------------------------------------------
+
+
+def test_a_ray_through_a_target_at_the_anchor_distance_is_seen_from_the_reference_eye():
+    rng = np.random.default_rng(0)
+    reference, distance = np.array([0.0, 1.65, -0.25]), 2.0
+    for _ in range(20):
+        eye = reference + rng.normal(scale=0.15, size=3)
+        direction = unit(rng.normal(size=3) + [0, 0, 3])
+        target = eye + distance * direction
+        finger = eye + rng.uniform(0.3, 0.8) * direction  # any arm length
+        got = reanchored_rays(eye[None], finger[None], reference, distance)[0]
+        np.testing.assert_allclose(got, unit(target - reference), atol=1e-12)
+
+
+def test_rays_are_invariant_to_where_along_the_ray_the_finger_is():
+    rng = np.random.default_rng(1)
+    eye = rng.normal(size=(30, 3))
+    finger = eye + rng.normal(size=(30, 3))
+    stretched = eye + rng.uniform(0.2, 5.0, size=(30, 1)) * (finger - eye)
+    reference = np.array([0.1, -0.2, 0.3])
+    np.testing.assert_allclose(
+        reanchored_rays(eye, finger, reference, 1.7),
+        reanchored_rays(eye, stretched, reference, 1.7),
+        atol=1e-12,
+    )
+
+
+def test_from_the_reference_eye_a_ray_is_the_plain_eye_finger_direction():
+    rng = np.random.default_rng(2)
+    finger = rng.normal(size=(10, 3))
+    reference = np.array([0.0, 1.6, 0.0])
+    eye = np.tile(reference, (10, 1))
+    np.testing.assert_allclose(
+        reanchored_rays(eye, finger, reference, 2.5), unit(finger - eye), atol=1e-12
+    )
+
+
+def test_ray_errors_say_what_is_wrong():
+    eye = np.zeros((4, 3))
+    with pytest.raises(ValueError, match=r"shape \(n_frames, 3\)"):
+        reanchored_rays(eye, np.ones((4, 2)), np.zeros(3), 1.0)
+    with pytest.raises(ValueError, match="positive length"):
+        reanchored_rays(eye, np.ones((4, 3)), np.zeros(3), 0.0)
+    with pytest.raises(ValueError, match="zero length"):
+        reanchored_rays(eye, eye, np.ones(3), 1.0)
+
+
+# --------------------------------------------------------------------------
+# target prior, nearest target
+# --------------------------------------------------------------------------
+
+
+def test_target_prior_is_the_mixture_density_and_its_gradient():
+    rng = np.random.default_rng(3)
+    spread = 0.3
+    for p in rng.normal(size=(5, 3)) + [0, 1.5, 2.5]:
+        value, gradient = log_target_prior(p, GRID, spread)
+        densities = [multivariate_normal(t, spread**2 * np.eye(3)).pdf(p) for t in GRID]
+        assert value == pytest.approx(np.log(np.mean(densities)), rel=1e-10)
+        steps = np.eye(3) * 1e-6
+        numeric = [
+            (log_target_prior(p + h, GRID, spread)[0] - log_target_prior(p - h, GRID, spread)[0])
+            / 2e-6
+            for h in steps
+        ]
+        np.testing.assert_allclose(gradient, numeric, rtol=1e-5, atol=1e-6)
+
+
+def test_newton_step_maximises_a_quadratic_plus_the_prior():
+    # f(x) = -k/2 (x - m)^2 per axis; with the prior -x^2/(2 s^2) the maximum is
+    # x = k m / (k + 1/s^2).
+    k, m, s, h = np.array([50.0, 400.0, 10.0]), np.array([0.05, -0.02, 0.3]), 0.1, 0.025
+
+    def f(x):
+        return -0.5 * k * (x - m) ** 2
+
+    values = np.stack([f(-h * np.ones(3)), f(np.zeros(3)), f(h * np.ones(3))], axis=1)
+    expected = k * m / (k + 1 / s**2)
+    np.testing.assert_allclose(newton_step(values, h, s), expected, rtol=1e-10)
+
+
+def test_newton_step_stays_within_one_spread_and_ignores_convex_fits():
+    rising = np.array([[0.0, 10.0, 20.0]])  # a steep slope, no curvature
+    assert newton_step(rising, 0.01, 0.1)[0] == pytest.approx(0.1)
+    convex = np.array([[5.0, 0.0, 6.0]])  # curvature far above the prior's
+    assert newton_step(convex, 0.01, 0.1)[0] == 0.0
+
+
+def test_nearest_target():
+    assert nearest_target(GRID[7] + 0.3, GRID) == 7
+    np.testing.assert_array_equal(nearest_target(GRID[[4, 2]] - 0.2, GRID), [4, 2])
+
+
+# --------------------------------------------------------------------------
+# Synthetic people pointing at a grid
+# --------------------------------------------------------------------------
+
+
+def person_pointing(target, eye_height, arm, rng, n_frames=60):
+    """Frames of finger, head and shoulder: rest at the chest, then along the eye ray.
+
+    The person stands at the origin facing +z; the finger rises from in
+    front of the chest onto the ray from the eye to the target (turned by
+    ``offset`` radians to the right: a personal bias), at ``arm`` metres
+    from the eye, and holds there.
+    """
+    head = np.array([0.0, eye_height, -0.25]) + rng.normal(scale=0.01, size=3)
+    shoulder = head + [0.18, -0.25, -0.05]
+    direction = unit(target - head)
+    rest = head + [-0.1, -0.5, 0.1]
+    end = head + arm * direction
+    phase = np.clip(np.linspace(-0.3, 1.4, n_frames), 0, 1)
+    phase = phase**2 * (3 - 2 * phase)  # smooth start and stop
+    finger = rest + phase[:, None] * (end - rest) + rng.normal(scale=0.003, size=(n_frames, 3))
+    frames = np.hstack([finger, np.tile(head, (n_frames, 1)), np.tile(shoulder, (n_frames, 1))])
+    return frames
+
+
+def synthetic_people(heights, rng, repetitions=3, targets=GRID):
+    sequences, settings, subjects = [], [], []
+    for k, height in enumerate(heights):
+        arm = 0.55 + 0.2 * (height - 1.5)
+        for target in targets:
+            for _ in range(repetitions):
+                n_frames = int(rng.integers(50, 70))
+                sequences.append(person_pointing(target, height, arm, rng, n_frames))
+                settings.append(target)
+                subjects.append(str(k))
+    return ph.MovementSet(
+        sequences,
+        ["point"] * len(sequences),
+        np.array(settings),
+        rate=50.0,
+        point_names=NAMES,
+        subjects=subjects,
+    )
+
+
+def test_features_fit_the_mean_eye_and_the_nearest_target_distance():
+    rng = np.random.default_rng(4)
+    movements = synthetic_people([1.55, 1.75], rng, repetitions=1)
+    features = PointingFeatures(NAMES, eye="head", finger="finger").fit(
+        movements.sequences, movements.parameters
+    )
+    eyes = np.concatenate([X[:, 3:6] for X in movements])
+    np.testing.assert_allclose(features.reference_eye_, eyes.mean(axis=0))
+    nearest = np.linalg.norm(GRID - features.reference_eye_, axis=1).min()
+    assert features.distance_ == pytest.approx(nearest)
+    assert features.transform(movements.sequences[0]).shape == (len(movements.sequences[0]), 3)
+
+
+def test_features_name_missing_points_and_need_fitting():
+    with pytest.raises(ValueError, match="the eye point 'hmd' is not among"):
+        PointingFeatures(NAMES, eye="hmd", finger="finger")
+    features = PointingFeatures(NAMES, eye="head", finger="finger")
+    with pytest.raises(ValueError, match="not fitted yet"):
+        features.transform(np.zeros((5, 9)))
+
+
+def test_recognizer_finds_the_targets_of_a_person_of_unseen_height():
+    rng = np.random.default_rng(5)
+    train = synthetic_people([1.55, 1.70, 1.85], rng, repetitions=2)
+    test = synthetic_people([1.62, 1.78], rng, repetitions=1)
+    recognizer = PointingRecognizer(eye="head", finger="finger").fit(train)
+    predictions = np.array([recognizer.predict(X) for X in test])
+    truth = np.asarray(test.parameters)
+    found = nearest_target(predictions, recognizer.targets_)
+    np.testing.assert_allclose(recognizer.targets_[found], truth, atol=1e-9)
+    assert np.linalg.norm(predictions - truth, axis=1).mean() < 0.1
+    assert recognizer.predict_target(test.sequences[0]) == found[0]
+
+
+def test_recognizer_errors():
+    with pytest.raises(ValueError, match="not trained yet"):
+        PointingRecognizer().predict(np.zeros((10, 21)))
+    with pytest.raises(TypeError, match="MovementSet"):
+        PointingRecognizer().fit([np.zeros((10, 9))])
+    flat = ph.MovementSet([np.ones((5, 9))], ["point"], [[0.0, 1.0]], rate=50.0, point_names=NAMES)
+    with pytest.raises(ValueError, match=r"3-D target positions"):
+        PointingRecognizer(eye="head", finger="finger").fit(flat)
+
+
+# --------------------------------------------------------------------------
+# Real capture
+# --------------------------------------------------------------------------
+
+
+@pytest.mark.skipif(
+    not (REAL / "raw_data").is_dir(),
+    reason=f"the real VR pointing capture is not at {REAL} (it is not redistributed)",
+)
+def test_real_people_held_out_beat_the_headset_fingertip_ray():
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", ph.datasets.DroppedTrialsWarning)
+        train = ph.datasets.load_vr_pointing(REAL, participants=[1, 2, 3, 4, 5, 6])
+        test = ph.datasets.load_vr_pointing(REAL, participants=[7, 8])
+    recognizer = PointingRecognizer().fit(train)
+    targets = ph.datasets.vr_pointing_targets()
+    truth = nearest_target(np.asarray(test.parameters), targets)
+    chosen = test.sequences[::4]
+    ours = nearest_target(np.array([recognizer.predict(X) for X in chosen]), targets)
+    eye, finger = test.point_columns("headset"), test.point_columns("index_finger")
+    ray = []
+    for X in chosen:
+        direction = unit(X[-1, finger] - X[-1, eye])
+        to_targets = targets - X[-1, eye]
+        along = np.maximum(to_targets @ direction, 0)[:, None]
+        ray.append(np.argmin(np.linalg.norm(to_targets - along * direction, axis=1)))
+    ours_rate = np.mean(ours == truth[::4])
+    assert ours_rate > np.mean(np.array(ray) == truth[::4]) + 0.05
+    assert ours_rate > 0.7
