@@ -136,9 +136,8 @@ def person_pointing(target, eye_height, arm, rng, n_frames=60):
     """Frames of finger, head and shoulder: rest at the chest, then along the eye ray.
 
     The person stands at the origin facing +z; the finger rises from in
-    front of the chest onto the ray from the eye to the target (turned by
-    ``offset`` radians to the right: a personal bias), at ``arm`` metres
-    from the eye, and holds there.
+    front of the chest onto the ray from the eye to the target, at ``arm``
+    metres from the eye, and holds there.
     """
     head = np.array([0.0, eye_height, -0.25]) + rng.normal(scale=0.01, size=3)
     shoulder = head + [0.18, -0.25, -0.05]
