@@ -5,13 +5,11 @@ from pathlib import Path
 
 import numpy as np
 import pytest
-from scipy.stats import multivariate_normal
 
 import parametric_hmm as ph
 from parametric_hmm.pointing import (
     PointingFeatures,
     PointingRecognizer,
-    log_target_prior,
     nearest_target,
     newton_step,
     reanchored_rays,
@@ -84,22 +82,6 @@ def test_ray_errors_say_what_is_wrong():
 # --------------------------------------------------------------------------
 # target prior, nearest target
 # --------------------------------------------------------------------------
-
-
-def test_target_prior_is_the_mixture_density_and_its_gradient():
-    rng = np.random.default_rng(3)
-    spread = 0.3
-    for p in rng.normal(size=(5, 3)) + [0, 1.5, 2.5]:
-        value, gradient = log_target_prior(p, GRID, spread)
-        densities = [multivariate_normal(t, spread**2 * np.eye(3)).pdf(p) for t in GRID]
-        assert value == pytest.approx(np.log(np.mean(densities)), rel=1e-10)
-        steps = np.eye(3) * 1e-6
-        numeric = [
-            (log_target_prior(p + h, GRID, spread)[0] - log_target_prior(p - h, GRID, spread)[0])
-            / 2e-6
-            for h in steps
-        ]
-        np.testing.assert_allclose(gradient, numeric, rtol=1e-5, atol=1e-6)
 
 
 def test_newton_step_maximises_a_quadratic_plus_the_prior():

@@ -31,7 +31,6 @@ training targets.
 from __future__ import annotations
 
 import numpy as np
-from scipy.special import logsumexp
 
 from .datasets import resample
 from .hmm import check_sequence
@@ -40,7 +39,6 @@ from .parametric import ParametricHMM
 __all__ = [
     "PointingFeatures",
     "PointingRecognizer",
-    "log_target_prior",
     "nearest_target",
     "newton_step",
     "reanchored_rays",
@@ -106,32 +104,6 @@ def nearest_target(positions, targets):
     targets = np.asarray(targets, dtype=float)
     distances = np.linalg.norm(positions[..., None, :] - targets, axis=-1)
     return np.argmin(distances, axis=-1)
-
-
-def log_target_prior(p, targets, spread):
-    """Log density of a setting under targets known up to an isotropic spread.
-
-    ``log (1/K) sum_k N(p; t_k, spread^2 I)`` and its gradient with respect to p.
-
-    Parameters
-    ----------
-    p : array of shape (d,)
-    targets : array of shape (K, d)
-    spread : float (> 0), the units of p
-
-    Returns
-    -------
-    value : float
-    gradient : array of shape (d,)
-    """
-    p = np.asarray(p, dtype=float)
-    difference = p - targets  # (K, d)
-    d = p.shape[0]
-    logs = -0.5 * np.sum(difference**2, axis=1) / spread**2
-    logs -= 0.5 * d * np.log(2 * np.pi * spread**2) + np.log(len(targets))
-    value = logsumexp(logs)
-    responsibilities = np.exp(logs - value)
-    return float(value), -(responsibilities @ difference) / spread**2
 
 
 def newton_step(values, step, spread):
@@ -312,6 +284,7 @@ class PointingRecognizer:
         self.features_ = None
         self.model_ = None
         self.targets_ = None
+        self._stencils = None
 
     def fit(self, movements, *, progress=False):
         """Train on recorded pointing movements.
@@ -352,7 +325,29 @@ class PointingRecognizer:
         self.features_ = features
         self.model_ = model
         self.targets_ = model.exemplar_settings_
+        self._stencils = None
         return self
+
+    def _stencil_blends(self, step):
+        """Blend weights at +-step along each axis of every target.
+
+        ``stencils[e][axis][side]`` is ``(indices, weights)``, computed once
+        per step: inverting the layout's map for a setting costs more than
+        scoring its model.
+        """
+        stencils = []
+        for target in self.targets_:
+            per_axis = []
+            for axis in range(3):
+                sides = []
+                for sign in (-1.0, 1.0):
+                    p = target.copy()
+                    p[axis] += sign * step
+                    interp = self.model_.interpolation(p, clip=True)
+                    sides.append((interp.indices, interp.weights))
+                per_axis.append(sides)
+            stencils.append(per_axis)
+        return step, stencils
 
     def _check_fitted(self):
         if self.model_ is None:
@@ -394,13 +389,16 @@ class PointingRecognizer:
         return resample(features, int(np.clip(n_frames, 2, longest)))
 
     def _estimate_with_targets(self, features, complete):
-        """MAP setting under the prior of targets at the exemplar settings.
+        """MAP setting under a prior of targets at the exemplar settings.
 
-        The prior (:func:`log_target_prior`, spread s) puts nearly all its
-        mass within a few s of the targets, so the maximum lies next to the
-        target whose exemplar model scores X highest: that target, moved by
-        one Newton step of ``log P(X | p) + log prior(p)`` fitted on a
-        stencil of +-s/4 around it (:func:`newton_step`).
+        The prior is a mixture of isotropic Gaussians of standard deviation
+        s (``target_spread``) centred on the targets. With s well below the
+        targets' spacing it puts nearly all its mass within a few s of them,
+        so the maximum lies next to the target whose exemplar model scores
+        X highest, where the prior is that target's Gaussian alone: the
+        estimate is that target moved by one Newton step of
+        ``log P(X | p) + log N(p; target, s^2 I)`` fitted on a stencil of
+        +-s/4 around it (:func:`newton_step`).
         """
         model, targets, spread = self.model_, self.targets_, self.target_spread
         X = self._time_normalise(features, complete)
@@ -408,16 +406,18 @@ class PointingRecognizer:
         def score(hmm):
             return hmm.score(X) if complete else hmm.score_prefix(X)
 
+        step = 0.25 * spread
+        if self._stencils is None or self._stencils[0] != step:
+            self._stencils = self._stencil_blends(step)
+        stencils = self._stencils[1]
         best = int(np.argmax([score(hmm) for hmm in model.exemplar_models_]))
-        centre, step = targets[best], 0.25 * spread
         values = np.empty((3, 3))
         values[:, 1] = score(model.exemplar_models_[best])
         for axis in range(3):
-            for column, sign in ((0, -1.0), (2, 1.0)):
-                p = centre.copy()
-                p[axis] += sign * step
-                values[axis, column] = score(model.model_at(p, clip=True))
-        return centre + newton_step(values, step, spread)
+            for column in (0, 2):
+                indices, weights = stencils[best][axis][column // 2]
+                values[axis, column] = score(model.blend(indices, weights))
+        return targets[best] + newton_step(values, step, spread)
 
     def predict_target(self, X, *, complete=True):
         """Index into :attr:`targets_` of the target nearest to :meth:`predict`."""
