@@ -166,9 +166,28 @@ def test_features_fit_the_mean_eye_and_the_nearest_target_distance():
     assert features.transform(movements.sequences[0]).shape == (len(movements.sequences[0]), 3)
 
 
+def test_limb_directions_ignore_where_the_person_stands_and_their_size():
+    rng = np.random.default_rng(6)
+    movements = synthetic_people([1.6], rng, repetitions=1)
+    features = PointingFeatures(
+        NAMES, eye="head", finger="finger", directions=[("shoulder", "finger")]
+    ).fit(movements.sequences, movements.parameters)
+    X = movements.sequences[3]
+    moved = (1.3 * X.reshape(len(X), 3, 3) + [0.4, -0.1, 0.7]).reshape(len(X), 9)
+    got, reference = features.transform(moved), features.transform(X)
+    assert got.shape == (len(X), 6) and features.n_dims == 6
+    np.testing.assert_allclose(got[:, 3:], reference[:, 3:], atol=1e-12)
+    expected = unit(X[:, 0:3] - X[:, 6:9])
+    np.testing.assert_allclose(reference[:, 3:], expected, atol=1e-12)
+
+
 def test_features_name_missing_points_and_need_fitting():
     with pytest.raises(ValueError, match="the eye point 'hmd' is not among"):
         PointingFeatures(NAMES, eye="hmd", finger="finger")
+    with pytest.raises(ValueError, match="the direction point 'elbow' is not among"):
+        PointingFeatures(NAMES, eye="head", finger="finger", directions=[("elbow", "finger")])
+    with pytest.raises(ValueError, match="pair of two different points"):
+        PointingFeatures(NAMES, eye="head", finger="finger", directions=[("head", "head")])
     features = PointingFeatures(NAMES, eye="head", finger="finger")
     with pytest.raises(ValueError, match="not fitted yet"):
         features.transform(np.zeros((5, 9)))
@@ -178,7 +197,9 @@ def test_recognizer_finds_the_targets_of_a_person_of_unseen_height():
     rng = np.random.default_rng(5)
     train = synthetic_people([1.55, 1.70, 1.85], rng, repetitions=2)
     test = synthetic_people([1.62, 1.78], rng, repetitions=1)
-    recognizer = PointingRecognizer(eye="head", finger="finger").fit(train)
+    recognizer = PointingRecognizer(
+        eye="head", finger="finger", directions=[("shoulder", "finger")]
+    ).fit(train)
     predictions = np.array([recognizer.predict(X) for X in test])
     truth = np.asarray(test.parameters)
     found = nearest_target(predictions, recognizer.targets_)
@@ -194,7 +215,7 @@ def test_recognizer_errors():
         PointingRecognizer().fit([np.zeros((10, 9))])
     flat = ph.MovementSet([np.ones((5, 9))], ["point"], [[0.0, 1.0]], rate=50.0, point_names=NAMES)
     with pytest.raises(ValueError, match=r"3-D target positions"):
-        PointingRecognizer(eye="head", finger="finger").fit(flat)
+        PointingRecognizer(eye="head", finger="finger", directions=()).fit(flat)
 
 
 # --------------------------------------------------------------------------

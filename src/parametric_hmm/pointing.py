@@ -151,6 +151,12 @@ class PointingFeatures:
     eye, finger : str
         The point that stands for the sighting eye (a headset) and the
         pointing fingertip.
+    directions : sequence of (str, str)
+        Point pairs (from, to) whose unit direction is appended to the
+        features, e.g. ``[("forearm", "index_finger")]``: how the limb
+        points, which (unlike the sighting ray) differs with the target's
+        depth for a given person. Invariant to where the person stands and
+        to the body's size.
     distance : float or None
         R, the distance (metres) at which rays are re-anchored; ``None``
         takes the distance of the nearest training target from the
@@ -163,14 +169,23 @@ class PointingFeatures:
     distance_ : float
     """
 
-    def __init__(self, point_names, *, eye="headset", finger="index_finger", distance=None):
+    def __init__(
+        self, point_names, *, eye="headset", finger="index_finger", directions=(), distance=None
+    ):
         names = list(point_names)
-        for role, name in (("eye", eye), ("finger", finger)):
+        directions = [tuple(pair) for pair in directions]
+        roles = [("eye", eye), ("finger", finger)]
+        for pair in directions:
+            if len(pair) != 2 or pair[0] == pair[1]:
+                raise ValueError(f"a direction is a pair of two different points, got {pair!r}.")
+            roles += [("direction", name) for name in pair]
+        for role, name in roles:
             if name not in names:
                 raise ValueError(f"the {role} point {name!r} is not among the points {names}.")
         self.point_names = names
         self.eye = eye
         self.finger = finger
+        self.directions = directions
         self.distance = distance
         self.reference_eye_ = None
         self.distance_ = None
@@ -178,7 +193,7 @@ class PointingFeatures:
     @property
     def n_dims(self):
         """Dimension of a feature frame."""
-        return 3
+        return 3 * (1 + len(self.directions))
 
     def _columns(self, name):
         k = self.point_names.index(name)
@@ -217,17 +232,23 @@ class PointingFeatures:
 
         Returns
         -------
-        array of shape (n_frames, 3)
+        array of shape (n_frames, n_dims)
+            The re-anchored ray, then each of ``directions``, unit vectors.
         """
         if self.reference_eye_ is None:
             raise ValueError("these PointingFeatures are not fitted yet: call fit first.")
         X = self._check(X)
-        return reanchored_rays(
+        ray = reanchored_rays(
             X[:, self._columns(self.eye)],
             X[:, self._columns(self.finger)],
             self.reference_eye_,
             self.distance_,
         )
+        limbs = [
+            _unit(X[:, self._columns(end)] - X[:, self._columns(start)], f"{start}->{end}")
+            for start, end in self.directions
+        ]
+        return np.hstack([ray, *limbs])
 
 
 # --------------------------------------------------------------------------
@@ -240,8 +261,11 @@ class PointingRecognizer:
 
     Parameters
     ----------
-    eye, finger, distance
-        As for :class:`PointingFeatures`.
+    eye, finger, directions, distance
+        As for :class:`PointingFeatures`. The default ``directions`` (the
+        forearm) names a point of the VR pointing capture
+        (:func:`parametric_hmm.datasets.load_vr_pointing`); pass ``()`` for
+        the sighting ray alone.
     n_states, n_samples, min_duration, max_duration, covariance_shrinkage
         As for :class:`~parametric_hmm.ParametricHMM`. The defaults were
         chosen by leave-one-participant-out on a real capture (the README's
@@ -264,6 +288,7 @@ class PointingRecognizer:
         *,
         eye="headset",
         finger="index_finger",
+        directions=(("forearm", "index_finger"),),
         distance=None,
         n_states=10,
         n_samples=50,
@@ -274,6 +299,7 @@ class PointingRecognizer:
     ):
         self.eye = eye
         self.finger = finger
+        self.directions = directions
         self.distance = distance
         self.n_states = n_states
         self.n_samples = n_samples
@@ -312,7 +338,11 @@ class PointingRecognizer:
             )
         sequences = movements.sequences
         features = PointingFeatures(
-            movements.point_names, eye=self.eye, finger=self.finger, distance=self.distance
+            movements.point_names,
+            eye=self.eye,
+            finger=self.finger,
+            directions=self.directions,
+            distance=self.distance,
         ).fit(sequences, targets)
         model = ParametricHMM(
             n_states=self.n_states,
