@@ -413,7 +413,7 @@ class PointingRecognizer:
         """Resample like the training movements; a prefix by the mean length's factor."""
         model = self.model_
         if complete:
-            return model.prepare(features)
+            return resample(features, model.n_samples)
         n_frames = round(len(features) * model.n_samples / float(np.mean(model.exemplar_lengths_)))
         longest = model.global_model_.length_range[1]
         return resample(features, int(np.clip(n_frames, 2, longest)))
