@@ -412,6 +412,8 @@ class PointingRecognizer:
     def _time_normalise(self, features, complete):
         """Resample like the training movements; a prefix by the mean length's factor."""
         model = self.model_
+        if model.n_samples is None:
+            return features
         if complete:
             return resample(features, model.n_samples)
         n_frames = round(len(features) * model.n_samples / float(np.mean(model.exemplar_lengths_)))
