@@ -262,10 +262,11 @@ class PointingRecognizer:
     Parameters
     ----------
     eye, finger, directions, distance
-        As for :class:`PointingFeatures`. The default ``directions`` (the
-        forearm) names a point of the VR pointing capture
-        (:func:`parametric_hmm.datasets.load_vr_pointing`); pass ``()`` for
-        the sighting ray alone.
+        As for :class:`PointingFeatures`; the default names are those of
+        :func:`parametric_hmm.datasets.load_vr_pointing`. By default the
+        features are the sighting ray alone: adding the forearm direction
+        helped when the test people were also in the training set but cost
+        accuracy on new people (the README's pointing section).
     n_states, n_samples, min_duration, max_duration, covariance_shrinkage
         As for :class:`~parametric_hmm.ParametricHMM`. The defaults were
         chosen by leave-one-participant-out on a real capture (the README's
@@ -274,6 +275,15 @@ class PointingRecognizer:
         (``covariance_shrinkage=1``), so that a held-out person's offsets
         do not pull the estimate toward targets whose exemplars happen to
         be more variable.
+    target_spread : float or None
+        Metres. The estimate is the most probable setting under a prior
+        that the target is one of the training targets, known up to this
+        standard deviation: the best-scoring target, moved by at most this
+        much per axis toward higher likelihood. ``None``: the plain
+        maximum-likelihood setting, anywhere on the grid (complete
+        movements only). Across people the plain estimate slides along the
+        line of sight, where the ray carries little information, and names
+        the target about 9 points less often (README).
 
     Attributes
     ----------
@@ -288,14 +298,14 @@ class PointingRecognizer:
         *,
         eye="headset",
         finger="index_finger",
-        directions=(("forearm", "index_finger"),),
+        directions=(),
         distance=None,
         n_states=10,
         n_samples=50,
         min_duration=3,
         max_duration=7,
         covariance_shrinkage=1.0,
-        target_spread=0.1,
+        target_spread=0.05,
     ):
         self.eye = eye
         self.finger = finger
