@@ -14,13 +14,15 @@ reference eye:
 ``u_t = unit(e_t + R * unit(f_t - e_t) - e_ref)``
 
 with ``e_t``, ``f_t`` the eye and fingertip at frame t, ``e_ref`` the mean
-eye of the training people and ``R`` the typical distance from the eye to the
-targets. For a target at distance R from the eye, u is exactly the direction
-from ``e_ref`` to the target whoever points at it and wherever they stand;
-for a target at distance D it is off by about ``|e - e_ref| * |1/R - 1/D|``
-radians (a third of the uncorrected error for the study's targets 1.75 to
-3.75 m away). The feature does not depend on the length of the arm or on
-where along the ray the finger is held.
+eye of the training people and ``R`` a distance from the eye to the targets
+(by default that of the nearest target). For a target at distance R from the
+eye, u is exactly the direction from ``e_ref`` to the target whoever points
+at it and wherever they stand; for a target at distance D it is off by about
+``|e - e_ref| * |1/R - 1/D|`` radians against ``|e - e_ref| / D`` without
+re-anchoring: smaller for every D below 2R, and largest gain on the near
+targets, where one metre of depth turns the ray most. The feature does not
+depend on the length of the arm or on where along the ray the finger is
+held.
 
 :class:`PointingFeatures` computes these features; :class:`PointingRecognizer`
 trains a ParametricHMM over the target positions on them and predicts the
