@@ -96,17 +96,19 @@ def test_synthesis_between_exemplars_matches_the_true_movement(toy_point_model):
         assert error < 0.01
 
 
-def test_synthesis_starts_and_ends_at_the_first_and_last_state_means(toy_point_model):
+def test_synthesis_starts_and_ends_near_the_first_and_last_state_means(toy_point_model):
     p = [0.3, 0.3]
     model = toy_point_model.model_at(p)
     trajectory, std = toy_point_model.synthesize(p, n_frames=57, return_std=True)
     assert trajectory.shape == std.shape == (57, 3)
-    np.testing.assert_allclose(trajectory[0], model.means_[0], atol=1e-12)
-    np.testing.assert_allclose(trajectory[-1], model.means_[-1], atol=1e-12)
+    # The minimum-jerk tracking holds the resting ends within a tenth of their spread.
+    state_std = np.sqrt(np.diagonal(model.covars_, axis1=1, axis2=2))
+    assert np.all(np.abs(trajectory[0] - model.means_[0]) < 0.1 * state_std[0])
+    assert np.all(np.abs(trajectory[-1] - model.means_[-1]) < 0.1 * state_std[-1])
     assert np.all(std > 0)
-    # PCHIP never overshoots: every coordinate stays within the state means' range.
-    assert np.all(trajectory >= model.means_.min(axis=0) - 1e-12)
-    assert np.all(trajectory <= model.means_.max(axis=0) + 1e-12)
+    # No overshoot beyond the state means' range by more than a millimetre.
+    assert np.all(trajectory >= model.means_.min(axis=0) - 1e-3)
+    assert np.all(trajectory <= model.means_.max(axis=0) + 1e-3)
 
 
 def test_synthesis_restores_real_timing_from_the_training_rate():

@@ -19,6 +19,14 @@ import numpy as np
 from . import _kernels, gaussian
 from .grid import OutOfRangeError, make_layout
 from .hmm import LeftRightHMM, check_sequence, check_sequences
+from .trajectory import (
+    TrajectoryPrior,
+    condition,
+    constraints,
+    marginal_std,
+    sample,
+    trajectory_gaussian,
+)
 
 __all__ = ["ParameterEstimate", "ParametricHMM"]
 
@@ -585,13 +593,10 @@ class ParametricHMM:
 
     # -------------------------------------------------------------- synthesis
 
-    def synthesize(self, p, *, n_frames=None, rate=None, return_std=False, clip=False):
-        """The movement at setting p (DESIGN.md §1.4).
-
-        The interpolated model's state means are placed at the centres of
-        their expected durations and joined by a monotone spline
-        (:meth:`LeftRightHMM.mean_trajectory`); the first and last frames are
-        exactly the first and last state means.
+    def trajectory_distribution(
+        self, p, *, n_frames=None, rate=None, durations=None, clip=False, prior=TrajectoryPrior()
+    ):
+        """The Gaussian over the whole movement at setting p (:mod:`parametric_hmm.trajectory`).
 
         Parameters
         ----------
@@ -601,20 +606,21 @@ class ParametricHMM:
             interpolated at p (converted to ``rate`` if given).
         rate : float, optional
             Output frame rate (Hz); needs the training rate to be known.
-        return_std : bool
-            Also return a per-frame standard deviation, the state standard
-            deviations interpolated linearly between the same times.
+        durations : int array of shape (n_states,), optional
+            Output frames per state instead of the expected durations
+            (``n_frames`` is then their sum).
         clip : bool
             As for :meth:`model_at`.
+        prior : TrajectoryPrior
+            Smoothing time of the mean and correlation time of the deviations.
 
         Returns
         -------
-        trajectory : array of shape (n_frames, n_dims)
-        std : array of shape (n_frames, n_dims), only with ``return_std``
+        TrajectoryGaussian
         """
         interp = self.interpolation(p, clip=clip)
         model = self.blend(interp.indices, interp.weights)
-        if n_frames is None:
+        if n_frames is None and durations is None:
             length = float(interp.weights @ self.exemplar_lengths_[interp.indices])
             if rate is not None:
                 if self.rate_ is None:
@@ -624,7 +630,98 @@ class ParametricHMM:
                     )
                 length *= rate / self.rate_
             n_frames = max(2, round(length))
-        return model.mean_trajectory(n_frames, return_std=return_std)
+        probs = model.duration_probs_
+        expected = probs @ np.arange(1, probs.shape[1] + 1)
+        covariances = gaussian.as_full(model.covars_, self.covariance_type, self.n_dims)
+        return trajectory_gaussian(
+            model.means_, covariances, expected, n_frames, durations=durations, prior=prior
+        )
+
+    def synthesize(
+        self,
+        p,
+        *,
+        start=None,
+        goal=None,
+        via=None,
+        n_frames=None,
+        rate=None,
+        durations=None,
+        return_std=False,
+        clip=False,
+        prior=TrajectoryPrior(),
+    ):
+        """The movement at setting p, optionally through a given start, goal and via points.
+
+        The mean of :meth:`trajectory_distribution`: the blended state means
+        on their expected-duration frames, tracked with minimum jerk, and
+        conditioned exactly on the given points (the free coordinates follow
+        the model's correlations: a start of the hand moves the elbow too).
+
+        Parameters
+        ----------
+        p : array of shape (d,)
+        start, goal : array of shape (n_dims,), optional
+            First / last frame, in data units; NaN where a coordinate is free.
+        via : list of (fraction, array of shape (n_dims,)), optional
+            Points to pass, at the frame nearest ``fraction * (n_frames - 1)``.
+        n_frames, rate, durations, clip, prior
+            As for :meth:`trajectory_distribution`.
+        return_std : bool
+            Also return the conditional marginal standard deviations (0 at
+            constrained coordinates).
+
+        Returns
+        -------
+        trajectory : array of shape (n_frames, n_dims)
+        std : array of shape (n_frames, n_dims), only with ``return_std``
+        """
+        distribution = self.trajectory_distribution(
+            p, n_frames=n_frames, rate=rate, durations=durations, clip=clip, prior=prior
+        )
+        conditioned = condition(
+            distribution,
+            *constraints(*distribution.mean.shape, start=start, goal=goal, via=via),
+        )
+        if return_std:
+            return conditioned.mean, marginal_std(distribution, conditioned)
+        return conditioned.mean
+
+    def sample_trajectories(
+        self,
+        p,
+        n_samples=1,
+        *,
+        start=None,
+        goal=None,
+        via=None,
+        n_frames=None,
+        rate=None,
+        durations=None,
+        clip=False,
+        prior=TrajectoryPrior(),
+        random_state=None,
+    ):
+        """Smooth random movements at setting p, spread as the demonstrations there.
+
+        Draws of :meth:`trajectory_distribution` conditioned as in
+        :meth:`synthesize` (every draw passes exactly through the given points).
+
+        Returns
+        -------
+        array of shape (n_samples, n_frames, n_dims)
+        """
+        if int(n_samples) != n_samples or n_samples < 1:
+            raise ValueError(f"n_samples must be a positive integer, got {n_samples!r}.")
+        distribution = self.trajectory_distribution(
+            p, n_frames=n_frames, rate=rate, durations=durations, clip=clip, prior=prior
+        )
+        conditioned = condition(
+            distribution,
+            *constraints(*distribution.mean.shape, start=start, goal=goal, via=via),
+        )
+        rng = np.random.default_rng(random_state)
+        return sample(distribution, conditioned, int(n_samples), rng)
 
 
 def _progress(items, enabled, description):

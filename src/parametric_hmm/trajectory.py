@@ -1,0 +1,507 @@
+"""The trajectory distribution of an HMM: one Gaussian over a whole movement.
+
+A left-right HMM with Gaussian states says what each *frame* looks like, not
+how frames hang together. This module turns the state sequence of a model
+(the states on their expected-duration frames, or a given duration per
+state) into a Gaussian over the whole trajectory ``c`` of shape
+(n_frames, n_dims), from which a movement is synthesized (its mean),
+conditioned exactly on start, goal and via points, and sampled.
+
+**Mean: minimum-jerk tracking of the state means.** Coordinate j of the mean
+minimises, in time normalised to the movement's duration (u in [0, 1]),
+
+``sum_t w_tj (c_tj - mu_{q_t, j})^2 + (tau / h)^6 sum_t (Delta^3 c_tj)^2``,
+``h = 1 / (n_frames - 1)``,
+
+the discrete form of ``int w (c - mu)^2 du + tau^6 int (c''')^2 du``: a
+linear-quadratic tracking of the piecewise-constant state means ``mu_{q_t}``
+under a jerk penalty (minimum jerk is the classic model of human reaching,
+Flash & Hogan 1985). The tracking weight ``w_tj = 1 / var_{q_t, j}``
+(normalised to mean 1 per coordinate, so ``tau`` is free of units) holds
+precise states (rest, target) tightly and lets the smoother cut through
+states that the movement crosses quickly. ``tau`` (``TrajectoryPrior.
+smoothing``, a fraction of the duration) is the time constant of the
+equivalent third-order Butterworth filter. Each coordinate is one symmetric
+banded system of bandwidth 3 (``solveh_banded``, cost linear in frames).
+
+**Covariance: smooth deviations coloured by the state covariances.**
+``c = m + S e`` where ``S`` is block-diagonal with ``S_t``, the symmetric
+square roots of the state covariances, exact at the state centres and
+blended smoothly (C2) in between, and every whitened coordinate of
+``e`` is an independent unit-variance Matérn-5/2 process with correlation
+time ``ell`` (``TrajectoryPrior.correlation``): ``Cov(c_t, c_s) = R_ts S_t
+S_s``. So a frame at a state's centre has exactly that state's covariance
+(and a blend in between), which is how far the demonstrations at a setting spread at that
+phase, and deviations persist over ``ell``. The Matérn-5/2 process has a
+banded precision, ``(I + ell^2 / (5 h^2) L)^3`` with ``L`` the second
+difference (bandwidth 3), normalised to unit marginal variance; its
+correlation ``(1 + r + r^2/3) exp(-r)``, ``r = sqrt(5) lag / ell``, is
+positive and monotone (a jerk penalty's correlation oscillates), and its
+paths are twice differentiable. The precision of ``c`` is block-banded
+with ``n_dims x n_dims`` blocks; this factored form is never assembled:
+conditioning needs only the columns of ``R`` at the constrained frames (one
+scalar banded solve) and ``S``, so its cost is linear in frames and cubic
+only in the number of constrained coordinates.
+
+**Conditioning** on ``c[f_k, j_k] = x_k`` is plain Gaussian conditioning,
+``m + C_{:,c} C_cc^{-1} (x - m_c)`` and ``C - C_{:,c} C_cc^{-1} C_{c,:}``
+(Cholesky of ``C_cc``, no inverse); through ``S_t S_s`` a constrained hand
+moves the correlated elbow too. Samples of the conditioned Gaussian are
+unconditioned samples corrected by the same gain (Matheron's rule).
+"""
+
+from __future__ import annotations
+
+from functools import lru_cache
+from typing import NamedTuple
+
+import numpy as np
+from scipy.fft import dct, idct
+from scipy.linalg import cho_factor, cho_solve, solve_triangular, solveh_banded
+
+__all__ = [
+    "ConditionedTrajectory",
+    "TrajectoryGaussian",
+    "TrajectoryPrior",
+    "condition",
+    "constraints",
+    "frame_states",
+    "marginal_std",
+    "sample",
+    "smoothed_mean",
+    "temporal_correlation",
+    "trajectory_gaussian",
+]
+
+# Third differences: the jerk penalty of the mean.
+_JERK = np.array([-1.0, 3.0, -3.0, 1.0])
+
+
+class TrajectoryPrior(NamedTuple):
+    """Smoothness of the trajectory distribution, in fractions of the movement's duration."""
+
+    smoothing: float = 0.006
+    """Time constant ``tau`` of the minimum-jerk tracking of the state means."""
+    correlation: float = 0.1
+    """Correlation time ``ell`` of the deviations from the mean (Matérn 5/2)."""
+
+
+class TrajectoryGaussian(NamedTuple):
+    """The Gaussian ``N(mean, C)``, ``C[t, :, s, :] = correlation[t, s] scales[t] @ scales[s]``."""
+
+    mean: np.ndarray
+    """(n_frames, n_dims) the minimum-jerk tracking of the state means."""
+    scales: np.ndarray
+    """(n_frames, n_dims, n_dims) symmetric ``S_t``; ``S_t @ S_t`` is frame t's covariance."""
+    spectrum: np.ndarray
+    """(n_frames,) ``g``: ``A^{-1} = Q^T diag(g) Q`` in the orthonormal DCT-II basis Q."""
+    temporal_scale: np.ndarray
+    """(n_frames,) ``s = 1 / sqrt(diag(A^{-1}))``: ``R = diag(s) A^{-1} diag(s)``, unit diagonal."""
+
+
+class ConditionedTrajectory(NamedTuple):
+    """A :class:`TrajectoryGaussian` conditioned on some coordinates of some frames."""
+
+    mean: np.ndarray
+    """(n_frames, n_dims) conditional mean; constrained entries hold their values exactly."""
+    frames: np.ndarray
+    """(n_constraints,) frame of each constrained coordinate."""
+    dims: np.ndarray
+    """(n_constraints,) coordinate of each."""
+    cross: np.ndarray
+    """(n_frames, n_dims, n_constraints) ``C_{:,c}``."""
+    factor: tuple
+    """``cho_factor`` of ``C_cc``, or None without constraints."""
+
+
+# --------------------------------------------------------------------------
+# Time layout
+# --------------------------------------------------------------------------
+
+
+def frame_states(expected_durations, n_frames, durations=None):
+    """The state of every output frame and the state centres, in output frames.
+
+    With expected durations ``E`` (model frames), state i starts at
+    ``s_i = sum_{k<i} E_k`` and is centred at ``s_i + (E_i - 1) / 2``; the
+    output frames span ``[0, sum E - 1]`` evenly (as
+    :meth:`LeftRightHMM.mean_trajectory` places them) and each belongs to the
+    state whose interval ``[s_i - 1/2, s_i + E_i - 1/2)`` holds it. With
+    ``durations`` (an integer number of output frames per state) the layout
+    is exactly that sequence and ``n_frames`` is its sum.
+
+    Parameters
+    ----------
+    expected_durations : array of shape (n_states,)
+    n_frames : int or None
+    durations : int array of shape (n_states,), optional
+
+    Returns
+    -------
+    states : int array of shape (n_frames,)
+    centres : array of shape (n_states,)
+    """
+    expected = np.asarray(expected_durations, dtype=float)
+    if durations is not None:
+        durations = np.asarray(durations)
+        if durations.shape != expected.shape or not np.issubdtype(durations.dtype, np.integer):
+            raise ValueError(
+                f"durations must be {len(expected)} integers (frames per state), got {durations!r}."
+            )
+        if np.any(durations < 1):
+            raise ValueError(f"every state needs at least one frame, got durations {durations}.")
+        if n_frames is not None and n_frames != durations.sum():
+            raise ValueError(
+                f"n_frames={n_frames} disagrees with the durations, which sum to "
+                f"{durations.sum()}; give one of them."
+            )
+        starts = np.cumsum(durations) - durations
+        return np.repeat(np.arange(len(durations)), durations), starts + (durations - 1) / 2.0
+    total = expected.sum()
+    starts = np.cumsum(expected) - expected
+    span = max(total - 1.0, 1e-12)
+    times = np.linspace(0.0, total - 1.0, n_frames)
+    states = np.searchsorted(starts[1:] - 0.5, times, side="right")
+    centres = (starts + (expected - 1.0) / 2.0) * (n_frames - 1) / span
+    return states, centres
+
+
+# --------------------------------------------------------------------------
+# The mean: minimum-jerk tracking
+# --------------------------------------------------------------------------
+
+
+def _difference_gram(n_frames, coefficients):
+    """Lower banded form of ``D^T D`` for the difference operator with the given taps."""
+    order = len(coefficients) - 1
+    band = np.zeros((order + 1, n_frames))
+    last_row = n_frames - order - 1  # rows r = 0..last_row of D
+    index = np.arange(n_frames)
+    for offset in range(order + 1):
+        for a in range(order + 1 - offset):
+            row = index - a
+            valid = (row >= 0) & (row <= last_row)
+            band[offset, valid] += coefficients[a] * coefficients[a + offset]
+    return band
+
+
+def _between_centres(values, centres, n_frames):
+    """Per-frame values linear between the state centres, held beyond the first and last."""
+    times = np.arange(n_frames)
+    return np.column_stack([np.interp(times, centres, column) for column in values.T])
+
+
+def _monotone_through(values, centres, n_frames):
+    from scipy.interpolate import PchipInterpolator
+
+    times = np.clip(np.arange(n_frames), centres[0], centres[-1])
+    if len(centres) == 1:
+        return np.repeat(values, n_frames, axis=0)
+    return PchipInterpolator(centres, values, axis=0)(times)
+
+
+def smoothed_mean(state_means, state_variances, centres, n_frames, smoothing):
+    """Minimum-jerk tracking of the state means, one banded solve for all coordinates.
+
+    The target passes through each state mean at its centre, linearly in
+    between (a staircase of whole-state plateaus would have to be smoothed
+    much more to lose its steps, and precise states would widen into
+    plateaus); the tracking weights are the inverse variances, interpolated
+    the same way and normalised to mean 1 per coordinate.
+
+    Parameters
+    ----------
+    state_means, state_variances : arrays of shape (n_states, n_dims)
+    centres : array of shape (n_states,)
+        State centres in output frames.
+    n_frames : int
+    smoothing : float
+        Time constant ``tau`` as a fraction of the duration; 0 gives the
+        piecewise-linear target itself.
+
+    Returns
+    -------
+    array of shape (n_frames, n_dims)
+    """
+    target = _monotone_through(state_means, centres, n_frames)
+    if smoothing == 0 or n_frames < len(_JERK):
+        return target
+    n_dims = target.shape[1]
+    weights = _between_centres(1.0 / state_variances, centres, n_frames)
+    weights /= weights.mean(axis=0)
+    penalty = (smoothing * (n_frames - 1)) ** 6
+    # Coordinate-major: D independent T x T systems in one banded matrix.
+    band = np.tile(penalty * _difference_gram(n_frames, _JERK), n_dims)
+    band[0] += weights.T.ravel()
+    solution = solveh_banded(band, (weights * target).T.ravel(), lower=True, check_finite=False)
+    return solution.reshape(n_dims, n_frames).T
+
+
+# --------------------------------------------------------------------------
+# The covariance: a Matérn-5/2 process coloured by the state covariances
+# --------------------------------------------------------------------------
+
+
+@lru_cache(maxsize=64)
+def _temporal_process(n_frames, correlation):
+    """Spectrum of the Matérn precision in the DCT basis and its marginal normalisation.
+
+    ``L`` (second differences with reflecting ends) is diagonalised by the
+    orthonormal DCT-II, ``L = Q^T diag(lambda) Q`` with ``lambda_k = 2 - 2
+    cos(pi k / T)``, so ``A^{-1} = Q^T diag(g) Q`` with ``g_k = (1 + a
+    lambda_k)^{-3}``. Working with ``g`` is exact and well conditioned: a
+    banded Cholesky factor of ``A`` itself would see condition numbers of
+    ``(1 + 4a)^3``, about 1e14 for 1000 frames. ``diag(A^{-1})_t =
+    sum_k g_k Q_kt^2`` is one FFT (``Q_kt^2 = (1 + cos(pi k (2t + 1) / T))
+    / T`` for k > 0).
+    """
+    k = np.arange(n_frames)
+    a = (correlation * (n_frames - 1)) ** 2 / 5.0
+    spectrum = (1.0 + a * (2.0 - 2.0 * np.cos(np.pi * k / n_frames))) ** -3
+    twiddled = np.fft.ifft(spectrum * np.exp(1j * np.pi * k / n_frames)).real
+    diagonal = (spectrum.sum() - spectrum[0]) / n_frames + twiddled
+    spectrum.setflags(write=False)
+    scale = 1.0 / np.sqrt(diagonal)
+    scale.setflags(write=False)
+    return spectrum, scale
+
+
+def temporal_correlation(gaussian, frames):
+    """Columns ``R[:, frames]`` of the temporal correlation, shape (n_frames, len(frames)).
+
+    ``R = diag(s) A^{-1} diag(s)``: unit diagonal, ``R e_f = s * Q^T (g * Q (s_f e_f))``.
+    """
+    spectrum, scale = gaussian.spectrum, gaussian.temporal_scale
+    unit = np.zeros((len(scale), len(frames)))
+    unit[frames, np.arange(len(frames))] = scale[frames]
+    columns = idct(spectrum[:, None] * dct(unit, norm="ortho", axis=0), norm="ortho", axis=0)
+    return scale[:, None] * columns
+
+
+def _blended_scales(covariances, centres, n_frames):
+    """``S_t``: symmetric roots of the state covariances, blended smoothly between centres.
+
+    At a state's centre ``S_t`` is its root; between two centres the weights
+    follow the C2 "smootherstep" ``6u^5 - 15u^4 + 10u^3``, a convex
+    combination (positive definite) whose first two derivatives vanish at
+    the centres; before the first and after the last centre the root is held.
+    """
+    values, vectors = np.linalg.eigh(covariances)
+    roots = (vectors * np.sqrt(np.maximum(values, 0.0))[:, None, :]) @ np.swapaxes(vectors, 1, 2)
+    times = np.clip(np.arange(n_frames, dtype=float), centres[0], centres[-1])
+    if len(centres) == 1:
+        return np.repeat(roots, n_frames, axis=0)
+    left = np.clip(np.searchsorted(centres, times, side="right") - 1, 0, len(centres) - 2)
+    u = (times - centres[left]) / (centres[left + 1] - centres[left])
+    step = u**3 * (10.0 - 15.0 * u + 6.0 * u**2)
+    return (1.0 - step)[:, None, None] * roots[left] + step[:, None, None] * roots[left + 1]
+
+
+def trajectory_gaussian(
+    state_means,
+    state_covariances,
+    expected_durations,
+    n_frames=None,
+    *,
+    durations=None,
+    prior=TrajectoryPrior(),
+):
+    """The Gaussian over a whole trajectory of a left-right HMM's state sequence.
+
+    Parameters
+    ----------
+    state_means : array of shape (n_states, n_dims)
+    state_covariances : array of shape (n_states, n_dims, n_dims)
+    expected_durations : array of shape (n_states,)
+        Expected frames per state (model frames; only their ratios matter).
+    n_frames : int
+        Output frames (>= 2); not needed with ``durations``.
+    durations : int array of shape (n_states,), optional
+        A chosen number of output frames per state instead of the expected ones.
+    prior : TrajectoryPrior
+
+    Returns
+    -------
+    TrajectoryGaussian
+    """
+    if n_frames is not None and (int(n_frames) != n_frames or n_frames < 2):
+        raise ValueError(f"n_frames must be an integer >= 2, got {n_frames!r}.")
+    if n_frames is None and durations is None:
+        raise ValueError("give n_frames or durations.")
+    if prior.smoothing < 0 or prior.correlation < 0:
+        raise ValueError(f"the prior's times must be >= 0, got {prior}.")
+    states, centres = frame_states(expected_durations, n_frames, durations)
+    n_frames = len(states)
+    variances = np.diagonal(state_covariances, axis1=1, axis2=2)
+    mean = smoothed_mean(state_means, variances, centres, n_frames, prior.smoothing)
+    spectrum, scale = _temporal_process(n_frames, float(prior.correlation))
+    scales = _blended_scales(state_covariances, centres, n_frames)
+    return TrajectoryGaussian(mean, scales, spectrum, scale)
+
+
+# --------------------------------------------------------------------------
+# Conditioning, marginals, samples
+# --------------------------------------------------------------------------
+
+
+def condition(gaussian, frames, dims, values):
+    """Condition on ``c[frames[k], dims[k]] = values[k]`` (exactly).
+
+    Parameters
+    ----------
+    gaussian : TrajectoryGaussian
+    frames, dims : int arrays of shape (n_constraints,)
+        Distinct (frame, coordinate) pairs.
+    values : array of shape (n_constraints,)
+
+    Returns
+    -------
+    ConditionedTrajectory
+
+    Raises
+    ------
+    ValueError
+        If the constrained coordinates are (numerically) linearly dependent
+        under the model, e.g. two nearly identical rigid-body coordinates.
+    """
+    mean = gaussian.mean.copy()
+    n_frames, n_dims = mean.shape
+    frames = np.asarray(frames, dtype=np.intp)
+    dims = np.asarray(dims, dtype=np.intp)
+    values = np.asarray(values, dtype=float)
+    if len(frames) == 0:
+        return ConditionedTrajectory(mean, frames, dims, np.zeros((n_frames, n_dims, 0)), None)
+    unique, which = np.unique(frames, return_inverse=True)
+    correlation = temporal_correlation(gaussian, unique)[:, which]  # (T, n_c)
+    # C[(t, :), (f_k, j_k)] = R[t, f_k] S_t S_{f_k}[:, j_k]
+    columns = gaussian.scales[frames, :, dims].T  # (D, n_c)
+    cross = np.einsum("tij,jk->tik", gaussian.scales, columns) * correlation[:, None, :]
+    constrained = cross[frames, dims, :]  # C_cc
+    # A pivot that loses all but 1e-10 of its variance to the earlier
+    # constraints means a (numerically) determined coordinate: its gain would
+    # be noise. Refuse rather than amplify it.
+    try:
+        factor = cho_factor(0.5 * (constrained + constrained.T), lower=True)
+        pivots = np.diagonal(factor[0]) ** 2 / np.diagonal(constrained)
+    except np.linalg.LinAlgError:
+        pivots = np.zeros(1)
+    if not np.all(pivots > 1e-10):
+        raise ValueError(
+            "the constraints are linearly dependent under the model (coordinates the "
+            "model holds rigidly together, or frames too close for its smoothness): "
+            "drop some of them."
+        )
+    gain = cho_solve(factor, values - mean[frames, dims])
+    mean += cross @ gain
+    mean[frames, dims] = values
+    return ConditionedTrajectory(mean, frames, dims, cross, factor)
+
+
+def marginal_std(gaussian, conditioned):
+    """Conditional marginal standard deviations, shape (n_frames, n_dims); 0 where fixed."""
+    variance = np.einsum("tij,tij->ti", gaussian.scales, gaussian.scales)  # diag(S_t S_t)
+    if conditioned.factor is not None:
+        n_frames, n_dims, n_c = conditioned.cross.shape
+        cross = conditioned.cross.reshape(-1, n_c)
+        chol = np.tril(conditioned.factor[0])
+        whitened = solve_triangular(chol, cross.T, lower=True, check_finite=False)
+        variance = variance - np.einsum("kn,kn->n", whitened, whitened).reshape(n_frames, n_dims)
+        variance[conditioned.frames, conditioned.dims] = 0.0
+    return np.sqrt(np.maximum(variance, 0.0))
+
+
+def sample(gaussian, conditioned, n_samples, rng):
+    """Draws of the conditioned Gaussian, shape (n_samples, n_frames, n_dims).
+
+    Unconditioned draws ``m + S z``, ``z = diag(s) Q^T (sqrt(g) eps)`` per whitened
+    coordinate, corrected by Matheron's rule
+    ``c + C_{:,c} C_cc^{-1} (x - c_c)``.
+    """
+    n_frames, n_dims = gaussian.mean.shape
+    noise = rng.standard_normal((n_frames, n_dims * n_samples))
+    temporal = idct(np.sqrt(gaussian.spectrum)[:, None] * noise, norm="ortho", axis=0)
+    temporal = (gaussian.temporal_scale[:, None] * temporal).reshape(n_frames, n_dims, n_samples)
+    draws = np.einsum("tij,tjn->nti", gaussian.scales, temporal) + gaussian.mean
+    if conditioned.factor is None:
+        return draws
+    frames, dims = conditioned.frames, conditioned.dims
+    residual = conditioned.mean[frames, dims] - draws[:, frames, dims]  # (n, n_c)
+    gain = cho_solve(conditioned.factor, residual.T)  # (n_c, n)
+    draws += np.einsum("tik,kn->nti", conditioned.cross, gain)
+    # The correction makes the draws equal the mean there; remove the rounding.
+    draws[:, frames, dims] = conditioned.mean[frames, dims]
+    return draws
+
+
+# --------------------------------------------------------------------------
+# Constraints from start, goal and via points
+# --------------------------------------------------------------------------
+
+
+def constraints(n_frames, n_dims, *, start=None, goal=None, via=None):
+    """Frames, coordinates and values fixed by a start, a goal and via points.
+
+    Parameters
+    ----------
+    n_frames, n_dims : int
+    start, goal : array of shape (n_dims,), optional
+        Values of the first / last frame; NaN where a coordinate is free.
+    via : list of (fraction, array of shape (n_dims,)), optional
+        ``fraction`` in [0, 1] of the duration: the frame nearest
+        ``fraction * (n_frames - 1)``.
+
+    Returns
+    -------
+    frames, dims : int arrays of shape (n_constraints,)
+    values : array of shape (n_constraints,)
+
+    Raises
+    ------
+    ValueError
+        For a wrong shape, infinite values, a point with every coordinate
+        NaN, a fraction outside [0, 1], or two different values for the same
+        coordinate of the same frame.
+    """
+    points = []
+    if start is not None:
+        points.append(("start", 0, start))
+    if goal is not None:
+        points.append(("goal", n_frames - 1, goal))
+    if via is not None:
+        if isinstance(via, np.ndarray) or not all(
+            isinstance(item, (tuple, list)) and len(item) == 2 for item in via
+        ):
+            raise TypeError("via must be a list of (fraction, point) pairs.")
+        for k, (fraction, point) in enumerate(via):
+            fraction = float(fraction)
+            if not 0.0 <= fraction <= 1.0:
+                raise ValueError(
+                    f"via[{k}] has fraction {fraction!r}: a via point's fraction of the "
+                    "duration must lie in [0, 1]."
+                )
+            points.append((f"via[{k}]", int(round(fraction * (n_frames - 1))), point))
+    fixed = {}
+    for name, frame, point in points:
+        point = np.asarray(point, dtype=float)
+        if point.shape != (n_dims,):
+            raise ValueError(
+                f"{name} must have shape ({n_dims},), one value per coordinate (NaN where "
+                f"free), got {point.shape}."
+            )
+        if np.any(np.isinf(point)):
+            raise ValueError(f"{name} contains infinite values; use NaN for free coordinates.")
+        if np.all(np.isnan(point)):
+            raise ValueError(f"{name} is NaN everywhere and constrains nothing: leave it out.")
+        for dim in np.flatnonzero(~np.isnan(point)):
+            value = float(point[dim])
+            previous = fixed.setdefault((frame, int(dim)), (name, value))
+            if previous[1] != value:
+                raise ValueError(
+                    f"{previous[0]} and {name} both fix coordinate {dim} of frame {frame}, "
+                    f"to {previous[1]!r} and {value!r}: move one of them or free it (NaN)."
+                )
+    keys = sorted(fixed)
+    frames = np.array([f for f, _ in keys], dtype=np.intp)
+    dims = np.array([d for _, d in keys], dtype=np.intp)
+    values = np.array([fixed[key][1] for key in keys], dtype=float)
+    return frames, dims, values

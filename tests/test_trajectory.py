@@ -1,0 +1,335 @@
+"""The trajectory distribution: its pieces against dense linear algebra, conditioning, samples."""
+
+import numpy as np
+import pytest
+
+import parametric_hmm as ph
+from parametric_hmm import trajectory as tr
+from parametric_hmm.evaluation import synthesis_error
+from parametric_hmm.experiments import paper
+
+
+def random_states(n_states=4, n_dims=3, seed=0):
+    rng = np.random.default_rng(seed)
+    means = rng.normal(size=(n_states, n_dims))
+    factors = rng.normal(size=(n_states, n_dims, n_dims))
+    covariances = factors @ np.swapaxes(factors, 1, 2) + 0.1 * np.eye(n_dims)
+    expected = rng.uniform(2.0, 5.0, n_states)
+    return means, covariances, expected
+
+
+def dense_correlation(n_frames, correlation):
+    """R = diag(s) A^{-1} diag(s), A = (I + a L)^3 built and inverted densely."""
+    second = np.diff(np.eye(n_frames), axis=0)
+    a = (correlation * (n_frames - 1)) ** 2 / 5.0
+    step = np.eye(n_frames) + a * second.T @ second
+    covariance = np.linalg.inv(step @ step @ step)
+    scale = 1.0 / np.sqrt(np.diag(covariance))
+    return scale[:, None] * covariance * scale[None, :]
+
+
+def dense_covariance(gaussian):
+    """C[(t, i), (s, j)] = R[t, s] (S_t S_s)[i, j] as a (T D) x (T D) matrix."""
+    n_frames, n_dims = gaussian.mean.shape
+    frames = np.arange(n_frames)
+    correlation = tr.temporal_correlation(gaussian, frames)
+    blocks = np.einsum("tij,sjk->tisk", gaussian.scales, gaussian.scales)
+    return (blocks * correlation[:, None, :, None]).reshape(n_frames * n_dims, -1)
+
+
+# ---------------------------------------------------------------------------
+# Pieces against dense linear algebra
+# ---------------------------------------------------------------------------
+
+
+@pytest.mark.parametrize("n_frames, correlation", [(7, 0.3), (40, 0.25), (301, 0.1)])
+def test_temporal_correlation_is_the_normalised_inverse_of_the_banded_precision(
+    n_frames, correlation
+):
+    gaussian = tr.trajectory_gaussian(
+        *random_states(n_dims=1), n_frames, prior=tr.TrajectoryPrior(correlation=correlation)
+    )
+    frames = np.array([0, n_frames // 3, n_frames - 1])
+    expected = dense_correlation(n_frames, correlation)[:, frames]
+    np.testing.assert_allclose(tr.temporal_correlation(gaussian, frames), expected, atol=1e-10)
+    # Matérn 5/2: unit variance, positive and falling away from the frame.
+    column = tr.temporal_correlation(gaussian, np.array([0]))[:, 0]
+    assert column[0] == pytest.approx(1.0, abs=1e-12)
+    assert np.all(column > 0) and np.all(np.diff(column) < 0)
+
+
+def test_mean_solves_the_weighted_jerk_penalised_least_squares_problem():
+    means, covariances, expected = random_states(n_states=5, n_dims=2, seed=3)
+    n_frames, smoothing = 30, 0.05
+    states, centres = tr.frame_states(expected, n_frames)
+    variances = np.diagonal(covariances, axis1=1, axis2=2)
+    mean = tr.smoothed_mean(means, variances, centres, n_frames, smoothing)
+    target = tr.smoothed_mean(means, variances, centres, n_frames, 0.0)
+    jerk = np.diff(np.eye(n_frames), n=3, axis=0)
+    penalty = (smoothing * (n_frames - 1)) ** 6
+    for j in range(2):
+        weights = np.interp(np.arange(n_frames), centres, 1.0 / variances[:, j])
+        weights /= weights.mean()
+        system = np.diag(weights) + penalty * jerk.T @ jerk
+        np.testing.assert_allclose(
+            mean[:, j], np.linalg.solve(system, weights * target[:, j]), atol=1e-10
+        )
+    # The target passes through every state mean at its (integer) centre.
+    _, centres = tr.frame_states(expected, None, durations=np.array([3, 5, 3, 7, 1]))
+    target = tr.smoothed_mean(means, variances, centres, 19, 0.0)
+    np.testing.assert_allclose(target[centres.astype(int)], means, atol=1e-12)
+
+
+def test_frame_states_follow_the_expected_durations_or_a_given_sequence():
+    states, centres = tr.frame_states(np.array([2.0, 4.0, 2.0]), 8)
+    np.testing.assert_array_equal(states, [0, 0, 1, 1, 1, 1, 2, 2])
+    np.testing.assert_allclose(centres, [0.5, 3.5, 6.5])
+    states, centres = tr.frame_states(np.ones(3), None, durations=np.array([1, 3, 2]))
+    np.testing.assert_array_equal(states, [0, 1, 1, 1, 2, 2])
+    np.testing.assert_allclose(centres, [0.0, 2.0, 4.5])
+    with pytest.raises(ValueError, match="disagrees with the durations"):
+        tr.frame_states(np.ones(3), 5, durations=np.array([1, 3, 2]))
+    with pytest.raises(ValueError, match="at least one frame"):
+        tr.frame_states(np.ones(3), None, durations=np.array([1, 0, 2]))
+
+
+def test_a_frame_at_a_state_centre_has_that_states_covariance():
+    means, covariances, _ = random_states()
+    durations = np.array([5, 3, 7, 9])
+    gaussian = tr.trajectory_gaussian(means, covariances, np.ones(4), durations=durations)
+    centres = np.cumsum(durations) - durations + (durations - 1) // 2
+    frame_covariances = gaussian.scales[centres] @ gaussian.scales[centres]
+    np.testing.assert_allclose(frame_covariances, covariances, rtol=1e-10)
+    # In between, a positive definite blend.
+    assert np.all(np.linalg.eigvalsh(gaussian.scales) > 0)
+
+
+# ---------------------------------------------------------------------------
+# Conditioning against dense Gaussian conditioning
+# ---------------------------------------------------------------------------
+
+
+def dense_conditioning(gaussian, frames, dims, values):
+    covariance = dense_covariance(gaussian)
+    n_dims = gaussian.mean.shape[1]
+    fixed = frames * n_dims + dims
+    free = np.setdiff1d(np.arange(len(covariance)), fixed)
+    mean = gaussian.mean.ravel().copy()
+    gain = np.linalg.solve(covariance[np.ix_(fixed, fixed)], covariance[fixed][:, free]).T
+    mean[free] += gain @ (values - mean[fixed])
+    mean[fixed] = values
+    conditional = np.zeros_like(covariance)
+    conditional[np.ix_(free, free)] = (
+        covariance[np.ix_(free, free)] - gain @ covariance[fixed][:, free]
+    )
+    return mean.reshape(gaussian.mean.shape), conditional
+
+
+def small_gaussian():
+    means, covariances, expected = random_states(n_states=4, n_dims=3, seed=1)
+    return tr.trajectory_gaussian(
+        means, covariances, expected, 12, prior=tr.TrajectoryPrior(smoothing=0.05, correlation=0.3)
+    )
+
+
+def noise_basis(n_frames, n_dims):
+    """Noise such that draw k of ``sample`` is the mean plus column k of its factor."""
+    n = n_frames * n_dims
+
+    class Basis:
+        def standard_normal(self, shape):
+            assert shape == (n_frames, n_dims * n)
+            return np.eye(n).reshape(n_frames, n_dims * n)
+
+    return Basis()
+
+
+@pytest.mark.parametrize(
+    "start, goal, via",
+    [
+        (np.array([0.5, -1.0, 2.0]), None, None),  # a full start
+        (np.array([0.5, np.nan, np.nan]), np.array([np.nan, 1.0, np.nan]), None),  # partial
+        (None, None, [(0.5, np.array([np.nan, 0.3, -0.2])), (0.9, np.array([1.0, 2.0, 3.0]))]),
+    ],
+)
+def test_conditional_mean_and_covariance_equal_dense_gaussian_conditioning(start, goal, via):
+    gaussian = small_gaussian()
+    frames, dims, values = tr.constraints(12, 3, start=start, goal=goal, via=via)
+    conditioned = tr.condition(gaussian, frames, dims, values)
+    mean, covariance = dense_conditioning(gaussian, frames, dims, values)
+    np.testing.assert_allclose(conditioned.mean, mean, atol=1e-9)
+    np.testing.assert_array_equal(conditioned.mean[frames, dims], values)
+    std = tr.marginal_std(gaussian, conditioned)
+    np.testing.assert_allclose(std, np.sqrt(np.diag(covariance)).reshape(12, 3), atol=1e-9)
+    # The samples are an affine map of the noise whose covariance is the dense one.
+    draws = tr.sample(gaussian, conditioned, 36, noise_basis(12, 3))
+    factor = (draws - conditioned.mean).reshape(36, -1).T
+    np.testing.assert_allclose(factor @ factor.T, covariance, atol=1e-9)
+
+
+def test_unconditioned_covariance_is_the_dense_one():
+    gaussian = small_gaussian()
+    conditioned = tr.condition(gaussian, [], [], [])
+    np.testing.assert_array_equal(conditioned.mean, gaussian.mean)
+    covariance = dense_covariance(gaussian)
+    draws = tr.sample(gaussian, conditioned, 36, noise_basis(12, 3))
+    factor = (draws - gaussian.mean).reshape(36, -1).T
+    np.testing.assert_allclose(factor @ factor.T, covariance, atol=1e-9)
+    std = tr.marginal_std(gaussian, conditioned)
+    np.testing.assert_allclose(std.ravel(), np.sqrt(np.diag(covariance)), atol=1e-12)
+
+
+def test_via_points_land_on_the_frame_nearest_their_fraction():
+    frames, dims, values = tr.constraints(11, 2, via=[(0.26, [1.0, np.nan]), (1.0, [np.nan, 2.0])])
+    np.testing.assert_array_equal(frames, [3, 10])
+    np.testing.assert_array_equal(dims, [0, 1])
+    np.testing.assert_array_equal(values, [1.0, 2.0])
+    # The same value twice on one coordinate is one constraint.
+    frames, _, _ = tr.constraints(11, 2, start=[1.0, 2.0], via=[(0.0, [1.0, np.nan])])
+    assert len(frames) == 2
+
+
+@pytest.mark.parametrize(
+    "kwargs, error, match",
+    [
+        ({"start": np.zeros(2)}, ValueError, r"start must have shape \(3,\)"),
+        ({"goal": np.zeros((1, 3))}, ValueError, r"goal must have shape \(3,\)"),
+        ({"start": np.full(3, np.nan)}, ValueError, "NaN everywhere"),
+        ({"start": [0.0, np.inf, 0.0]}, ValueError, "infinite"),
+        ({"via": [(1.2, np.zeros(3))]}, ValueError, r"must lie in \[0, 1\]"),
+        ({"via": [(-0.1, np.zeros(3))]}, ValueError, r"must lie in \[0, 1\]"),
+        ({"via": [(0.5, np.zeros(2))]}, ValueError, r"via\[0\] must have shape"),
+        ({"via": np.zeros((2, 3))}, TypeError, "list of \\(fraction, point\\) pairs"),
+        (
+            {"start": [0.0, 1.0, np.nan], "via": [(0.0, [np.nan, 2.0, np.nan])]},
+            ValueError,
+            "start and via\\[0\\] both fix coordinate 1 of frame 0",
+        ),
+        (
+            {"goal": [0.0, 1.0, 2.0], "via": [(0.99, [0.5, np.nan, np.nan])]},
+            ValueError,
+            "goal and via\\[0\\] both fix coordinate 0 of frame 20",
+        ),
+    ],
+)
+def test_bad_constraints_are_refused_with_a_message(kwargs, error, match):
+    with pytest.raises(error, match=match):
+        tr.constraints(21, 3, **kwargs)
+
+
+def test_dependent_constraints_raise_a_value_error():
+    means, covariances, expected = random_states(n_dims=2)
+    covariances[:] = np.array([[1.0, 1.0], [1.0, 1.0]]) * 1e-3  # x0 = x1 exactly
+    gaussian = tr.trajectory_gaussian(means, covariances, expected, 10)
+    with pytest.raises(ValueError, match="linearly dependent"):
+        tr.condition(gaussian, [0, 0], [0, 1], [0.0, 1.0])
+
+
+# ---------------------------------------------------------------------------
+# On the simulator: smoothness, correlations, spread, synthesis error
+# ---------------------------------------------------------------------------
+
+
+@pytest.fixture(scope="module")
+def noise_free():
+    data = ph.datasets.paper_protocol(seed=11, marker_noise=0.0)
+    point = data["train"].select(label="point")
+    return ph.ParametricHMM().fit(point), point, data["test"].select(label="point")
+
+
+def peak_jerk(X, columns, rate=60.0):
+    return np.linalg.norm(np.diff(X[:, columns], n=3, axis=0), axis=1).max() * rate**3
+
+
+def test_synthesized_movements_are_as_smooth_as_the_demonstrations(noise_free):
+    model, _, test = noise_free
+    tip = test.point_columns("index_tip")
+    demonstrated = np.median([peak_jerk(X, tip) for X in test])
+    pairs = list(zip(test, test.parameters, strict=True))
+    free = [peak_jerk(model.synthesize(p, n_frames=len(X)), tip) for X, p in pairs]
+    conditioned = [
+        peak_jerk(model.synthesize(p, n_frames=len(X), start=X[0], goal=X[-1]), tip)
+        for X, p in pairs
+    ]
+    assert np.median(free) <= 1.5 * demonstrated
+    assert np.median(conditioned) <= 2.0 * demonstrated
+
+
+def test_a_fingertip_start_moves_the_elbow_with_it(noise_free):
+    model, _, test = noise_free
+    tip, elbow = test.point_columns("index_tip"), test.point_columns("elbow")
+    errors_free, errors_conditioned = [], []
+    for X, p in zip(test, test.parameters, strict=True):
+        start = np.full(model.n_dims, np.nan)
+        start[tip] = X[0, tip]
+        free = model.synthesize(p, n_frames=len(X))
+        conditioned = model.synthesize(p, n_frames=len(X), start=start)
+        np.testing.assert_allclose(conditioned[0, tip], X[0, tip], atol=1e-9)
+        errors_free.append(np.linalg.norm(free[0, elbow] - X[0, elbow]))
+        errors_conditioned.append(np.linalg.norm(conditioned[0, elbow] - X[0, elbow]))
+    assert np.median(errors_conditioned) < 0.8 * np.median(errors_free)
+
+
+def test_samples_spread_as_the_demonstrations_at_their_setting(noise_free):
+    model, train, _ = noise_free
+    tip = train.point_columns("index_tip")
+    ratios = []
+    for setting in model.exemplar_settings_:
+        rows = np.flatnonzero(np.all(np.abs(train.parameters - setting) < 1e-3, axis=1))
+        demonstrations = np.stack([ph.resample(train[k], 100) for k in rows])
+        draws = model.sample_trajectories(setting, 200, n_frames=100, random_state=0)
+        spread = np.sqrt(np.mean(draws[:, :, tip].var(axis=0)))
+        demonstrated = np.sqrt(np.mean(demonstrations[:, :, tip].var(axis=0, ddof=1)))
+        ratios.append(spread / demonstrated)
+    assert 0.7 < np.median(ratios) < 1.3
+    assert 0.5 < np.min(ratios) and np.max(ratios) < 1.5
+
+
+def test_samples_pass_through_the_constraints_and_are_reproducible(noise_free):
+    model, train, _ = noise_free
+    X = train[0]
+    draws = model.sample_trajectories(
+        train.parameters[0],
+        5,
+        start=X[0],
+        via=[(0.5, X[len(X) // 2])],
+        n_frames=80,
+        random_state=3,
+    )
+    assert draws.shape == (5, 80, model.n_dims)
+    np.testing.assert_allclose(draws[:, 0], np.broadcast_to(X[0], (5, model.n_dims)), atol=1e-9)
+    np.testing.assert_allclose(draws[:, 40], np.broadcast_to(X[len(X) // 2], (5, 21)), atol=1e-9)
+    again = model.sample_trajectories(
+        train.parameters[0],
+        5,
+        start=X[0],
+        via=[(0.5, X[len(X) // 2])],
+        n_frames=80,
+        random_state=3,
+    )
+    np.testing.assert_array_equal(draws, again)
+    with pytest.raises(ValueError, match="n_samples must be a positive integer"):
+        model.sample_trajectories(train.parameters[0], 0)
+
+
+def test_synthesis_error_of_the_paper_protocol_is_no_worse_than_the_spline(
+    paper_data, paper_models
+):
+    test = paper_data["test"]
+    raster = paper.raster_of(test.parameters)
+    labels = np.array(test.labels)
+    cells = [(1, 1), (2, 3), (3, 5)]  # inner positions: left, centre, right
+    for kind, model in paper_models.items():
+        ours, spline = [], []
+        for cell in cells:
+            rows = np.flatnonzero((labels == kind) & np.all(raster.cells == cell, axis=1))
+            reference = paper.reference_movements([[test[k] for k in rows]])[0]
+            p = test.parameters[rows].mean(axis=0)
+            ours.append(
+                synthesis_error(
+                    model.synthesize(p, n_frames=len(reference)), reference, trim=0.1
+                ).rms
+            )
+            old = model.model_at(p).mean_trajectory(len(reference))
+            spline.append(synthesis_error(old, reference, trim=0.1).rms)
+        assert np.mean(ours) <= np.mean(spline) * 1.01
