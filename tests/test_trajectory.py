@@ -61,7 +61,7 @@ def test_temporal_correlation_is_the_normalised_inverse_of_the_banded_precision(
 def test_mean_solves_the_weighted_jerk_penalised_least_squares_problem():
     means, covariances, expected = random_states(n_states=5, n_dims=2, seed=3)
     n_frames, smoothing = 30, 0.05
-    states, centres = tr.frame_states(expected, n_frames)
+    _, centres = tr.frame_states(expected, n_frames)
     variances = np.diagonal(covariances, axis1=1, axis2=2)
     mean = tr.smoothed_mean(means, variances, centres, n_frames, smoothing)
     target = tr.smoothed_mean(means, variances, centres, n_frames, 0.0)

@@ -20,7 +20,7 @@ from . import _kernels, gaussian
 from .grid import OutOfRangeError, make_layout
 from .hmm import LeftRightHMM, check_sequence, check_sequences
 from .trajectory import (
-    TrajectoryPrior,
+    DEFAULT_PRIOR,
     condition,
     constraints,
     marginal_std,
@@ -594,7 +594,7 @@ class ParametricHMM:
     # -------------------------------------------------------------- synthesis
 
     def trajectory_distribution(
-        self, p, *, n_frames=None, rate=None, durations=None, clip=False, prior=TrajectoryPrior()
+        self, p, *, n_frames=None, rate=None, durations=None, clip=False, prior=DEFAULT_PRIOR
     ):
         """The Gaussian over the whole movement at setting p (:mod:`parametric_hmm.trajectory`).
 
@@ -649,7 +649,7 @@ class ParametricHMM:
         durations=None,
         return_std=False,
         clip=False,
-        prior=TrajectoryPrior(),
+        prior=DEFAULT_PRIOR,
     ):
         """The movement at setting p, optionally through a given start, goal and via points.
 
@@ -699,7 +699,7 @@ class ParametricHMM:
         rate=None,
         durations=None,
         clip=False,
-        prior=TrajectoryPrior(),
+        prior=DEFAULT_PRIOR,
         random_state=None,
     ):
         """Smooth random movements at setting p, spread as the demonstrations there.

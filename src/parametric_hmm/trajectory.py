@@ -60,6 +60,7 @@ from scipy.fft import dct, idct
 from scipy.linalg import cho_factor, cho_solve, solve_triangular, solveh_banded
 
 __all__ = [
+    "DEFAULT_PRIOR",
     "ConditionedTrajectory",
     "TrajectoryGaussian",
     "TrajectoryPrior",
@@ -84,6 +85,10 @@ class TrajectoryPrior(NamedTuple):
     """Time constant ``tau`` of the minimum-jerk tracking of the state means."""
     correlation: float = 0.1
     """Correlation time ``ell`` of the deviations from the mean (Matérn 5/2)."""
+
+
+DEFAULT_PRIOR = TrajectoryPrior()
+"""Smoothing 0.006 and correlation 0.1 of the duration; README "Synthesis" has the measurements."""
 
 
 class TrajectoryGaussian(NamedTuple):
@@ -304,7 +309,7 @@ def trajectory_gaussian(
     n_frames=None,
     *,
     durations=None,
-    prior=TrajectoryPrior(),
+    prior=DEFAULT_PRIOR,
 ):
     """The Gaussian over a whole trajectory of a left-right HMM's state sequence.
 
@@ -479,7 +484,7 @@ def constraints(n_frames, n_dims, *, start=None, goal=None, via=None):
                     f"via[{k}] has fraction {fraction!r}: a via point's fraction of the "
                     "duration must lie in [0, 1]."
                 )
-            points.append((f"via[{k}]", int(round(fraction * (n_frames - 1))), point))
+            points.append((f"via[{k}]", round(fraction * (n_frames - 1)), point))
     fixed = {}
     for name, frame, point in points:
         point = np.asarray(point, dtype=float)
