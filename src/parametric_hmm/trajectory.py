@@ -176,6 +176,14 @@ def frame_states(expected_durations, n_frames, durations=None):
 # --------------------------------------------------------------------------
 
 
+@lru_cache(maxsize=64)
+def _jerk_gram(n_frames):
+    """Lower banded form of ``D^T D`` for third differences D (read-only, cached)."""
+    band = _difference_gram(n_frames, _JERK)
+    band.setflags(write=False)
+    return band
+
+
 def _difference_gram(n_frames, coefficients):
     """Lower banded form of ``D^T D`` for the difference operator with the given taps."""
     order = len(coefficients) - 1
@@ -236,7 +244,7 @@ def smoothed_mean(state_means, state_variances, centres, n_frames, smoothing):
     weights /= weights.mean(axis=0)
     penalty = (smoothing * (n_frames - 1)) ** 6
     # Coordinate-major: D independent T x T systems in one banded matrix.
-    band = np.tile(penalty * _difference_gram(n_frames, _JERK), n_dims)
+    band = np.tile(penalty * _jerk_gram(n_frames), n_dims)
     band[0] += weights.T.ravel()
     solution = solveh_banded(band, (weights * target).T.ravel(), lower=True, check_finite=False)
     return solution.reshape(n_dims, n_frames).T
@@ -380,7 +388,7 @@ def condition(gaussian, frames, dims, values):
     correlation = temporal_correlation(gaussian, unique)[:, which]  # (T, n_c)
     # C[(t, :), (f_k, j_k)] = R[t, f_k] S_t S_{f_k}[:, j_k]
     columns = gaussian.scales[frames, :, dims].T  # (D, n_c)
-    cross = np.einsum("tij,jk->tik", gaussian.scales, columns) * correlation[:, None, :]
+    cross = (gaussian.scales @ columns) * correlation[:, None, :]
     constrained = cross[frames, dims, :]  # C_cc
     # A pivot that loses all but 1e-10 of its variance to the earlier
     # constraints means a (numerically) determined coordinate: its gain would
@@ -426,13 +434,13 @@ def sample(gaussian, conditioned, n_samples, rng):
     noise = rng.standard_normal((n_frames, n_dims * n_samples))
     temporal = idct(np.sqrt(gaussian.spectrum)[:, None] * noise, norm="ortho", axis=0)
     temporal = (gaussian.temporal_scale[:, None] * temporal).reshape(n_frames, n_dims, n_samples)
-    draws = np.einsum("tij,tjn->nti", gaussian.scales, temporal) + gaussian.mean
+    draws = np.moveaxis(gaussian.scales @ temporal, 2, 0) + gaussian.mean
     if conditioned.factor is None:
         return draws
     frames, dims = conditioned.frames, conditioned.dims
     residual = conditioned.mean[frames, dims] - draws[:, frames, dims]  # (n, n_c)
     gain = cho_solve(conditioned.factor, residual.T)  # (n_c, n)
-    draws += np.einsum("tik,kn->nti", conditioned.cross, gain)
+    draws += np.moveaxis(conditioned.cross @ gain, 2, 0)
     # The correction makes the draws equal the mean there; remove the rounding.
     draws[:, frames, dims] = conditioned.mean[frames, dims]
     return draws
