@@ -211,3 +211,32 @@ def test_every_registered_command_module_adds_a_command():
     for name in ("reproduce", "demo", "robot-demo"):
         args = parser.parse_args([name, "--seed", "4", "--out", "d"])
         assert (args.seed, args.out, args.progress) == (4, "d", True)
+
+
+def test_synthesize_passes_through_a_start_from_coordinates_or_a_csv_row(model_file, tmp_path):
+    model = ph.load(model_file)
+    free = model.synthesize((0.1, 0.25))
+    start = free[0] + 0.02
+    out = tmp_path / "out.csv"
+    coordinates = ",".join(repr(float(v)) for v in start)
+    argv = ["synthesize", str(model_file), "--at", "0.1,0.25", "-o", str(out)]
+    assert main([*argv, "--start", coordinates]) == 0
+    np.testing.assert_allclose(read_csv(out)[1][0], start, atol=1e-9)
+    # A CSV holding only the fingertip's columns: its last row is the goal of those three.
+    tip = tmp_path / "tip.csv"
+    np.savetxt(tip, free[-2:, 12:15] + 0.01, delimiter=",", comments="",
+               header="index_tip_x,index_tip_y,index_tip_z")
+    assert main([*argv, "--goal", str(tip)]) == 0
+    values = read_csv(out)[1]
+    np.testing.assert_allclose(values[-1, 12:15], free[-1, 12:15] + 0.01, atol=1e-9)
+    assert not np.allclose(values[-1, :12], free[-1, :12], atol=1e-6)  # the arm follows
+    assert main([*argv, "--start", f"{tip}:0"]) == 0
+    np.testing.assert_allclose(read_csv(out)[1][0, 12:15], free[-2, 12:15] + 0.01, atol=1e-9)
+
+
+def test_synthesize_refuses_a_start_of_the_wrong_length(model_file, tmp_path, capsys):
+    argv = ["synthesize", str(model_file), "--at", "0.1,0.25", "-o", str(tmp_path / "o.csv")]
+    assert main([*argv, "--start", "0.1,0.2"]) == 2
+    assert "--start needs 21 values" in capsys.readouterr().err
+    assert main([*argv, "--goal", "a,b"]) == 2
+    assert "--goal must be 21 comma-separated numbers" in capsys.readouterr().err

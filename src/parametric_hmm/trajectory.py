@@ -85,6 +85,11 @@ class TrajectoryPrior(NamedTuple):
     """Time constant ``tau`` of the minimum-jerk tracking of the state means."""
     correlation: float = 0.1
     """Correlation time ``ell`` of the deviations from the mean (Matérn 5/2)."""
+    stationary: bool = False
+    """Colour the deviations by the root of the *average* state covariance at every
+    frame instead of each state's own: a deviation at one frame then carries over
+    at its size (a small start offset is not magnified in fast states), at the
+    price of marginals that no longer follow the phase."""
 
 
 DEFAULT_PRIOR = TrajectoryPrior()
@@ -348,7 +353,11 @@ def trajectory_gaussian(
     variances = np.diagonal(state_covariances, axis1=1, axis2=2)
     mean = smoothed_mean(state_means, variances, centres, n_frames, prior.smoothing)
     spectrum, scale = _temporal_process(n_frames, float(prior.correlation))
-    scales = _blended_scales(state_covariances, centres, n_frames)
+    if prior.stationary:
+        average = np.mean(state_covariances[states], axis=0, keepdims=True)
+        scales = np.repeat(_blended_scales(average, centres[:1], 1), n_frames, axis=0)
+    else:
+        scales = _blended_scales(state_covariances, centres, n_frames)
     return TrajectoryGaussian(mean, scales, spectrum, scale)
 
 

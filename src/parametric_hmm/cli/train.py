@@ -114,6 +114,14 @@ def _register_synthesize(commands) -> None:
         action="store_true",
         help="outside the model's range use the nearest allowed setting instead of failing",
     )
+    for name, row in (("start", "first"), ("goal", "last")):
+        synthesize.add_argument(
+            f"--{name}",
+            metavar="POINT",
+            help=f"pass exactly through this {name} frame: D comma-separated values (nan "
+            "where free), or FILE.csv[:ROW], a frame of a CSV with <point>_x... columns "
+            f"(columns it lacks are free; default row: the {row})",
+        )
     synthesize.set_defaults(run=_run_synthesize)
 
 
@@ -123,7 +131,11 @@ def _run_synthesize(args) -> int:
     import parametric_hmm as ph
 
     model = ph.load(args.model, kind=ph.ParametricHMM)
-    trajectory = model.synthesize(args.at, n_frames=args.frames, rate=args.rate, clip=args.clip)
+    start = _frame_argument(args.start, model, row=0, option="--start")
+    goal = _frame_argument(args.goal, model, row=-1, option="--goal")
+    trajectory = model.synthesize(
+        args.at, start=start, goal=goal, n_frames=args.frames, rate=args.rate, clip=args.clip
+    )
     figure = None
     if args.plot:
         from parametric_hmm.plots import plot_synthesis
@@ -137,6 +149,44 @@ def _run_synthesize(args) -> int:
         message += f", and {args.plot}"
     print(message)
     return 0
+
+
+def _frame_argument(text, model, *, row: int, option: str):
+    """A frame (n_dims,) from ``v0,v1,...`` or ``FILE.csv[:ROW]``; NaN where free; None if absent."""
+    import numpy as np
+
+    if text is None:
+        return None
+    path, _, index = text.partition(":") if ".csv" in text.lower() else (text, "", "")
+    if path.lower().endswith(".csv"):
+        try:
+            with open(path, encoding="utf-8") as stream:
+                names = stream.readline().strip().split(",")
+            table = np.atleast_2d(np.loadtxt(path, delimiter=",", skiprows=1))
+            frame = table[int(index) if index else row]
+        except (OSError, ValueError, IndexError) as error:
+            raise ValueError(f"{option} {text}: {error}") from None
+        columns = _columns(model)
+        by_name = dict(zip(names, frame, strict=True))
+        if not set(by_name) & set(columns):
+            raise ValueError(
+                f"{option} {text}: no column of the model "
+                f"({', '.join(columns[:3])}, ...) in its header"
+            )
+        return np.array([by_name.get(name, np.nan) for name in columns], dtype=float)
+    try:
+        values = np.array([float(v) for v in text.split(",")])
+    except ValueError:
+        raise ValueError(
+            f"{option} must be {model.n_dims} comma-separated numbers "
+            f"(nan where free) or FILE.csv[:ROW], got {text!r}"
+        ) from None
+    if len(values) != model.n_dims:
+        raise ValueError(
+            f"{option} needs {model.n_dims} values, one per coordinate "
+            f"(nan where free), got {len(values)}"
+        )
+    return values
 
 
 def _columns(model) -> list[str]:

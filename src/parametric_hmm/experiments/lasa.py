@@ -37,6 +37,7 @@ import numpy as np
 
 from parametric_hmm.datasets import resample
 from parametric_hmm.evaluation import classification_rate, dtw, synthesis_error
+from parametric_hmm.trajectory import TrajectoryPrior
 
 __all__ = [
     "METHODS",
@@ -50,6 +51,7 @@ __all__ = [
     "mean_demo",
     "nearest_demo",
     "phmm",
+    "phmm_linear_start",
     "promp",
     "run_classification",
     "run_lasa_benchmark",
@@ -253,9 +255,30 @@ def phmm_linear(train_sequences, train_starts, new_start, n_frames, dt):
     return np.asarray(model.synthesize(start, n_frames=n_frames, clip=True))
 
 
+START_PRIOR = TrajectoryPrior(correlation=0.25, stationary=True)
+"""Trajectory prior of the start-conditioned PHMM.
+
+One exemplar per demonstration leaves the state covariances with only the
+spread *within* a demonstration, so a small start offset scaled by the
+states' own spread would be magnified mid-movement; the stationary scale
+carries it over at its size, decaying with a correlation time of a quarter
+of the movement (chosen on every third shape, see the README).
+"""
+
+
+def phmm_linear_start(train_sequences, train_starts, new_start, n_frames, dt):
+    """``phmm_linear`` conditioned to pass exactly through ``new_start`` (as ProMP is)."""
+    model = fit_phmm(train_sequences, train_starts, layout="linear")
+    start = np.asarray(new_start, dtype=float)
+    return np.asarray(
+        model.synthesize(start, start=start, n_frames=n_frames, clip=True, prior=START_PRIOR)
+    )
+
+
 METHODS: dict[str, Method] = {
     "phmm": phmm,
     "phmm_linear": phmm_linear,
+    "phmm_linear_start": phmm_linear_start,
     "promp": promp,
     "dmp": dmp,
     "mean_demo": mean_demo,
@@ -268,6 +291,8 @@ METHOD_SETTINGS: dict[str, str] = {
     + ", ".join(f"{key}={value!r}" for key, value in PHMM_SETTINGS.items())
     + "), one exemplar per training demonstration, parameter = start position",
     "phmm_linear": "as phmm, with layout='linear' (affine least-squares blend of all six)",
+    "phmm_linear_start": "as phmm_linear, conditioned exactly on the start (trajectory prior: "
+    "stationary scale, correlation time 0.25 of the duration)",
     "promp": f"movement_primitives 0.9.1 ProMP, {N_WEIGHTS_PER_DIM} weights per dimension, "
     "documented defaults, conditioned exactly on the start at t=0",
     "dmp": f"movement_primitives 0.9.1 DMP, {N_WEIGHTS_PER_DIM} weights per dimension, "

@@ -34,6 +34,7 @@ from __future__ import annotations
 
 from collections.abc import Callable
 from dataclasses import dataclass
+from functools import partial
 
 import numpy as np
 from scipy.spatial.transform import Rotation, Slerp
@@ -895,8 +896,17 @@ class PHMMPolicy:
             rate=demonstrations.rate, progress=progress,
         )
 
-    def trajectory(self, p) -> np.ndarray:
+    def trajectory(self, p, start=None) -> np.ndarray:
         """The synthesized movement at table position ``p`` (robot frame, metres).
+
+        Parameters
+        ----------
+        p : array-like of shape (2,)
+        start : array-like of shape (7,), optional
+            The arm's current joint angles (radians): the synthesis is
+            conditioned to start exactly there (with the hand pose they give,
+            in hand space), the rest of the movement following the model's
+            correlations.
 
         Returns
         -------
@@ -904,7 +914,14 @@ class PHMMPolicy:
             Joint angles (radians) and finger opening (metres) at the
             training frame rate.
         """
-        synthesized = self.model_.synthesize(np.asarray(p, dtype=float))
+        first = None
+        if start is not None:
+            joints = np.asarray(start, dtype=float).reshape(7)
+            first = np.r_[joints, np.nan]
+            if self.hand_space:
+                position, axis = self.kinematics.forward_kinematics(joints[None])
+                first = np.r_[first, position[0], axis[0]]
+        synthesized = self.model_.synthesize(np.asarray(p, dtype=float), start=first)
         if not self.hand_space:
             return synthesized
         return _project_onto_hand(self.kinematics, synthesized)
@@ -1144,8 +1161,10 @@ def run_session(
         and ``parameter`` (table position, the person's frame), e.g. a
         :class:`~parametric_hmm.StreamingRecognizer` at ``rate``.
     grasp : callable
-        From a table position (robot frame, shape (2,)) to a grasp
-        trajectory (n_frames, 8) at ``rate``, e.g. :meth:`PHMMPolicy.trajectory`.
+        ``grasp(p, start)``: from a table position (robot frame, shape (2,))
+        and the arm's current joint angles (7,) to a grasp trajectory
+        (n_frames, 8) at ``rate`` that starts there, e.g.
+        :meth:`PHMMPolicy.trajectory`.
     transform : TableTransform
         From the person's table frame to the robot's.
     objects : array-like of shape (n_objects, 2)
@@ -1209,7 +1228,8 @@ def run_session(
         distances = np.linalg.norm(positions - transform.to_robot(recognized), axis=1)
         chosen = remaining[int(np.argmin(distances))]
         cube = cubes[chosen]
-        reach = execute(world, grasp(world.object_position(cube)[:2]), rate=rate, cube=cube,
+        reach = execute(world, grasp(world.object_position(cube)[:2], world.joint_positions()),
+                        rate=rate, cube=cube,
                         settle=0.3, on_frame=_phase_hook(on_frame, "reach"))
         lifted = reach.lifted
         in_box = False
@@ -1490,9 +1510,12 @@ def run_robot_demo(
                                           repetitions=repetitions, seed=seed + i,
                                           progress=progress)
             lap(f"demonstrate_{kind}")
+            # A PHMM reach starts at the arm's configuration: home, as the demonstrations.
+            joint_policy = PHMMPolicy(kinematics, demos)
+            hand_policy = PHMMPolicy(kinematics, demos, hand_space=True)
             policies[kind] = {
-                "phmm": PHMMPolicy(kinematics, demos).trajectory,
-                "phmm_hand": PHMMPolicy(kinematics, demos, hand_space=True).trajectory,
+                "phmm": partial(joint_policy.trajectory, start=HOME_POSE),
+                "phmm_hand": partial(hand_policy.trajectory, start=HOME_POSE),
                 "blend": ExemplarBlend(demos).synthesize,
                 "ik": lambda p, kind=kind: ik_trajectory(kinematics, kind, p),
             }
@@ -1509,7 +1532,7 @@ def run_robot_demo(
         lap("train_person_models")
         objects = place_objects(n_objects, TABLE_REGION, seed=seed)
         recorder = FrameRecorder(world)
-        session = run_session(world, kinematics, streaming, policies["grasp"]["phmm_hand"],
+        session = run_session(world, kinematics, streaming, policies["grasp"]["phmm_hand"].func,
                               transform, objects, noise=noise, seed=seed, on_frame=recorder)
         final = world.render()
         lap("session")
