@@ -93,15 +93,19 @@ def test_frame_states_follow_the_expected_durations_or_a_given_sequence():
         tr.frame_states(np.ones(3), None, durations=np.array([1, 0, 2]))
 
 
-def test_a_frame_at_a_state_centre_has_that_states_covariance():
-    means, covariances, _ = random_states()
-    durations = np.array([5, 3, 7, 9])
-    gaussian = tr.trajectory_gaussian(means, covariances, np.ones(4), durations=durations)
-    centres = np.cumsum(durations) - durations + (durations - 1) // 2
-    frame_covariances = gaussian.scales[centres] @ gaussian.scales[centres]
-    np.testing.assert_allclose(frame_covariances, covariances, rtol=1e-10)
-    # In between, a positive definite blend.
+def test_frame_covariances_are_local_averages_of_the_state_covariances():
+    means, covariances, expected = random_states()
+    same = np.repeat(covariances[:1], 4, axis=0)
+    gaussian = tr.trajectory_gaussian(means, same, expected, 30)
+    np.testing.assert_allclose(gaussian.scales @ gaussian.scales, same[[0] * 30], rtol=1e-10)
+    # Different states: positive definite everywhere, each frame's variance
+    # between the smallest and largest state variance.
+    gaussian = tr.trajectory_gaussian(means, covariances, expected, 30)
     assert np.all(np.linalg.eigvalsh(gaussian.scales) > 0)
+    variances = np.einsum("tij,tij->ti", gaussian.scales, gaussian.scales)
+    state_variances = np.diagonal(covariances, axis1=1, axis2=2)
+    assert np.all(variances <= state_variances.max(axis=0) * (1 + 1e-12))
+    assert np.all(variances >= np.linalg.eigvalsh(covariances).min() * (1 - 1e-12))
 
 
 # ---------------------------------------------------------------------------

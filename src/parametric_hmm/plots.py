@@ -20,6 +20,7 @@ __all__ = [
     "plot_state_gaussians",
     "plot_synthesis",
     "plot_synthesized_vs_recorded",
+    "plot_trajectory_distribution",
 ]
 
 
@@ -259,6 +260,76 @@ def plot_synthesis(phmm, p, movement_set=None, point="index_tip", *, clip=False)
     height.legend(fontsize="small", loc="best")
     name = point if isinstance(point, str) else f"point {point}"
     figure.suptitle(f"{name}: {title}")
+    return figure
+
+
+def plot_trajectory_distribution(
+    phmm, p, *, start=None, point="index_tip", n_samples=5, random_state=0, clip=False
+):
+    """The trajectory distribution at p: mean, ±2 sigma band and samples of one point.
+
+    One row without conditioning and, with ``start``, a second row
+    conditioned on it (:meth:`ParametricHMM.synthesize`,
+    :meth:`ParametricHMM.sample_trajectories`); one column per coordinate of
+    ``point`` over time.
+
+    Parameters
+    ----------
+    phmm : ParametricHMM
+    p : array of shape (d,)
+    start : array of shape (n_dims,), optional
+        First frame to condition on (NaN where free).
+    point : str or int
+    n_samples : int
+    random_state : int, optional
+    clip : bool
+
+    Returns
+    -------
+    matplotlib.figure.Figure
+    """
+    from matplotlib.figure import Figure
+
+    columns, n_axes = _point_columns(phmm, point)
+    rows = [("free", None)] + ([("conditioned on the start", start)] if start is not None else [])
+    figure = Figure(figsize=(4.0 * n_axes, 3.2 * len(rows)), layout="constrained")
+    axes = np.atleast_2d(figure.subplots(len(rows), n_axes, sharex=True))
+    axis_names = "xyz" if n_axes == 3 else [f"axis {k}" for k in range(n_axes)]
+    for row, (title, first) in zip(axes, rows, strict=True):
+        mean, std = phmm.synthesize(p, start=first, return_std=True, clip=clip)
+        draws = phmm.sample_trajectories(
+            p, n_samples, start=first, random_state=random_state, clip=clip
+        )
+        t = np.arange(len(mean)) / phmm.rate_ if phmm.rate_ else np.arange(len(mean))
+        for k, (ax, column) in enumerate(zip(row, range(columns.start, columns.stop), strict=True)):
+            centre, band = 100.0 * mean[:, column], 200.0 * std[:, column]
+            ax.fill_between(
+                t,
+                centre - band,
+                centre + band,
+                color="C0",
+                alpha=0.2,
+                linewidth=0,
+                label="±2 sigma",
+            )
+            for n, draw in enumerate(draws):
+                ax.plot(
+                    t,
+                    100.0 * draw[:, column],
+                    color="C1",
+                    linewidth=0.7,
+                    label="samples" if n == 0 else None,
+                )
+            ax.plot(t, centre, color="black", linewidth=1.8, label="mean")
+            if first is not None and np.isfinite(first[column]):
+                ax.plot(t[0], 100.0 * first[column], "o", color="C3", label="start")
+            ax.set_title(f"{title}: {axis_names[k]}", fontsize="medium")
+            ax.set_ylabel("cm")
+        row[0].legend(fontsize="small", loc="best")
+    for ax in axes[-1]:
+        ax.set_xlabel("time (s)" if phmm.rate_ else "frame")
+    name = point if isinstance(point, str) else f"point {point}"
+    figure.suptitle(f"{name} at {np.array2string(np.asarray(p, float), precision=3)}")
     return figure
 
 

@@ -26,12 +26,11 @@ banded system of bandwidth 3 (``solveh_banded``, cost linear in frames).
 
 **Covariance: smooth deviations coloured by the state covariances.**
 ``c = m + S e`` where ``S`` is block-diagonal with ``S_t``, the symmetric
-square roots of the state covariances, exact at the state centres and
-blended smoothly (C2) in between, and every whitened coordinate of
+square roots of the state covariances blended smoothly over about three
+states around frame t, and every whitened coordinate of
 ``e`` is an independent unit-variance Matérn-5/2 process with correlation
 time ``ell`` (``TrajectoryPrior.correlation``): ``Cov(c_t, c_s) = R_ts S_t
-S_s``. So a frame at a state's centre has exactly that state's covariance
-(and a blend in between), which is how far the demonstrations at a setting spread at that
+S_s``. So a frame's covariance is (a local average of) its state's covariance, which is how far the demonstrations at a setting spread at that
 phase, and deviations persist over ``ell``. The Matérn-5/2 process has a
 banded precision, ``(I + ell^2 / (5 h^2) L)^3`` with ``L`` the second
 difference (bandwidth 3), normalised to unit marginal variance; its
@@ -297,22 +296,24 @@ def temporal_correlation(gaussian, frames):
 
 
 def _blended_scales(covariances, centres, n_frames):
-    """``S_t``: symmetric roots of the state covariances, blended smoothly between centres.
+    """``S_t``: symmetric roots of the state covariances, blended smoothly over time.
 
-    At a state's centre ``S_t`` is its root; between two centres the weights
-    follow the C2 "smootherstep" ``6u^5 - 15u^4 + 10u^3``, a convex
-    combination (positive definite) whose first two derivatives vanish at
-    the centres; before the first and after the last centre the root is held.
+    Gaussian kernels on the state centres, one mean state duration wide,
+    normalised to sum to one at every frame: a convex combination of
+    positive definite roots is positive definite, and the weights are
+    infinitely smooth in t, so a conditioning correction ``R_ts S_t S_s^-1``
+    has no steps where the states change (weights that reproduce each state
+    exactly at its centre, such as a smoothstep between centres, put visible
+    plateaus into it). A frame's covariance is thus a local average over
+    about three states, as the timing uncertainty of the states blurs them.
     """
     values, vectors = np.linalg.eigh(covariances)
     roots = (vectors * np.sqrt(np.maximum(values, 0.0))[:, None, :]) @ np.swapaxes(vectors, 1, 2)
-    times = np.clip(np.arange(n_frames, dtype=float), centres[0], centres[-1])
-    if len(centres) == 1:
-        return np.repeat(roots, n_frames, axis=0)
-    left = np.clip(np.searchsorted(centres, times, side="right") - 1, 0, len(centres) - 2)
-    u = (times - centres[left]) / (centres[left + 1] - centres[left])
-    step = u**3 * (10.0 - 15.0 * u + 6.0 * u**2)
-    return (1.0 - step)[:, None, None] * roots[left] + step[:, None, None] * roots[left + 1]
+    width = max(n_frames / len(centres), 1.0)
+    kernel = np.exp(-0.5 * ((np.arange(n_frames)[:, None] - centres[None, :]) / width) ** 2)
+    kernel /= kernel.sum(axis=1, keepdims=True)
+    n_dims = covariances.shape[1]
+    return (kernel @ roots.reshape(len(roots), -1)).reshape(n_frames, n_dims, n_dims)
 
 
 def trajectory_gaussian(
