@@ -152,7 +152,7 @@ def _run_synthesize(args) -> int:
 
 
 def _frame_argument(text, model, *, row: int, option: str):
-    """A frame (n_dims,) from ``v0,v1,...`` or ``FILE.csv[:ROW]``; NaN where free; None if absent."""
+    """A frame (n_dims,) from ``v0,v1,...`` or ``FILE.csv[:ROW]`` (NaN where free), or None."""
     import numpy as np
 
     if text is None:
