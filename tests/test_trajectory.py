@@ -337,3 +337,17 @@ def test_synthesis_error_of_the_paper_protocol_is_no_worse_than_the_spline(
             old = model.model_at(p).mean_trajectory(len(reference))
             spline.append(synthesis_error(old, reference, trim=0.1).rms)
         assert np.mean(ours) <= np.mean(spline) * 1.01
+
+
+def test_plot_trajectory_distribution_draws_a_free_and_a_conditioned_row(toy_point_model):
+    from parametric_hmm.plots import plot_trajectory_distribution
+
+    start = np.array([0.05, np.nan, 0.42])
+    figure = plot_trajectory_distribution(toy_point_model, [0.3, 0.3], start=start, point=0)
+    axes = figure.get_axes()
+    assert len(axes) == 6
+    free_z, conditioned_z = axes[2], axes[5]
+    # The conditioned mean's first value is the start (in cm); the free one is not.
+    conditioned_mean = conditioned_z.get_lines()[-2].get_ydata()
+    assert conditioned_mean[0] == pytest.approx(42.0, abs=1e-7)
+    assert free_z.get_lines()[-1].get_ydata()[0] != pytest.approx(42.0, abs=0.1)
