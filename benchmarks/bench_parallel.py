@@ -17,8 +17,11 @@ run, serial and parallel interleaved so that both see the same load:
   per call.
 
 Every parallel result is checked to equal the serial one exactly. The load
-average of the machine is printed with every figure: on a shared machine the
-ratios only mean something beside it.
+average of the machine and the cores each variant actually got (CPU seconds
+of this process and its worker processes per wall second) are printed with
+every figure: on a shared machine the ratios only mean something beside
+them (Linux shares the CPU between sessions first, so two workers of one
+busy session get no more than its share).
 Run: ``.venv/bin/python benchmarks/bench_parallel.py [--quick] [--movements N]``.
 """
 
@@ -50,25 +53,59 @@ def _load():
     return f"load {os.getloadavg()[0]:.1f}"
 
 
+def tree_cpu_seconds():
+    """CPU seconds (user + system) of this process and all its descendants (Linux /proc).
+
+    Counts the worker processes of the local pool (children of the fork
+    server) and of the LocalCluster (children of its nannies) alike.
+    """
+    parents, cpu = {}, {}
+    tick = os.sysconf("SC_CLK_TCK")
+    for entry in os.listdir("/proc"):
+        if entry.isdigit():
+            try:
+                with open(f"/proc/{entry}/stat") as stat:
+                    fields = stat.read().rsplit(")", 1)[1].split()
+            except OSError:
+                continue
+            parents[int(entry)] = int(fields[1])
+            cpu[int(entry)] = (int(fields[11]) + int(fields[12])) / tick
+    ours, total = {os.getpid()}, 0.0
+    for pid in sorted(parents):
+        chain, seen = pid, set()
+        while chain not in ours and chain in parents and chain not in seen:
+            seen.add(chain)
+            chain = parents[chain]
+        if chain in ours:
+            ours.add(pid)
+            total += cpu[pid]
+    return total
+
+
 def interleaved(functions, repeats):
-    """Median seconds of each function, run in turn ``repeats`` times; and their last results."""
+    """Median wall and CPU seconds of each function, run in turn ``repeats`` times.
+
+    Returns ``({name: (wall, cpu)}, {name: last result})``.
+    """
     times = {name: [] for name in functions}
     results = {}
     for _ in range(repeats):
         for name, function in functions.items():
-            start = time.perf_counter()
+            cpu, start = tree_cpu_seconds(), time.perf_counter()
             results[name] = function()
-            times[name].append(time.perf_counter() - start)
-    return {name: float(np.median(values)) for name, values in times.items()}, results
+            times[name].append((time.perf_counter() - start, tree_cpu_seconds() - cpu))
+    medians = {name: tuple(np.median(values, axis=0)) for name, values in times.items()}
+    return medians, results
 
 
 def report(what, medians, unit_count=None, unit="movement"):
-    serial = medians["serial"]
-    for name, seconds in medians.items():
+    """One line per variant: wall time, throughput, ratio to serial, and the cores it got."""
+    serial = next(iter(medians.values()))[0]
+    for name, (seconds, cpu) in medians.items():
         line = f"  {what:<28} {name:<10} {seconds * 1e3:9.1f} ms"
         if unit_count:
             line += f"  {unit_count / seconds:7.1f} {unit}s/s"
-        line += f"  x{serial / seconds:4.2f}  ({_load()})"
+        line += f"  x{serial / seconds:4.2f}  cores used {cpu / seconds:4.2f}  ({_load()})"
         print(line)
 
 
@@ -176,7 +213,7 @@ def main(argv=None):
                     _nothing, range(n_tasks), n_jobs=2, prefer="processes", chunk_size=1)},
                 repeats,
             )  # fmt: skip
-            for name, seconds in tasks.items():
+            for name, (seconds, _) in tasks.items():
                 print(f"  {name:<10} {seconds / n_tasks * 1e3:6.2f} ms per task ({_load()})")
             sent, _ = interleaved(
                 {"with models": lambda: map_chunks_on_cluster(
@@ -185,8 +222,9 @@ def main(argv=None):
                     client, _nothing, [0, 1], chunk_size=1)},
                 repeats,
             )  # fmt: skip
+            scatter = sent["with models"][0] - sent["without"][0]
             print(f"  sending the models ({len(models)} types) to the workers: "
-                  f"{(sent['with models'] - sent['without']) * 1e3:.0f} ms per call")  # fmt: skip
+                  f"{scatter * 1e3:.0f} ms per call")  # fmt: skip
     print("\ntargets: " + ", ".join(f"{k} >= {v}x" for k, v in TARGETS.items()))
 
 
