@@ -5,7 +5,6 @@ the browser or its driver is not installed (``.ci/run`` installs both).
 """
 
 import json
-import shutil
 import time
 import urllib.parse
 import urllib.request
@@ -15,21 +14,17 @@ import pytest
 
 pytest.importorskip("starlette", reason="the viewer extra is not installed")
 
-from selenium import webdriver
-from selenium.webdriver.chrome.service import Service
 from selenium.webdriver.common.action_chains import ActionChains
 from selenium.webdriver.common.by import By
 from selenium.webdriver.support.ui import Select
 
 import parametric_hmm as ph
-from _viewer_models import table_top_models
+from _viewer_models import table_top_models, three_setting_model
 from parametric_hmm.viewer import create_app, start_server
-
-CHROMIUM = shutil.which("chromium")
-CHROMEDRIVER = shutil.which("chromedriver")
+from parametric_hmm.viewer.browser import chromium_paths, headless_chromium
 
 pytestmark = pytest.mark.skipif(
-    CHROMIUM is None or CHROMEDRIVER is None,
+    chromium_paths() is None,
     reason="headless Chromium is not installed: apt-get install chromium chromium-driver "
     "(.ci/run does this)",
 )
@@ -66,15 +61,7 @@ def server(models, recordings):
 
 @pytest.fixture(scope="module")
 def browser():
-    options = webdriver.ChromeOptions()
-    options.binary_location = CHROMIUM
-    for argument in ("--headless=new", "--no-sandbox", "--disable-gpu", "--disable-dev-shm-usage"):
-        options.add_argument(argument)
-    options.add_argument("--window-size=1400,1000")
-    options.set_capability("goog:loggingPrefs", {"browser": "ALL"})
-    driver = webdriver.Chrome(options=options, service=Service(CHROMEDRIVER))
-    driver.set_page_load_timeout(60)
-    driver.set_script_timeout(60)
+    driver = headless_chromium()
     yield driver
     driver.quit()
 
@@ -232,3 +219,27 @@ def test_a_recording_is_recognized_with_probabilities_and_its_likelihood_surface
     surface = page.find_element(By.CSS_SELECTOR, '[data-testid="likelihood-surface"]')
     assert surface.is_displayed()
     assert console_errors(page) == []
+
+
+def test_a_third_setting_coordinate_has_its_own_slider(browser):
+    model = three_setting_model()
+    with start_server(create_app({"reach": model}), port=0) as server3:
+        browser.get(server3.url)
+        wait_until(lambda: browser.execute_script("return window.phmmViewer.movement !== null"))
+        slider = browser.find_element(By.CSS_SELECTOR, '[data-testid="third-slider"]')
+        assert slider.is_displayed()
+        plane = viewer_state(browser, "model.plane")
+        browser.execute_script(
+            'const s = document.querySelector("[data-testid=third-slider]");'
+            's.value = "750"; s.dispatchEvent(new Event("input"));'
+        )
+        height = plane["lower"][2] + 0.75 * (plane["upper"][2] - plane["lower"][2])
+        wait_until(
+            lambda: abs(shown_setting(browser)[1][2] - height) < 1e-3, what="the third coordinate"
+        )
+        _, setting = shown_setting(browser)
+        np.testing.assert_allclose(setting[:2], [0.2, 0.35], atol=1e-3)  # the others unchanged
+        movement = viewer_state(browser, "movement")
+        expected = api_synthesis(server3, "reach", movement["setting"])
+        np.testing.assert_allclose(movement["frames"], expected["frames"], rtol=0, atol=1e-9)
+        assert console_errors(browser) == []
