@@ -141,9 +141,9 @@ def connect(scheduler: str, *, timeout: float = CONNECT_TIMEOUT) -> Iterator:
     ----------
     scheduler : str
         ``"local:N"`` starts a :class:`~distributed.LocalCluster` of N worker
-        processes with one thread each on this machine (``"local"``: one per
-        core); anything else is the address of a running scheduler, such
-        as ``"tcp://host:8786"``.
+        processes with one thread each on this machine, listening on the
+        loopback interface only (``"local"``: one per core); anything else
+        is the address of a running scheduler, such as ``"tcp://host:8786"``.
     timeout : float
         Seconds to wait for the scheduler.
 
@@ -167,9 +167,11 @@ def connect(scheduler: str, *, timeout: float = CONNECT_TIMEOUT) -> Iterator:
         )
     if scheduler == "local" or scheduler.startswith("local:"):
         n_workers = _local_workers(scheduler)
+        # Loopback only, and any free port for the dashboard (the default
+        # 8787 may be taken by another cluster on the machine).
         with LocalCluster(
-            n_workers=n_workers, threads_per_worker=1, processes=True,
-            dashboard_address=None, silence_logs=logging.ERROR,
+            n_workers=n_workers, threads_per_worker=1, processes=True, host="127.0.0.1",
+            dashboard_address="127.0.0.1:0", silence_logs=logging.ERROR,
         ) as cluster, Client(cluster) as client:  # fmt: skip
             yield client
         return
