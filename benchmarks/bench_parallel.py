@@ -8,7 +8,8 @@ run, serial and parallel interleaved so that both see the same load:
 
 * ``LeftRightHMM.score_many`` (threads), ``ParametricHMM.fit`` (threads for
   the exemplar models) and ``MovementRecognizer.recognize_many``
-  (processes): serial and ``n_jobs=-1``, medians over repeats, and the ratio;
+  (processes; and in threads, to show why not): serial and ``n_jobs=-1``,
+  medians over repeats, and the ratio;
 * ``phmm recognize`` on all the movements (one MovementSet file): one
   process, ``--jobs -1`` and ``--scheduler`` a running 2-worker
   ``LocalCluster``: throughput in movements/s, and the ratio to one process;
@@ -40,7 +41,7 @@ import parametric_hmm as ph
 from parametric_hmm.cli import main as phmm
 from parametric_hmm.datasets import MovementSet, paper_protocol
 from parametric_hmm.distributed import connect, map_chunks_on_cluster
-from parametric_hmm.parallel import map_chunks
+from parametric_hmm.parallel import Each, map_chunks
 
 TARGETS = {"score_many": 1.6, "recognize_many": 1.6, "phmm recognize on the cluster": 1.5}
 
@@ -158,12 +159,16 @@ def main(argv=None):
 
     subset = movements[: 60 if args.quick else 200]
     recognizer.recognize_many(subset[:8], n_jobs=-1)  # start the worker processes
+    # Threads for comparison: why recognize_many uses processes.
+    in_threads = Each(ph.MovementRecognizer.recognize)
     medians, results = interleaved(
         {"serial": lambda: recognizer.recognize_many(subset),
-         "n_jobs=-1": lambda: recognizer.recognize_many(subset, n_jobs=-1)},
+         "n_jobs=-1": lambda: recognizer.recognize_many(subset, n_jobs=-1),
+         "threads": lambda: map_chunks(in_threads, subset, shared=recognizer, n_jobs=-1)},
         repeats,
     )  # fmt: skip
     assert same_recognitions(results["serial"], results["n_jobs=-1"])
+    assert same_recognitions(results["serial"], results["threads"])
     report("recognize_many (processes)", medians, len(subset))
 
     point = train.select(label="point")
