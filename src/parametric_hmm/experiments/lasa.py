@@ -37,6 +37,7 @@ import numpy as np
 
 from parametric_hmm.datasets import resample
 from parametric_hmm.evaluation import classification_rate, dtw, synthesis_error
+from parametric_hmm.parallel import Each, map_chunks
 
 __all__ = [
     "METHODS",
@@ -300,6 +301,8 @@ def run_synthesis(
     *,
     keep: Callable[[str, int], bool] | None = None,
     progress: bool = True,
+    n_jobs: int | None = None,
+    client=None,
 ) -> tuple[list[FoldScore], dict[tuple[str, int], dict[str, np.ndarray]]]:
     """Leave-one-out synthesis of every demonstration of every label.
 
@@ -313,6 +316,12 @@ def run_synthesis(
         Which folds' syntheses to return (for figures); none by default.
     progress : bool, default True
         Show a tqdm progress bar.
+    n_jobs : int, optional
+        Worker processes for the folds (``-1``: every core).
+    client : dask.distributed.Client, optional
+        Run the folds as tasks on this Dask cluster instead. Either way the
+        scores are those of the serial run. The methods must then be
+        module-level functions (picklable).
 
     Returns
     -------
@@ -321,35 +330,43 @@ def run_synthesis(
     syntheses : dict
         ``{(label, held_out): {method: trajectory}}`` for the kept folds.
     """
-    from tqdm import tqdm
-
     methods = dict(METHODS if methods is None else methods)
-    groups = _groups(movement_set)
-    n_folds = sum(len(indices) for indices in groups.values())
-    scores: list[FoldScore] = []
-    syntheses: dict[tuple[str, int], dict[str, np.ndarray]] = {}
-    with tqdm(total=n_folds, desc="LASA synthesis", unit="fold", disable=not progress) as bar:
-        for label, indices in groups.items():
-            sequences = [np.asarray(movement_set.sequences[i], dtype=float) for i in indices]
-            starts = np.asarray(movement_set.parameters, dtype=float)[indices]
-            periods = 1.0 / movement_set.rates[indices]
-            for held_out, train in leave_one_out(len(indices)):
-                reference = sequences[held_out]
-                train_sequences = [sequences[i] for i in train]
-                outputs = {}
-                for name, method in methods.items():
-                    synthesis = np.asarray(
-                        method(train_sequences, starts[train], starts[held_out],
-                               len(reference), float(np.mean(periods[train])))
-                    )
-                    scores.append(FoldScore(label, held_out, name,
-                                            trajectory_rmse(synthesis, reference),
-                                            dtw_error(synthesis, reference)))
-                    outputs[name] = synthesis
-                if keep is not None and keep(label, held_out):
-                    syntheses[(label, held_out)] = outputs
-                bar.update()
+    folds = []
+    for label, indices in _groups(movement_set).items():
+        sequences = [np.asarray(movement_set.sequences[i], dtype=float) for i in indices]
+        starts = np.asarray(movement_set.parameters, dtype=float)[indices]
+        periods = 1.0 / movement_set.rates[indices]
+        for held_out, train in leave_one_out(len(indices)):
+            kept = keep is not None and keep(label, held_out)
+            folds.append(
+                (label, held_out, [sequences[i] for i in train], starts[train], starts[held_out],
+                 sequences[held_out], float(np.mean(periods[train])), kept)
+            )  # fmt: skip
+    outcomes = map_chunks(
+        Each(_synthesis_fold), folds, shared=methods, n_jobs=n_jobs, prefer="processes",
+        client=client, progress=progress, description="LASA synthesis folds",
+    )  # fmt: skip
+    scores = [score for fold_scores, _ in outcomes for score in fold_scores]
+    syntheses = {
+        (fold[0], fold[1]): outputs
+        for fold, (_, outputs) in zip(folds, outcomes, strict=True)
+        if outputs is not None
+    }
     return scores, syntheses
+
+
+def _synthesis_fold(methods, fold):
+    """One held-out demonstration: every method's synthesis and scores (a task)."""
+    label, held_out, train_sequences, train_starts, new_start, reference, dt, kept = fold
+    scores, outputs = [], {}
+    for name, method in methods.items():
+        synthesis = np.asarray(
+            method(train_sequences, train_starts, new_start, len(reference), dt)
+        )
+        scores.append(FoldScore(label, held_out, name, trajectory_rmse(synthesis, reference),
+                                dtw_error(synthesis, reference)))  # fmt: skip
+        outputs[name] = synthesis
+    return scores, outputs if kept else None
 
 
 # ---------------------------------------------------------------------------
@@ -390,7 +407,12 @@ class ClassificationResult:
 
 
 def run_classification(
-    movement_set, *, observation_noise: float = 0.0, progress: bool = True
+    movement_set,
+    *,
+    observation_noise: float = 0.0,
+    progress: bool = True,
+    n_jobs: int | None = None,
+    client=None,
 ) -> ClassificationResult:
     """Leave-one-out shape classification with estimated start, PHMM vs 1-NN DTW.
 
@@ -406,41 +428,58 @@ def run_classification(
         Passed to :class:`~parametric_hmm.MovementRecognizer`: standard
         deviation (data units, mm) added to every model coordinate.
     progress : bool, default True
+    n_jobs : int, optional
+        Worker processes for the model fits and the folds (``-1``: every core).
+    client : dask.distributed.Client, optional
+        Run them as tasks on this Dask cluster instead (the full models are
+        sent to each worker once); the result is that of the serial run.
     """
-    from tqdm import tqdm
-
-    from parametric_hmm import MovementRecognizer
-
     groups = _groups(movement_set)
     sequences = [np.asarray(sequence, dtype=float) for sequence in movement_set.sequences]
     starts = np.asarray(movement_set.parameters, dtype=float)
-    n_folds = sum(len(indices) for indices in groups.values())
-    labels, phmm_labels, start_errors = [], [], []
-    with tqdm(total=len(groups) + n_folds, desc="LASA recognition", unit="model",
-              disable=not progress) as bar:
-        full = {}
-        for label, indices in groups.items():
-            full[label] = fit_phmm([sequences[i] for i in indices], starts[indices])
-            bar.update()
-        order = []
-        for label, indices in groups.items():
-            for held_out, train in leave_one_out(len(indices)):
-                index = int(indices[held_out])
-                models = dict(full)
-                models[label] = fit_phmm([sequences[indices[i]] for i in train],
-                                         starts[indices[train]])
-                recognizer = MovementRecognizer(models, observation_noise=observation_noise)
-                recognition = recognizer.recognize(sequences[index])
-                labels.append(label)
-                phmm_labels.append(str(recognition.label))
-                start_errors.append(float(np.linalg.norm(
-                    np.asarray(recognition.parameter, dtype=float) - starts[index])))
-                order.append(index)
-                bar.update()
+    where = dict(n_jobs=n_jobs, prefer="processes", client=client, progress=progress)
+    shapes = [([sequences[i] for i in indices], starts[indices]) for indices in groups.values()]
+    fitted = map_chunks(Each(_fit_shape), shapes, description="LASA models", **where)
+    full = dict(zip(groups, fitted, strict=True))
+    folds = [
+        (label, [sequences[indices[i]] for i in train], starts[indices[train]],
+         sequences[indices[held_out]], starts[indices[held_out]])
+        for label, indices in groups.items()
+        for held_out, train in leave_one_out(len(indices))
+    ]  # fmt: skip
+    order = [int(indices[held_out]) for indices in groups.values()
+             for held_out, _ in leave_one_out(len(indices))]  # fmt: skip
+    outcomes = map_chunks(
+        Each(_classification_fold), folds, shared=(full, observation_noise),
+        description="LASA recognition folds", **where,
+    )  # fmt: skip
+    labels = [fold[0] for fold in folds]
+    phmm_labels = [label for label, _ in outcomes]
+    start_errors = np.asarray([error for _, error in outcomes])
     all_labels = np.asarray(movement_set.labels)
     nearest = _nearest_neighbours_dtw(sequences)
     nn_labels = [str(all_labels[nearest[index]]) for index in order]
-    return ClassificationResult(labels, phmm_labels, np.asarray(start_errors), nn_labels)
+    return ClassificationResult(labels, phmm_labels, start_errors, nn_labels)
+
+
+def _fit_shape(shared, shape):
+    """The PHMM of one shape on all its demonstrations (a task)."""
+    return fit_phmm(*shape)
+
+
+def _classification_fold(shared, fold):
+    """One held-out demonstration: (recognized label, start error) (a task)."""
+    from parametric_hmm import MovementRecognizer
+
+    full, observation_noise = shared
+    label, train_sequences, train_starts, sequence, start = fold
+    models = dict(full)
+    models[label] = fit_phmm(train_sequences, train_starts)
+    recognition = MovementRecognizer(models, observation_noise=observation_noise).recognize(
+        sequence
+    )
+    error = float(np.linalg.norm(np.asarray(recognition.parameter, dtype=float) - start))
+    return str(recognition.label), error
 
 
 def _nearest_neighbours_dtw(sequences: Sequence[np.ndarray]) -> np.ndarray:
@@ -533,11 +572,16 @@ def markdown_report(summary: Mapping[str, dict], classification: Mapping | None 
     return "\n".join(lines) + "\n"
 
 
-def _classification_summary(movement_set, progress: bool) -> dict:
-    """Recognition results for every entry of :data:`RECOGNIZERS`, and 1-NN DTW."""
+def _classification_summary(movement_set, progress: bool, **where) -> dict:
+    """Recognition results for every entry of :data:`RECOGNIZERS`, and 1-NN DTW.
+
+    ``where`` (``n_jobs=``, ``client=``) says where the folds run.
+    """
     summary: dict = {}
     for key, noise in RECOGNIZERS.items():
-        result = run_classification(movement_set, observation_noise=noise, progress=progress)
+        result = run_classification(
+            movement_set, observation_noise=noise, progress=progress, **where
+        )
         summary[key] = {
             "observation_noise": noise,
             "accuracy": result.phmm_accuracy,
@@ -629,6 +673,8 @@ def run_lasa_benchmark(
     methods: Sequence[str] | None = None,
     classify: bool = True,
     progress: bool = True,
+    n_jobs: int | None = None,
+    client=None,
 ) -> dict:
     """Run the LASA benchmark and write ``results.json``, ``results.md`` and figures.
 
@@ -644,6 +690,11 @@ def run_lasa_benchmark(
         Also run the recognition benchmark (needs all shapes' PHMMs).
     progress : bool, default True
         Show tqdm progress bars.
+    n_jobs : int, optional
+        Worker processes for the folds (``-1``: every core).
+    client : dask.distributed.Client, optional
+        Run the folds as tasks on this Dask cluster instead. The results are
+        those of the serial run either way (but for ``runtime_seconds``).
 
     Returns
     -------
@@ -664,11 +715,15 @@ def run_lasa_benchmark(
     scores, syntheses = run_synthesis(
         movement_set, chosen, keep=lambda label, held_out: label in examples and held_out == 0,
         progress=progress,
+        n_jobs=n_jobs,
+        client=client,
     )
     summary = summarize(scores)
     results: dict = dict(summary)
     if classify:
-        results["classification"] = _classification_summary(movement_set, progress)
+        results["classification"] = _classification_summary(
+            movement_set, progress, n_jobs=n_jobs, client=client
+        )
     results["settings"] = {name: METHOD_SETTINGS[name] for name in chosen}
     results["shapes"] = labels
     results["units"] = "mm (LASA data set units)"

@@ -19,6 +19,7 @@ def register(kinds) -> None:
     )
     options.add_output_folder(lasa, "results/lasa")
     options.add_progress(lasa)
+    options.add_compute(lasa)
     lasa.set_defaults(run=_run)
 
 
@@ -28,7 +29,8 @@ def _run(args) -> int:
     shapes = None
     if args.shapes:
         shapes = [name for names in args.shapes for name in names.split(",") if name]
-    run_lasa_benchmark(shapes, args.out, progress=args.progress)
+    with options.compute(args) as where:
+        run_lasa_benchmark(shapes, args.out, progress=args.progress, **where)
     with open(f"{args.out}/results.md", encoding="utf-8") as report:
         print(report.read(), end="")
     return 0
