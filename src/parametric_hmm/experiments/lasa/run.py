@@ -26,6 +26,8 @@ def run_lasa_benchmark(
     methods: Sequence[str] | None = None,
     classify: bool = True,
     progress: bool = True,
+    n_jobs: int | None = None,
+    client=None,
 ) -> dict:
     """Run the LASA benchmark and write ``results.json``, ``results.md`` and figures.
 
@@ -41,6 +43,11 @@ def run_lasa_benchmark(
         Also run the recognition benchmark (needs all shapes' PHMMs).
     progress : bool, default True
         Show tqdm progress bars.
+    n_jobs : int, optional
+        Worker processes for the folds (``-1``: every core).
+    client : dask.distributed.Client, optional
+        Run the folds as tasks on this Dask cluster instead. The results are
+        those of the serial run either way (but for ``runtime_seconds``).
 
     Returns
     -------
@@ -63,11 +70,15 @@ def run_lasa_benchmark(
         chosen,
         keep=lambda label, held_out: label in examples and held_out == 0,
         progress=progress,
+        n_jobs=n_jobs,
+        client=client,
     )
     summary = summarize(scores)
     results: dict = dict(summary)
     if classify:
-        results["classification"] = _classification_summary(movement_set, progress)
+        results["classification"] = _classification_summary(
+            movement_set, progress, n_jobs=n_jobs, client=client
+        )
     results["settings"] = {name: METHOD_SETTINGS[name] for name in chosen}
     results["shapes"] = labels
     results["units"] = "mm (LASA data set units)"
