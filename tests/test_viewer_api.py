@@ -173,7 +173,14 @@ BAD_REQUESTS = [
         404,
         r"unknown model 'wave'; the models are 'point', 'grasp'",
     ),
-    ("no model", "GET", "/api/synthesize?p=0.1,0.2", None, 404, r"unknown model None"),
+    (
+        "no model",
+        "GET",
+        "/api/synthesize?p=0.1,0.2",
+        None,
+        400,
+        r"model is missing; add model=NAME, one of 'point', 'grasp'",
+    ),
     (
         "setting not numbers",
         "GET",

@@ -195,7 +195,6 @@ class ViewerService:
                     f"model {name!r} is a {type(model).__name__}; the viewer needs a "
                     "ParametricHMM (a setting to synthesize at)."
                 )
-            model._check_fitted()
         self.recognizer = MovementRecognizer(dict(models), observation_noise=observation_noise)
         self.models = self.recognizer.models
         if recordings is not None and recordings.n_dims != self.recognizer.n_dims:
@@ -209,6 +208,10 @@ class ViewerService:
         self._lock = threading.Lock()
 
     def model(self, name: str | None) -> ParametricHMM:
+        if name is None:
+            raise RequestError(
+                f"model is missing; add model=NAME, one of {', '.join(map(repr, self.models))}."
+            )
         if name not in self.models:
             raise RequestError(
                 f"unknown model {name!r}; the models are {', '.join(map(repr, self.models))} "

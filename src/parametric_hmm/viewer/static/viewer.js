@@ -22,6 +22,11 @@ window.phmmViewer = state;  // for scripts and tests
 
 const $ = (id) => document.getElementById(id);
 
+function escapeHTML(text) {
+  // Labels and names come from data files: never let them be markup.
+  return String(text).replace(/[&<>"']/g, (c) => `&#${c.charCodeAt(0)};`);
+}
+
 function setStatus(text) {
   $("status").textContent = text;
 }
@@ -483,12 +488,13 @@ function drawSurface(surface) {
 function showRecognition(result) {
   state.recognition = result;
   const rows = Object.entries(result.probabilities).map(([label, p]) =>
-    `<tr><td>${label}</td><td>${p.toFixed(3)}</td>` +
+    `<tr><td>${escapeHTML(label)}</td><td>${p.toFixed(3)}</td>` +
     `<td><span class="bar" style="width:${Math.round(120 * p)}px"></span></td></tr>`).join("");
   const truth = state.recording
-    ? ` (recorded: ${state.recording.label} at ${formatSetting(state.recording.setting)})` : "";
+    ? ` (recorded: ${escapeHTML(state.recording.label)} at ` +
+      `${formatSetting(state.recording.setting)})` : "";
   $("recognition").innerHTML =
-    `<p>Recognized <b data-testid="recognized-label">${result.label}</b> at ` +
+    `<p>Recognized <b data-testid="recognized-label">${escapeHTML(result.label)}</b> at ` +
     `<span data-testid="recognized-setting">${formatSetting(result.setting)}</span>${truth}</p>` +
     `<table data-testid="probabilities">${rows}</table>`;
   if (result.label && result.label !== state.model.name) {
@@ -600,10 +606,11 @@ async function main() {
   try {
     state.models = (await getJSON("/api/models")).models;
     const recordings = (await getJSON("/api/recordings")).recordings;
-    $("model").innerHTML = state.models.map((m) => `<option>${m.name}</option>`).join("");
+    $("model").innerHTML =
+      state.models.map((m) => `<option>${escapeHTML(m.name)}</option>`).join("");
     $("model").addEventListener("change", (event) => selectModel(event.target.value));
     $("recording").innerHTML = recordings.length
-      ? recordings.map((r) => `<option value="${r.index}">#${r.index} ${r.label} at ` +
+      ? recordings.map((r) => `<option value="${r.index}">#${r.index} ${escapeHTML(r.label)} at ` +
         `${formatSetting(r.setting)}, ${r.n_frames} frames</option>`).join("")
       : "<option value=''>none (start with --data FILE.npz)</option>";
     $("recognize").disabled = !recordings.length;
