@@ -116,8 +116,14 @@ def skeleton_image(driver):
     )
 
 
-def test_the_page_loads_without_console_errors_and_shows_the_first_model(page, models):
+def test_the_page_loads_without_console_errors_and_shows_the_first_model(page, models, server):
     assert console_errors(page) == []
+    # Everything it loaded came from the viewer's own server (no CDN, no internet).
+    loaded = page.execute_script(
+        'return performance.getEntriesByType("resource").map((entry) => entry.name)'
+    )
+    assert any(name.endswith("/static/viewer.js") for name in loaded)
+    assert all(name.startswith(server.url) for name in loaded), loaded
     assert page.title == "phmm view"
     options = Select(page.find_element(By.CSS_SELECTOR, '[data-testid="model-select"]')).options
     assert [option.text for option in options] == list(models)
