@@ -1,6 +1,7 @@
 """The viewer's JSON API, over HTTP against a real uvicorn server on 127.0.0.1."""
 
 import http.client
+import inspect
 import json
 import re
 import select
@@ -376,10 +377,23 @@ def test_a_body_sent_in_chunks_is_refused_once_it_exceeds_the_limit(models):
         assert status == 422 and "too few" in payload["error"]
 
 
-def test_start_conditioning_is_refused_until_synthesize_supports_it(server, models):
-    status, payload, _ = synthesize(server, "point", (0.1, 0.25), start=",".join(["0.1"] * 21))
+def test_start_and_goal_condition_the_synthesis_where_synthesize_supports_them(server, models):
+    model = models["point"]
+    start = model.synthesize([0.1, 0.25])[0] + 0.01
+    start[3:] = np.nan  # only the sternum's position is given
+    text = ",".join(repr(float(v)) for v in start)
+    status, payload, _ = synthesize(server, "point", (0.1, 0.25), start=text)
+    if "start" in inspect.signature(model.synthesize).parameters:
+        assert status == 200
+        expected = model.synthesize([0.1, 0.25], start=start)
+        np.testing.assert_allclose(payload["frames"], expected, rtol=0, atol=1e-9)
+        np.testing.assert_allclose(payload["frames"][0][:3], start[:3], rtol=0, atol=1e-9)
+    else:
+        assert status == 422
+        assert "start conditioning needs ParametricHMM.synthesize(start=...)" in payload["error"]
+    status, payload, _ = synthesize(server, "point", (0.1, 0.25), goal="inf," * 20 + "0")
     assert status == 422
-    assert "start conditioning needs ParametricHMM.synthesize(start=...)" in payload["error"]
+    assert "goal" in payload["error"]
 
 
 # ------------------------------------------------------------------- start-up errors

@@ -143,6 +143,7 @@ def create_app(
             query.get("model"),
             query.get("p"),
             start=query.get("start"),
+            goal=query.get("goal"),
             clip=clip in ("1", "true"),
         )
         return _json(payload, started=started)

@@ -88,8 +88,14 @@ def parse_json(body: bytes):
         ) from None
 
 
-def parse_numbers(text: str | None, name: str, n_values: int, example: str) -> np.ndarray:
-    """A comma-separated list of exactly ``n_values`` finite numbers."""
+def parse_numbers(
+    text: str | None, name: str, n_values: int, example: str, *, free: bool = False
+) -> np.ndarray:
+    """A comma-separated list of exactly ``n_values`` finite numbers.
+
+    With ``free``, ``nan`` marks a coordinate left free (a start or goal
+    frame constrains only its other coordinates).
+    """
     if text is None or not text.strip():
         raise RequestError(f"{name} is missing; give {n_values} comma-separated numbers: {example}")
     try:
@@ -98,8 +104,9 @@ def parse_numbers(text: str | None, name: str, n_values: int, example: str) -> n
         raise RequestError(
             f"{name} must be comma-separated numbers such as {example}, got {text!r}."
         ) from None
-    if not np.all(np.isfinite(values)):
-        raise RequestError(f"{name} must be finite numbers, got {text!r}.", 422)
+    if np.any(np.isinf(values)) or (not free and np.any(np.isnan(values))):
+        kind = "finite numbers or nan where free" if free else "finite numbers"
+        raise RequestError(f"{name} must be {kind}, got {text!r}.", 422)
     if len(values) != n_values:
         raise RequestError(
             f"{name} has {len(values)} numbers but this model needs {n_values}: {example}", 422
@@ -241,21 +248,32 @@ class ViewerService:
             )
         return {"models": described}
 
-    def synthesize(self, name: str | None, p: str | None, *, start=None, clip=False) -> dict:
-        """The movement of model ``name`` at setting ``p`` and its standard deviation."""
+    def synthesize(
+        self, name: str | None, p: str | None, *, start=None, goal=None, clip=False
+    ) -> dict:
+        """The movement of model ``name`` at setting ``p`` and its standard deviation.
+
+        ``start`` and ``goal`` (comma-separated frames, ``nan`` where free)
+        condition it on its first and last frame when the installed
+        :meth:`ParametricHMM.synthesize` accepts them.
+        """
         model = self.model(name)
         d = model.n_parameters
         example = "p=" + ",".join(f"{v:g}" for v in model.exemplar_settings_[0])
         setting = parse_numbers(p, "p", d, example)
+        accepted = inspect.signature(model.synthesize).parameters
         kwargs = {}
-        if start is not None:
-            if "start" not in inspect.signature(model.synthesize).parameters:
+        for key, text in (("start", start), ("goal", goal)):
+            if text is None:
+                continue
+            if key not in accepted:
                 raise RequestError(
-                    "start conditioning needs ParametricHMM.synthesize(start=...), which this "
-                    "parametric-hmm version does not have; drop start=.",
+                    f"{key} conditioning needs ParametricHMM.synthesize({key}=...), which this "
+                    f"parametric-hmm version does not have; drop {key}=.",
                     422,
                 )
-            kwargs["start"] = parse_numbers(start, "start", model.n_dims, "one frame")
+            frame = f"{model.n_dims} numbers, nan where free"
+            kwargs[key] = parse_numbers(text, key, model.n_dims, frame, free=True)
         with self._lock:
             used, clipped = setting, False
             try:
@@ -267,6 +285,8 @@ class ViewerService:
                     ) from None
                 used, clipped = model.interpolation(setting, clip=True).setting, True
                 frames, std = model.synthesize(used, return_std=True, **kwargs)
+            except ValueError as error:  # the library's own message says what to change
+                raise RequestError(str(error), 422) from None
         return {
             "model": name,
             "setting": used.tolist(),
@@ -323,7 +343,10 @@ class ViewerService:
         X = parse_frames(body["frames"], self.recognizer.n_dims, self.min_frames)
         rate = parse_rate(body.get("rate"))
         with self._lock:
-            result = self.recognizer.recognize(X)
+            try:
+                result = self.recognizer.recognize(X)
+            except ValueError as error:
+                raise RequestError(str(error), 422) from None
             surface = self._surface(X, result)
         return {
             "label": result.label,
