@@ -171,7 +171,7 @@ def test_dragging_synthesizes_along_the_way_and_ends_where_released(page):
         actions.move_to_element_with_offset(
             plane, x0 + round(k * (x1 - x0) / steps), y0 + round(k * (y1 - y0) / steps)
         )
-        actions.pause(0.05)
+        actions.pause(0.1)
     actions.release().perform()
     wait_until(
         lambda: np.allclose(shown_setting(page)[1], (0.45, 0.15), atol=1.5 * per_pixel.max()),
