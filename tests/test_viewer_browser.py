@@ -249,3 +249,16 @@ def test_a_third_setting_coordinate_has_its_own_slider(browser):
         expected = api_synthesis(server3, "reach", movement["setting"])
         np.testing.assert_allclose(movement["frames"], expected["frames"], rtol=0, atol=1e-9)
         assert console_errors(browser) == []
+
+
+def test_a_click_beyond_the_models_range_uses_the_nearest_allowed_setting(page, models):
+    model = viewer_state(page, "model")
+    corner = model["plane"]["upper"]  # 10 % beyond the exemplars; the grid allows 5 %
+    plane, dx, dy, _ = canvas_pixel(page, model, corner)
+    ActionChains(page).move_to_element_with_offset(plane, dx, dy).click().perform()
+    wait_until(
+        lambda: shown_setting(page)[0].endswith("(nearest allowed)"), what="the clipped setting"
+    )
+    allowed = models["point"].interpolation(corner, clip=True).setting
+    np.testing.assert_allclose(shown_setting(page)[1], allowed, atol=5e-3)
+    assert console_errors(page) == []  # the page asked with clip=1: no failed request

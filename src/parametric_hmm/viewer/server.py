@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import ipaddress
 import threading
 import time
 import webbrowser
@@ -19,11 +20,19 @@ class RunningServer:
     Use :func:`start_server` to make one; it is also a context manager.
     """
 
-    def __init__(self, server: uvicorn.Server, thread: threading.Thread, url: str):
+    def __init__(self, server: uvicorn.Server, thread: threading.Thread, host: str, port: int):
         self._server = server
         self._thread = thread
-        self.url = url
+        self.host = host
+        """The address listened on, e.g. ``127.0.0.1``."""
+        self.port = port
+        """The TCP port listened on."""
+
+    @property
+    def url(self) -> str:
         """Address of the page, e.g. ``http://127.0.0.1:8050/``."""
+        shown = f"[{self.host}]" if ":" in self.host else self.host
+        return f"http://{shown}:{self.port}/"
 
     def stop(self, timeout: float = 10.0) -> None:
         """Ask the server to finish its open requests and wait for its thread."""
@@ -74,8 +83,7 @@ def start_server(
             raise OSError(f"the viewer could not listen on {host}:{port} (is the port taken?).")
         time.sleep(0.01)
     bound_host, bound_port = server.servers[0].sockets[0].getsockname()[:2]
-    shown = f"[{bound_host}]" if ":" in bound_host else bound_host
-    return RunningServer(server, thread, f"http://{shown}:{bound_port}/")
+    return RunningServer(server, thread, bound_host, bound_port)
 
 
 def serve(
@@ -98,6 +106,12 @@ def serve(
     running = start_server(app, host=host, port=port)
     names = ", ".join(models)
     print(f"phmm view: {names} at {running.url}  (Ctrl-C stops)", flush=True)
+    if not ipaddress.ip_address(running.host).is_loopback:
+        print(
+            f"phmm view: listening on {running.host}: other machines on the network can "
+            "reach these models (the default, 127.0.0.1, is this computer only)",
+            flush=True,
+        )
     if open_browser:
         webbrowser.open(running.url)
     try:
