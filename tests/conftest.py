@@ -56,6 +56,13 @@ def toy_grasp_model():
     return toy_model("grasp", seed=1)
 
 
+def pytest_collection_modifyitems(items):
+    """Tests that use the PHMMs trained on the full paper protocol are slow."""
+    for item in items:
+        if "paper_models" in getattr(item, "fixturenames", ()):
+            item.add_marker(pytest.mark.slow)
+
+
 @pytest.fixture(scope="session")
 def paper_data():
     """The built-in simulated paper protocol (train 3x3 x 10, test 5x7 x 4, both kinds)."""
@@ -65,5 +72,6 @@ def paper_data():
 @pytest.fixture(scope="session")
 def paper_models(paper_data):
     """Default 3x3 ParametricHMMs for pointing and grasping on the paper protocol."""
-    train = paper_data["train"]
-    return {kind: ph.ParametricHMM().fit(train.select(label=kind)) for kind in ("point", "grasp")}
+    from parametric_hmm.experiments.training import fit_per_type
+
+    return fit_per_type(paper_data["train"], ("point", "grasp"))
