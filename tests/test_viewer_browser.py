@@ -203,6 +203,8 @@ def test_play_pause_and_the_time_slider_choose_the_frame_shown(page):
 def test_a_recording_is_recognized_with_probabilities_and_its_likelihood_surface(
     page, models, recordings
 ):
+    surface = page.find_element(By.CSS_SELECTOR, '[data-testid="likelihood-surface"]')
+    assert not surface.is_displayed()  # nothing recognized yet
     Select(page.find_element(By.CSS_SELECTOR, '[data-testid="recording-select"]')).select_by_value(
         "1"
     )
@@ -222,7 +224,6 @@ def test_a_recording_is_recognized_with_probabilities_and_its_likelihood_surface
     select = Select(page.find_element(By.CSS_SELECTOR, '[data-testid="model-select"]'))
     assert select.first_selected_option.text == "grasp"
     wait_until(lambda: shown_setting(page)[0] == setting_text, what="the estimate's synthesis")
-    surface = page.find_element(By.CSS_SELECTOR, '[data-testid="likelihood-surface"]')
     assert surface.is_displayed()
     assert console_errors(page) == []
 

@@ -365,8 +365,10 @@ function drawSkeleton() {
   const names = layout.labels;
   const last = proj.project(pointAt(frames[state.frame], layout.tip, layout.width));
   ctx.fillText(names[layout.tip], last[0] + 8, last[1] - 6);
-  const first = proj.project(pointAt(frames[state.frame], 0, layout.width));
-  ctx.fillText(names[0], first[0] + 8, first[1] + 12);
+  if (layout.tip !== 0) {
+    const first = proj.project(pointAt(frames[state.frame], 0, layout.width));
+    ctx.fillText(names[0], first[0] + 8, first[1] + 12);
+  }
 }
 
 // ------------------------------------------------------ the fingertip band
