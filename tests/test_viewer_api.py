@@ -493,3 +493,20 @@ def test_a_model_of_three_setting_coordinates_is_synthesized_and_recognized_in_s
             rtol=1e-12,
             equal_nan=True,
         )
+
+
+def test_an_unexpected_failure_answers_500_without_a_traceback_and_the_server_goes_on(models):
+    class Failing(ph.ParametricHMM):
+        """A model whose synthesis breaks in a way the viewer does not expect."""
+
+        def synthesize(self, p, **kwargs):
+            raise RuntimeError("secret internal detail")
+
+    failing = Failing(n_states=10, n_samples=50)
+    failing.__dict__.update(models["point"].__dict__)
+    with start_server(create_app({"point": models["point"], "bad": failing}), port=0) as both:
+        status, payload, _ = synthesize(both, "bad", (0.1, 0.25))
+        assert status == 500
+        assert payload["error"].startswith("internal error (RuntimeError) while answering")
+        assert "secret" not in payload["error"] and "Traceback" not in payload["error"]
+        assert synthesize(both, "point", (0.1, 0.25))[0] == 200
