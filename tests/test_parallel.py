@@ -161,12 +161,28 @@ def _shape_of(shared, item):
     return getattr(item, "shape", None)
 
 
+def test_baum_welch_with_threads_gives_the_serial_model():
+    sequences, _ = training_set("point", repetitions=4)
+    options = dict(n_states=10, min_duration=8, max_duration=12)
+    serial = ph.LeftRightHMM(**options).fit(sequences)
+    threaded = ph.LeftRightHMM(**options).fit(sequences, n_jobs=2)
+    np.testing.assert_array_equal(serial.means_, threaded.means_)
+    np.testing.assert_array_equal(serial.covars_, threaded.covars_)
+    np.testing.assert_array_equal(serial.duration_probs_, threaded.duration_probs_)
+    assert serial.log_likelihood_history_ == threaded.log_likelihood_history_
+
+
 def test_fit_with_threads_gives_the_serial_exemplar_models():
     sequences, parameters = training_set("point", repetitions=4)
     options = dict(n_states=10, min_duration=8, max_duration=12, n_samples=None)
     serial = ph.ParametricHMM(**options).fit(sequences, parameters)
     threaded = ph.ParametricHMM(**options).fit(sequences, parameters, n_jobs=2)
-    for a, b in zip(serial.exemplar_models_, threaded.exemplar_models_, strict=True):
+    models = zip(
+        [serial.global_model_, *serial.exemplar_models_],
+        [threaded.global_model_, *threaded.exemplar_models_],
+        strict=True,
+    )
+    for a, b in models:
         np.testing.assert_array_equal(a.means_, b.means_)
         np.testing.assert_array_equal(a.covars_, b.covars_)
         np.testing.assert_array_equal(a.duration_probs_, b.duration_probs_)

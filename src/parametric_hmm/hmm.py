@@ -9,6 +9,7 @@ each state is learned (``duration_probs_``); emissions are Gaussian.
 
 from __future__ import annotations
 
+import itertools
 import warnings
 from typing import NamedTuple
 
@@ -464,7 +465,15 @@ class LeftRightHMM(ParamsMixin):
 
     # -------------------------------------------------------------- training
 
-    def fit(self, sequences, y=None, *, init: LeftRightHMM | None = None, fixed=()) -> LeftRightHMM:
+    def fit(
+        self,
+        sequences,
+        y=None,
+        *,
+        init: LeftRightHMM | None = None,
+        fixed=(),
+        n_jobs: int | None = None,
+    ) -> LeftRightHMM:
         """Estimate the parameters by Baum-Welch.
 
         Parameters
@@ -478,12 +487,15 @@ class LeftRightHMM(ParamsMixin):
             segmentation of every sequence into ``n_states`` equal parts.
         fixed : iterable of {"means", "covars", "durations"}
             Parameters kept at their initial values.
+        n_jobs : int, optional
+            Threads for the E-step's passes over the sequences (``-1``: every
+            core); the fitted parameters are identical to the serial ones.
 
         Returns
         -------
         self
         """
-        if not self._fit_em(sequences, init=init, fixed=fixed, n_iter=self.n_iter):
+        if not self._fit_em(sequences, init=init, fixed=fixed, n_iter=self.n_iter, n_jobs=n_jobs):
             warnings.warn(
                 f"Baum-Welch did not converge in n_iter={self.n_iter} iterations "
                 f"(last gain per frame above tol={self.tol}); increase n_iter.",
@@ -492,7 +504,7 @@ class LeftRightHMM(ParamsMixin):
             )
         return self
 
-    def _fit_em(self, sequences, *, init, fixed, n_iter, shrinkage=None):
+    def _fit_em(self, sequences, *, init, fixed, n_iter, shrinkage=None, n_jobs=None):
         """Baum-Welch loop; returns whether it converged. Used by fit and ParametricHMM.
 
         ``shrinkage = (target_covars, alpha)`` replaces every M-step covariance
@@ -528,7 +540,7 @@ class LeftRightHMM(ParamsMixin):
         self.log_likelihood_history_ = []
         self.converged_ = False
         for _ in range(n_iter):
-            posteriors, duration_counts, log_likelihood = self._e_step(X_all, offsets)
+            posteriors, duration_counts, log_likelihood = self._e_step(X_all, offsets, n_jobs)
             history = self.log_likelihood_history_
             if history and (log_likelihood - history[-1]) < self.tol * n_frames:
                 history.append(log_likelihood)
@@ -580,18 +592,22 @@ class LeftRightHMM(ParamsMixin):
         self.duration_probs_ = np.zeros((self.n_states, high.max()))
         self.duration_probs_[:, : probs.shape[1]] = probs
 
-    def _e_step(self, X_all, offsets):
+    def _e_step(self, X_all, offsets, n_jobs=None):
         factors, log_durations = self._inference_args()
-        log_b = gaussian.log_densities(X_all, factors)
-        posteriors = np.empty_like(log_b)
+        # The sequences' emission and forward-backward passes are independent
+        # kernel calls (n_jobs threads run them at once); the sums below run
+        # in sequence order, so the result is the serial one exactly.
+        bounds = list(itertools.pairwise(offsets))
+        passes = map_chunks(
+            _forward_backward_chunk, bounds, shared=(X_all, factors, log_durations), n_jobs=n_jobs
+        )
+        posteriors = np.empty((len(X_all), len(log_durations)))
         duration_counts = np.zeros_like(log_durations)
         total = 0.0
-        for k in range(len(offsets) - 1):
-            rows = slice(offsets[k], offsets[k + 1])
-            result = _kernels.forward_backward(log_b[rows], log_durations)
+        for k, ((start, stop), result) in enumerate(zip(bounds, passes, strict=True)):
             if result.log_likelihood == -np.inf:
-                self._raise_infeasible(X_all[rows], name=f"sequence {k}")
-            posteriors[rows] = result.state_posteriors
+                self._raise_infeasible(X_all[start:stop], name=f"sequence {k}")
+            posteriors[start:stop] = result.state_posteriors
             duration_counts += result.duration_posteriors
             total += result.log_likelihood
         return posteriors, duration_counts, total
@@ -607,6 +623,17 @@ class LeftRightHMM(ParamsMixin):
         self.means_ = np.array(means)
         if "durations" not in fixed:
             self.duration_probs_ = duration_counts / duration_counts.sum(axis=1, keepdims=True)
+
+
+def _forward_backward_chunk(shared, bounds):
+    """Forward-backward results of the sequences X_all[start:stop], (start, stop) in bounds."""
+    X_all, factors, log_durations = shared
+    first = bounds[0][0]
+    log_b = gaussian.log_densities(X_all[first : bounds[-1][1]], factors)
+    return [
+        _kernels.forward_backward(log_b[start - first : stop - first], log_durations)
+        for start, stop in bounds
+    ]
 
 
 def _check_duration_probs(duration_probs, n_states):

@@ -199,8 +199,8 @@ class ParametricHMM(ParamsMixin):
         progress : bool
             Show a progress bar over the exemplars.
         n_jobs : int, optional
-            Threads that train the exemplar models at once (``-1``: every
-            core); the global model before them is one EM run. The models are
+            Threads (``-1``: every core) for the global model's E-steps (the
+            sequences' passes) and for the exemplar models; the models are
             identical to the serial ones.
 
         Returns
@@ -238,7 +238,7 @@ class ParametricHMM(ParamsMixin):
         normalised = self._normalise_all(sequences)
 
         global_model = self._hmm()
-        global_model.fit(normalised)
+        global_model.fit(normalised, n_jobs=n_jobs)
         members = [np.flatnonzero(groups == e) for e in range(n_exemplars)]
         datasets = [[normalised[k] for k in rows] for rows in members]
         exemplars = self._synchronized_exemplars(global_model, datasets, progress, n_jobs)
