@@ -1,7 +1,7 @@
 """Run independent pieces of work on every core: serially, in threads, in processes or on Dask.
 
 One entry point, :func:`map_chunks`, serves ``score_many``,
-``recognize_many``, the exemplar models of ``ParametricHMM.fit`` and the
+``recognize_many``, the E-step and the exemplar models of ``fit`` and the
 benchmark folds. The work is a function ``function(shared, chunk) -> list``
 applied to contiguous chunks of the items; ``shared`` is what every chunk
 needs (the models) and travels once per worker, not once per item. The
@@ -16,9 +16,9 @@ made by measurement:
   release the GIL (``nogil=True`` in ``_jit.compile_kernel``): scoring
   (emission densities and the forward pass are all kernel) and EM training.
 * ``"processes"`` where Python holds the GIL for most of the time: the
-  setting search of ``recognize``, about 70 % of whose time is NumPy and
-  Python glue between kernel calls, so two threads run it barely faster
-  than one.
+  setting search of ``recognize``, three quarters of whose time (in a
+  profile of the paper setting) is NumPy and Python glue between kernel
+  calls, so two threads could run it at most 1.15 times faster than one.
 
 Processes come from a pool kept for the rest of the session (starting one
 costs an import of the library, 1-2 s on a loaded 2-core machine), forked
