@@ -80,6 +80,13 @@ def test_recognize_many_on_the_cluster_equals_the_local_run(client, recognizer):
     _same_recognitions(recognizer.recognize_many(movements, client=client, chunk_size=3), local)
 
 
+def test_the_progress_bar_counts_completed_movements(client, recognizer, capsys):
+    recognizer.recognize_many(_movements(6), client=client, chunk_size=2, progress=True)
+    err = capsys.readouterr().err
+    assert "recognize: 100%" in err
+    assert "6/6" in err
+
+
 def test_recognize_many_on_the_cluster_reads_paths_on_the_workers(client, recognizer, tmp_path):
     movements = _movements(6)
     paths = []
