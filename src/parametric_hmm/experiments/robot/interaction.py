@@ -181,8 +181,10 @@ def run_session(
         and ``parameter`` (table position, the person's frame), e.g. a
         :class:`~parametric_hmm.StreamingRecognizer` at ``rate``.
     grasp : callable
-        From a table position (robot frame, shape (2,)) to a grasp
-        trajectory (n_frames, 8) at ``rate``, e.g. :meth:`PHMMPolicy.trajectory`.
+        ``grasp(p, start)``: from a table position (robot frame, shape (2,))
+        and the arm's current joint angles (7,) to a grasp trajectory
+        (n_frames, 8) at ``rate`` that starts there, e.g.
+        :meth:`PHMMPolicy.trajectory`.
     transform : TableTransform
         From the person's table frame to the robot's.
     objects : array-like of shape (n_objects, 2)
@@ -250,7 +252,7 @@ def run_session(
         cube = cubes[chosen]
         reach = execute(
             world,
-            grasp(world.object_position(cube)[:2]),
+            grasp(world.object_position(cube)[:2], world.joint_positions()),
             rate=rate,
             cube=cube,
             settle=0.3,
