@@ -23,7 +23,7 @@ of this process and its worker processes per wall second) are printed with
 every figure: on a shared machine the ratios only mean something beside
 them (Linux shares the CPU between sessions first, so two workers of one
 busy session get no more than its share).
-Run: ``.venv/bin/python benchmarks/bench_parallel.py [--quick] [--movements N]``.
+Run: ``.venv/bin/python benchmarks/bench_parallel.py [--quick] [--movements N] [--repeats R]``.
 """
 
 from __future__ import annotations
@@ -133,9 +133,10 @@ def main(argv=None):
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--quick", action="store_true", help="fewer movements and repeats")
     parser.add_argument("--movements", type=int, default=1120, help="movements for phmm recognize")
+    parser.add_argument("--repeats", type=int, default=3, help="repeats of each timing")
     args = parser.parse_args(argv)
     n_movements = 280 if args.quick else args.movements
-    repeats = 2 if args.quick else 3
+    repeats = 2 if args.quick else args.repeats
     print(f"{os.cpu_count()} cores, {_load()} at the start")
 
     train = paper_protocol(seed=0)["train"]
