@@ -100,12 +100,17 @@ def interleaved(functions, repeats):
 
 
 def report(what, medians, unit_count=None, unit="movement"):
-    """One line per variant: wall time, throughput, ratio to serial, and the cores it got."""
+    """One line per variant: wall time, throughput, CPU per item, ratio to serial, cores got.
+
+    CPU per item is the work a variant spends (all its processes); with the
+    cores free its speed-up over serial is at most (cores) x (serial CPU per
+    item / its CPU per item).
+    """
     serial = next(iter(medians.values()))[0]
     for name, (seconds, cpu) in medians.items():
         line = f"  {what:<28} {name:<10} {seconds * 1e3:9.1f} ms"
         if unit_count:
-            line += f"  {unit_count / seconds:7.1f} {unit}s/s"
+            line += f"  {unit_count / seconds:7.1f} {unit}s/s  CPU {cpu / unit_count * 1e3:7.2f} ms"
         line += f"  x{serial / seconds:4.2f}  cores used {cpu / seconds:4.2f}  ({_load()})"
         print(line)
 
