@@ -23,7 +23,7 @@ of this process and its worker processes per wall second) are printed with
 every figure: on a shared machine the ratios only mean something beside
 them (Linux shares the CPU between sessions first, so two workers of one
 busy session get no more than its share).
-Run: ``.venv/bin/python benchmarks/bench_parallel.py [--quick] [--movements N]``.
+Run: ``.venv/bin/python benchmarks/bench_parallel.py [--quick] [--movements N] [--repeats R]``.
 """
 
 from __future__ import annotations
@@ -100,12 +100,17 @@ def interleaved(functions, repeats):
 
 
 def report(what, medians, unit_count=None, unit="movement"):
-    """One line per variant: wall time, throughput, ratio to serial, and the cores it got."""
+    """One line per variant: wall time, throughput, CPU per item, ratio to serial, cores got.
+
+    CPU per item is the work a variant spends (all its processes); with the
+    cores free its speed-up over serial is at most (cores) x (serial CPU per
+    item / its CPU per item).
+    """
     serial = next(iter(medians.values()))[0]
     for name, (seconds, cpu) in medians.items():
         line = f"  {what:<28} {name:<10} {seconds * 1e3:9.1f} ms"
         if unit_count:
-            line += f"  {unit_count / seconds:7.1f} {unit}s/s"
+            line += f"  {unit_count / seconds:7.1f} {unit}s/s  CPU {cpu / unit_count * 1e3:7.2f} ms"
         line += f"  x{serial / seconds:4.2f}  cores used {cpu / seconds:4.2f}  ({_load()})"
         print(line)
 
@@ -133,9 +138,10 @@ def main(argv=None):
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--quick", action="store_true", help="fewer movements and repeats")
     parser.add_argument("--movements", type=int, default=1120, help="movements for phmm recognize")
+    parser.add_argument("--repeats", type=int, default=3, help="repeats of each timing")
     args = parser.parse_args(argv)
     n_movements = 280 if args.quick else args.movements
-    repeats = 2 if args.quick else 3
+    repeats = 2 if args.quick else args.repeats
     print(f"{os.cpu_count()} cores, {_load()} at the start")
 
     train = paper_protocol(seed=0)["train"]
