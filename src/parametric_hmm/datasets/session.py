@@ -8,13 +8,14 @@ frames.
 
 from __future__ import annotations
 
+from collections.abc import Sequence
 from typing import NamedTuple
 
 import numpy as np
 
 from .simulator import KINDS, TABLE_REGION, simulate_table_top
 
-__all__ = ["Session", "SessionMovement", "simulate_session"]
+__all__ = ["SessionMovement", "SessionRecording", "simulate_session"]
 
 
 class SessionMovement(NamedTuple):
@@ -28,7 +29,9 @@ class SessionMovement(NamedTuple):
     """Last frame of the movement (inclusive)."""
 
 
-class Session(NamedTuple):
+class SessionRecording(NamedTuple):
+    """A simulated tracker stream and the ground truth of the movements in it."""
+
     frames: np.ndarray
     """(n_frames, 21) the stream, metres; NaN rows are dropped frames."""
     movements: list
@@ -38,15 +41,15 @@ class Session(NamedTuple):
 
 
 def simulate_session(
-    n_movements=30,
+    n_movements: int = 30,
     *,
-    kinds=KINDS,
-    tracker_noise=0.03,
-    drop_rate=0.02,
-    rest=(0.8, 1.6),
-    rate=60.0,
-    seed=0,
-):
+    kinds: Sequence[str] = KINDS,
+    tracker_noise: float = 0.03,
+    drop_rate: float = 0.02,
+    rest: tuple[float, float] = (0.8, 1.6),
+    rate: float = 60.0,
+    seed: int = 0,
+) -> SessionRecording:
     """Simulate a session of movements at random table positions.
 
     Parameters
@@ -67,7 +70,7 @@ def simulate_session(
 
     Returns
     -------
-    Session
+    SessionRecording
     """
     if n_movements < 1:
         raise ValueError(f"n_movements must be at least 1, got {n_movements!r}.")
@@ -98,4 +101,4 @@ def simulate_session(
     frames = np.concatenate(pieces)
     frames = frames + rng.normal(0.0, tracker_noise, frames.shape)
     frames[rng.random(len(frames)) < drop_rate] = np.nan
-    return Session(frames, movements, float(rate))
+    return SessionRecording(frames, movements, float(rate))
