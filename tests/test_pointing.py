@@ -208,6 +208,29 @@ def test_recognizer_finds_the_targets_of_a_person_of_unseen_height():
     assert recognizer.predict_target(test.sequences[0]) == found[0]
 
 
+def test_recognizer_names_targets_before_the_movement_ends():
+    # The synthetic finger reaches the ray at 76 % of the frames and holds.
+    rng = np.random.default_rng(7)
+    train = synthetic_people([1.55, 1.70, 1.85], rng, repetitions=2)
+    test = synthetic_people([1.66], rng, repetitions=1)
+    recognizer = PointingRecognizer(eye="head", finger="finger").fit(train)
+    truth = nearest_target(np.asarray(test.parameters), recognizer.targets_)
+    early = [recognizer.predict_target(X[: int(0.85 * len(X))], complete=False) for X in test]
+    np.testing.assert_array_equal(early, truth)
+    start = [recognizer.predict_target(X[:5], complete=False) for X in test]
+    assert np.mean(np.array(start) == truth) < 0.5  # the rest posture says nothing yet
+
+
+def test_plain_likelihood_search_without_the_target_prior():
+    rng = np.random.default_rng(8)
+    train = synthetic_people([1.55, 1.70, 1.85], rng, repetitions=2)
+    test = synthetic_people([1.66], rng, repetitions=1)
+    recognizer = PointingRecognizer(eye="head", finger="finger", target_spread=None).fit(train)
+    predictions = np.array([recognizer.predict(X) for X in test])
+    lateral = np.abs(predictions - np.asarray(test.parameters))[:, :2]
+    assert np.median(lateral) < 0.1
+
+
 def test_recognizer_errors():
     with pytest.raises(ValueError, match="not trained yet"):
         PointingRecognizer().predict(np.zeros((10, 21)))

@@ -34,8 +34,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from .datasets import resample
-from .hmm import check_sequence
+from .arrays import check_frames
 from .parametric import ParametricHMM
 
 __all__ = [
@@ -202,7 +201,7 @@ class PointingFeatures:
         return slice(3 * k, 3 * k + 3)
 
     def _check(self, X):
-        return check_sequence(X, 3 * len(self.point_names))
+        return check_frames(X, n_dims=3 * len(self.point_names))
 
     def fit(self, sequences, targets):
         """Learn the reference eye (and R) from training movements.
@@ -282,10 +281,10 @@ class PointingRecognizer:
         that the target is one of the training targets, known up to this
         standard deviation: the best-scoring target, moved by at most this
         much per axis toward higher likelihood. ``None``: the plain
-        maximum-likelihood setting, anywhere on the grid (complete
-        movements only). Across people the plain estimate slides along the
-        line of sight, where the ray carries little information, and names
-        the target about 9 points less often (README).
+        maximum-likelihood setting, anywhere on the grid. Across people
+        the plain estimate slides along the line of sight, where the ray
+        carries little information, and names the target about 8 points
+        less often (README).
 
     Attributes
     ----------
@@ -403,7 +402,9 @@ class PointingRecognizer:
         X : array of shape (n_frames, 3 * n_points), metres
         complete : bool
             ``False``: X is the start of a movement (its first frames, at
-            the training frame rate); its prefix likelihood is maximised.
+            the training frame rate), time-normalised by the factor of a
+            movement of the exemplars' mean length; its prefix likelihood
+            is maximised.
 
         Returns
         -------
@@ -413,24 +414,8 @@ class PointingRecognizer:
         self._check_fitted()
         features = self.features_.transform(X)
         if self.target_spread is None:
-            if not complete:
-                raise ValueError(
-                    "the start of a movement needs target_spread (the prior over the "
-                    "targets); the plain setting search takes complete movements."
-                )
-            return self.model_.estimate(features).parameter
+            return self.model_.estimate(features, complete=complete).parameter
         return self._estimate_with_targets(features, complete)
-
-    def _time_normalise(self, features, complete):
-        """Resample like the training movements; a prefix by the mean length's factor."""
-        model = self.model_
-        if model.n_samples is None:
-            return features
-        if complete:
-            return resample(features, model.n_samples)
-        n_frames = round(len(features) * model.n_samples / float(np.mean(model.exemplar_lengths_)))
-        longest = model.global_model_.length_range[1]
-        return resample(features, int(np.clip(n_frames, 2, longest)))
 
     def _estimate_with_targets(self, features, complete):
         """MAP setting under a prior of targets at the exemplar settings.
@@ -445,7 +430,7 @@ class PointingRecognizer:
         +-s/4 around it (:func:`newton_step`).
         """
         model, targets, spread = self.model_, self.targets_, self.target_spread
-        X = self._time_normalise(features, complete)
+        X = model.time_normalise(features, complete=complete)
 
         def score(hmm):
             return hmm.score(X) if complete else hmm.score_prefix(X)
