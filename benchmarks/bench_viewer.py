@@ -2,7 +2,7 @@
 
 The paper's models (``ParametricHMM()`` defaults: 20 states, durations 4..6,
 100 samples, full covariances) trained on the simulated paper protocol, point
-and grasp, served by a real uvicorn server on 127.0.0.1.
+and grasp, served by ``phmm view`` (uvicorn) in a process of its own on 127.0.0.1.
 
 * ``GET /api/synthesize`` at random settings of the table region: the
   server-side time of each request (its ``Server-Timing`` header: parsing,
@@ -26,18 +26,25 @@ Run by hand (about a minute):
 from __future__ import annotations
 
 import argparse
+import contextlib
 import json
 import os
+import signal
+import subprocess
+import sys
+import tempfile
 import time
+import types
 import urllib.parse
 import urllib.request
 import warnings
+from pathlib import Path
 
 import numpy as np
 
 import parametric_hmm as ph
 from parametric_hmm.datasets import TABLE_REGION, paper_protocol
-from parametric_hmm.viewer import ViewerService, create_app, start_server
+from parametric_hmm.viewer import ViewerService
 from parametric_hmm.viewer.browser import chromium_paths, headless_chromium
 
 SYNTHESIS_TARGET_MS = 10.0
@@ -63,6 +70,31 @@ plane.addEventListener("pointerup", () => {
   probe.renders = counters.renders - probe.renders;
 });
 """
+
+
+@contextlib.contextmanager
+def _phmm_view(models):
+    """``phmm view`` of the models in a process of its own (as the browser and scripts see it).
+
+    Yields the page's address. A client in the server's process would share
+    its interpreter lock and inflate the server-side times.
+    """
+    with tempfile.TemporaryDirectory() as folder:
+        files = [str(Path(folder) / f"{name}.phmm") for name in models]
+        for model, path in zip(models.values(), files, strict=True):
+            ph.save(model, path)
+        command = [sys.executable, "-m", "parametric_hmm.cli", "view", *files]
+        process = subprocess.Popen(
+            [*command, "--port", "0", "--no-browser"], stdout=subprocess.PIPE, text=True
+        )
+        try:
+            line = process.stdout.readline()
+            if " at http://" not in line:
+                raise RuntimeError(f"phmm view did not start: {line!r}")
+            yield types.SimpleNamespace(url=line.split(" at ")[1].split()[0])
+        finally:
+            process.send_signal(signal.SIGINT)
+            process.wait(60)
 
 
 def _server_ms(response) -> float:
@@ -155,7 +187,7 @@ def main(argv=None):
     load = os.getloadavg()
     print(f"{os.cpu_count()} CPUs, load average {load[0]:.1f} / {load[1]:.1f} / {load[2]:.1f}")
     models, test = _train()
-    with start_server(create_app(models), port=0) as server:
+    with _phmm_view(models) as server:
         bench_synthesis(server, models["point"], 5)  # warm-up: numba, caches, connections
         library, server_side, round_trip, frames, size = bench_synthesis(
             server, models["point"], args.settings
