@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import json
+from functools import partial
 from pathlib import Path
 
 import numpy as np
@@ -19,7 +20,7 @@ from parametric_hmm.experiments.robot.pictures import (
     save_strip,
 )
 from parametric_hmm.experiments.robot.policies import PHMMPolicy
-from parametric_hmm.experiments.robot.world import PandaWorld, require_pybullet
+from parametric_hmm.experiments.robot.world import HOME_POSE, PandaWorld, require_pybullet
 from parametric_hmm.experiments.timing import Stopwatch
 from parametric_hmm.experiments.training import fit_per_type
 
@@ -114,7 +115,7 @@ def run_robot_demo(
             kinematics,
             world,
             transform,
-            policies["grasp"]["phmm_hand"],
+            policies["grasp"]["phmm_hand"].func,
             n_objects=n_objects,
             noise=noise,
             seed=seed,
@@ -171,9 +172,12 @@ def _learn_and_execute(
             progress=progress,
         )
         watch.lap(f"demonstrate_{kind}")
+        # A PHMM reach starts at the arm's configuration: home, as the demonstrations.
+        joint_policy = PHMMPolicy(kinematics, demos)
+        hand_policy = PHMMPolicy(kinematics, demos, hand_space=True)
         policies[kind] = {
-            "phmm": PHMMPolicy(kinematics, demos).trajectory,
-            "phmm_hand": PHMMPolicy(kinematics, demos, hand_space=True).trajectory,
+            "phmm": partial(joint_policy.trajectory, start=HOME_POSE),
+            "phmm_hand": partial(hand_policy.trajectory, start=HOME_POSE),
             "blend": ExemplarBlend(demos).synthesize,
             "ik": lambda p, kind=kind: ik_trajectory(kinematics, kind, p),
         }
