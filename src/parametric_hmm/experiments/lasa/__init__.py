@@ -47,6 +47,7 @@ from parametric_hmm.experiments.lasa.methods import (
     nearest_demo,
     phmm,
     phmm_linear,
+    phmm_linear_start,
     promp,
 )
 from parametric_hmm.experiments.lasa.report import (
@@ -78,6 +79,7 @@ __all__ = [
     "nearest_demo",
     "phmm",
     "phmm_linear",
+    "phmm_linear_start",
     "plot_examples",
     "plot_rmse_per_shape",
     "promp",

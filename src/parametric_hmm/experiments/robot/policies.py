@@ -70,8 +70,17 @@ class PHMMPolicy:
             progress=progress,
         )
 
-    def trajectory(self, p) -> np.ndarray:
+    def trajectory(self, p, start=None) -> np.ndarray:
         """The synthesized movement at table position ``p`` (robot frame, metres).
+
+        Parameters
+        ----------
+        p : array-like of shape (2,)
+        start : array-like of shape (7,), optional
+            The arm's current joint angles (radians): the synthesis is
+            conditioned to start exactly there (with the hand pose they give,
+            in hand space), the rest of the movement following the model's
+            correlations.
 
         Returns
         -------
@@ -79,7 +88,14 @@ class PHMMPolicy:
             Joint angles (radians) and finger opening (metres) at the
             training frame rate.
         """
-        synthesized = self.model_.synthesize(np.asarray(p, dtype=float))
+        first = None
+        if start is not None:
+            joints = np.asarray(start, dtype=float).reshape(7)
+            first = np.r_[joints, np.nan]
+            if self.hand_space:
+                position, axis = self.kinematics.forward_kinematics(joints[None])
+                first = np.r_[first, position[0], axis[0]]
+        synthesized = self.model_.synthesize(np.asarray(p, dtype=float), start=first)
         if not self.hand_space:
             return synthesized
         return _project_onto_hand(self.kinematics, synthesized)

@@ -1,0 +1,453 @@
+"""Pointing at targets in space: features that carry across people, and a recognizer.
+
+Raw world positions of different people pointing at the same target differ by
+body size, standing place and pointing style far more than they differ
+between neighbouring targets, so a ParametricHMM trained on raw positions of
+some people recognises the targets of others poorly. What is the same for
+everyone is the *ray* a person sights along: from the eye (the headset)
+through the fingertip to the target. Its direction still depends on where
+the person's eye is (a 20 cm difference in eye height turns the ray to a
+target 1.75 m away by 6 degrees, a third of the angle between neighbouring
+depths), so the feature used here re-anchors each frame's ray at one
+reference eye:
+
+``u_t = unit(e_t + R * unit(f_t - e_t) - e_ref)``
+
+with ``e_t``, ``f_t`` the eye and fingertip at frame t, ``e_ref`` the mean
+eye of the training people and ``R`` a distance from the eye to the targets
+(by default that of the nearest target). For a target at distance R from the
+eye, u is exactly the direction from ``e_ref`` to the target whoever points
+at it and wherever they stand; for a target at distance D it is off by about
+``|e - e_ref| * |1/R - 1/D|`` radians against ``|e - e_ref| / D`` without
+re-anchoring: smaller for every D below 2R, and largest gain on the near
+targets, where one metre of depth turns the ray most. The feature does not
+depend on the length of the arm or on where along the ray the finger is
+held.
+
+:class:`PointingFeatures` computes these features; :class:`PointingRecognizer`
+trains a ParametricHMM over the target positions on them and predicts the
+target of a complete or unfinished movement, in the coordinates of the
+training targets.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from .arrays import check_frames
+from .parametric import ParametricHMM
+
+__all__ = [
+    "PointingFeatures",
+    "PointingRecognizer",
+    "nearest_target",
+    "newton_step",
+    "reanchored_rays",
+]
+
+
+# --------------------------------------------------------------------------
+# Pure functions
+# --------------------------------------------------------------------------
+
+
+def _unit(vectors, name):
+    norms = np.linalg.norm(vectors, axis=-1, keepdims=True)
+    if np.any(norms == 0):
+        raise ValueError(f"{name} has zero length in some frame: the two points coincide.")
+    return vectors / norms
+
+
+def reanchored_rays(eye, finger, reference_eye, distance):
+    """Directions of the eye-fingertip rays seen from a reference eye.
+
+    Each ray from ``eye`` through ``finger`` is followed for ``distance``
+    metres; the result is the unit direction from ``reference_eye`` to that
+    point.
+
+    Parameters
+    ----------
+    eye, finger : arrays of shape (n_frames, 3), metres
+    reference_eye : array of shape (3,), metres
+    distance : float, metres (> 0)
+
+    Returns
+    -------
+    array of shape (n_frames, 3)
+        Unit vectors.
+    """
+    eye = np.asarray(eye, dtype=float)
+    finger = np.asarray(finger, dtype=float)
+    if eye.shape != finger.shape or eye.shape[-1] != 3:
+        raise ValueError(
+            f"eye and finger must both have shape (n_frames, 3), got {eye.shape} and "
+            f"{finger.shape}."
+        )
+    if not distance > 0:
+        raise ValueError(f"distance must be a positive length in metres, got {distance!r}.")
+    ahead = eye + distance * _unit(finger - eye, "the eye-fingertip ray")
+    return _unit(ahead - np.asarray(reference_eye, dtype=float), "the re-anchored ray")
+
+
+def nearest_target(positions, targets):
+    """Index of the target nearest to each position.
+
+    Parameters
+    ----------
+    positions : array of shape (n, d) or (d,)
+    targets : array of shape (n_targets, d)
+
+    Returns
+    -------
+    int array of shape (n,) (or an int for one position)
+    """
+    positions = np.asarray(positions, dtype=float)
+    targets = np.asarray(targets, dtype=float)
+    distances = np.linalg.norm(positions[..., None, :] - targets, axis=-1)
+    return np.argmin(distances, axis=-1)
+
+
+def newton_step(values, step, spread):
+    """Offset maximising a separable quadratic fit plus an isotropic Gaussian prior.
+
+    ``values[i]`` holds the objective at ``-step, 0, +step`` along axis i
+    (the centre value repeated). The fit gives slope g_i and curvature c_i;
+    adding ``-|x|^2 / (2 spread^2)`` and maximising gives
+    ``x_i = g_i / (1/spread^2 - c_i)``, where a convex fit (c_i > 0 beyond
+    the prior's curvature) leaves that axis at 0. The step is held within
+    one ``spread`` per axis (a trust region): the log-likelihood of a whole
+    movement is flat near an exemplar and falls steeply further away, which
+    a quadratic fitted on a small stencil does not see.
+
+    Parameters
+    ----------
+    values : array of shape (d, 3)
+    step, spread : float (> 0)
+
+    Returns
+    -------
+    array of shape (d,)
+    """
+    values = np.asarray(values, dtype=float)
+    slope = (values[:, 2] - values[:, 0]) / (2 * step)
+    curvature = (values[:, 2] - 2 * values[:, 1] + values[:, 0]) / step**2
+    precision = 1.0 / spread**2 - curvature
+    offset = np.where(precision > 0, slope / np.where(precision > 0, precision, 1.0), 0.0)
+    return np.clip(offset, -spread, spread)
+
+
+# --------------------------------------------------------------------------
+# Features
+# --------------------------------------------------------------------------
+
+
+class PointingFeatures:
+    """Re-anchored eye-fingertip rays (see the module docstring).
+
+    Parameters
+    ----------
+    point_names : sequence of str
+        Names of the tracked points in column order (point k occupies
+        columns ``3k:3k+3``), e.g. a MovementSet's ``point_names``.
+    eye, finger : str
+        The point that stands for the sighting eye (a headset) and the
+        pointing fingertip.
+    directions : sequence of (str, str)
+        Point pairs (from, to) whose unit direction is appended to the
+        features, e.g. ``[("forearm", "index_finger")]``: how the limb
+        points, which (unlike the sighting ray) differs with the target's
+        depth for a given person. Invariant to where the person stands and
+        to the body's size.
+    distance : float or None
+        R, the distance (metres) at which rays are re-anchored; ``None``
+        takes the distance of the nearest training target from the
+        reference eye (where a wrong eye position turns the ray most).
+
+    Attributes
+    ----------
+    reference_eye_ : array of shape (3,)
+        Mean eye position over every frame of the training movements.
+    distance_ : float
+    """
+
+    def __init__(
+        self, point_names, *, eye="headset", finger="index_finger", directions=(), distance=None
+    ):
+        names = list(point_names)
+        directions = [tuple(pair) for pair in directions]
+        roles = [("eye", eye), ("finger", finger)]
+        for pair in directions:
+            if len(pair) != 2 or pair[0] == pair[1]:
+                raise ValueError(f"a direction is a pair of two different points, got {pair!r}.")
+            roles += [("direction", name) for name in pair]
+        for role, name in roles:
+            if name not in names:
+                raise ValueError(f"the {role} point {name!r} is not among the points {names}.")
+        self.point_names = names
+        self.eye = eye
+        self.finger = finger
+        self.directions = directions
+        self.distance = distance
+        self.reference_eye_ = None
+        self.distance_ = None
+
+    @property
+    def n_dims(self):
+        """Dimension of a feature frame."""
+        return 3 * (1 + len(self.directions))
+
+    def _columns(self, name):
+        k = self.point_names.index(name)
+        return slice(3 * k, 3 * k + 3)
+
+    def _check(self, X):
+        return check_frames(X, n_dims=3 * len(self.point_names))
+
+    def fit(self, sequences, targets):
+        """Learn the reference eye (and R) from training movements.
+
+        Parameters
+        ----------
+        sequences : list of arrays of shape (n_frames_k, 3 * n_points), metres
+        targets : array of shape (K, 3), metres
+
+        Returns
+        -------
+        self
+        """
+        eyes = np.concatenate([self._check(X)[:, self._columns(self.eye)] for X in sequences])
+        self.reference_eye_ = eyes.mean(axis=0)
+        if self.distance is None:
+            targets = np.asarray(targets, dtype=float)
+            self.distance_ = float(np.linalg.norm(targets - self.reference_eye_, axis=1).min())
+        else:
+            self.distance_ = float(self.distance)
+        return self
+
+    def transform(self, X):
+        """Features of one movement.
+
+        Parameters
+        ----------
+        X : array of shape (n_frames, 3 * n_points), metres
+
+        Returns
+        -------
+        array of shape (n_frames, n_dims)
+            The re-anchored ray, then each of ``directions``, unit vectors.
+        """
+        if self.reference_eye_ is None:
+            raise ValueError("these PointingFeatures are not fitted yet: call fit first.")
+        X = self._check(X)
+        ray = reanchored_rays(
+            X[:, self._columns(self.eye)],
+            X[:, self._columns(self.finger)],
+            self.reference_eye_,
+            self.distance_,
+        )
+        limbs = [
+            _unit(X[:, self._columns(end)] - X[:, self._columns(start)], f"{start}->{end}")
+            for start, end in self.directions
+        ]
+        return np.hstack([ray, *limbs])
+
+
+# --------------------------------------------------------------------------
+# Recognizer
+# --------------------------------------------------------------------------
+
+
+class PointingRecognizer:
+    """A ParametricHMM over target positions, trained on pointing features.
+
+    Parameters
+    ----------
+    eye, finger, directions, distance
+        As for :class:`PointingFeatures`; the default names are those of
+        :func:`parametric_hmm.datasets.load_vr_pointing`. By default the
+        features are the sighting ray alone: adding the forearm direction
+        helped when the test people were also in the training set but cost
+        accuracy on new people (the README's pointing section).
+    n_states, n_samples, min_duration, max_duration, covariance_shrinkage
+        As for :class:`~parametric_hmm.ParametricHMM`. The defaults were
+        chosen by leave-one-participant-out on a real capture (the README's
+        pointing section): ten states over 50 time-normalised frames, and
+        one covariance per state shared by every target
+        (``covariance_shrinkage=1``), so that a held-out person's offsets
+        do not pull the estimate toward targets whose exemplars happen to
+        be more variable.
+    target_spread : float or None
+        Metres. The estimate is the most probable setting under a prior
+        that the target is one of the training targets, known up to this
+        standard deviation: the best-scoring target, moved by at most this
+        much per axis toward higher likelihood. ``None``: the plain
+        maximum-likelihood setting, anywhere on the grid. Across people
+        the plain estimate slides along the line of sight, where the ray
+        carries little information, and names the target about 8 points
+        less often (README).
+
+    Attributes
+    ----------
+    features_ : PointingFeatures
+    model_ : ParametricHMM
+    targets_ : array of shape (n_exemplars, 3)
+        The training targets (the exemplar settings).
+    """
+
+    def __init__(
+        self,
+        *,
+        eye="headset",
+        finger="index_finger",
+        directions=(),
+        distance=None,
+        n_states=10,
+        n_samples=50,
+        min_duration=3,
+        max_duration=7,
+        covariance_shrinkage=1.0,
+        target_spread=0.05,
+    ):
+        self.eye = eye
+        self.finger = finger
+        self.directions = directions
+        self.distance = distance
+        self.n_states = n_states
+        self.n_samples = n_samples
+        self.min_duration = min_duration
+        self.max_duration = max_duration
+        self.covariance_shrinkage = covariance_shrinkage
+        self.target_spread = target_spread
+        self.features_ = None
+        self.model_ = None
+        self.targets_ = None
+        self._stencils = None
+
+    def fit(self, movements, *, progress=False):
+        """Train on recorded pointing movements.
+
+        Parameters
+        ----------
+        movements : MovementSet
+            Its ``parameters`` are the targets (K, 3) in the coordinates of
+            the tracked points, its ``point_names`` name the points.
+        progress : bool
+
+        Returns
+        -------
+        self
+        """
+        if not (hasattr(movements, "point_names") and hasattr(movements, "parameters")):
+            raise TypeError(
+                "fit needs a MovementSet with point_names and the targets as parameters, "
+                f"got {type(movements).__name__}."
+            )
+        targets = np.asarray(movements.parameters, dtype=float)
+        if targets.ndim != 2 or targets.shape[1] != 3:
+            raise ValueError(
+                f"the parameters must be 3-D target positions, shape (K, 3), got {targets.shape}."
+            )
+        sequences = movements.sequences
+        features = PointingFeatures(
+            movements.point_names,
+            eye=self.eye,
+            finger=self.finger,
+            directions=self.directions,
+            distance=self.distance,
+        ).fit(sequences, targets)
+        model = ParametricHMM(
+            n_states=self.n_states,
+            n_samples=self.n_samples,
+            min_duration=self.min_duration,
+            max_duration=self.max_duration,
+            covariance_shrinkage=self.covariance_shrinkage,
+        )
+        model.fit([features.transform(X) for X in sequences], targets, progress=progress)
+        self.features_ = features
+        self.model_ = model
+        self.targets_ = model.exemplar_settings_
+        self._stencils = None
+        return self
+
+    def _stencil_blends(self, step):
+        """Blend weights at +-step along each axis of every target.
+
+        ``stencils[e][axis][side]`` is ``(indices, weights)``, computed once
+        per step: inverting the layout's map for a setting costs more than
+        scoring its model.
+        """
+        stencils = []
+        for target in self.targets_:
+            per_axis = []
+            for axis in range(3):
+                sides = []
+                for sign in (-1.0, 1.0):
+                    p = target.copy()
+                    p[axis] += sign * step
+                    interp = self.model_.interpolation(p, clip=True)
+                    sides.append((interp.indices, interp.weights))
+                per_axis.append(sides)
+            stencils.append(per_axis)
+        return step, stencils
+
+    def _check_fitted(self):
+        if self.model_ is None:
+            raise ValueError("this PointingRecognizer is not trained yet: call fit(movements).")
+
+    def predict(self, X, *, complete=True):
+        """The target position of one movement.
+
+        Parameters
+        ----------
+        X : array of shape (n_frames, 3 * n_points), metres
+        complete : bool
+            ``False``: X is the start of a movement (its first frames, at
+            the training frame rate), time-normalised by the factor of a
+            movement of the exemplars' mean length; its prefix likelihood
+            is maximised.
+
+        Returns
+        -------
+        array of shape (3,)
+            The setting estimate, in the coordinates of the training targets.
+        """
+        self._check_fitted()
+        features = self.features_.transform(X)
+        if self.target_spread is None:
+            return self.model_.estimate(features, complete=complete).parameter
+        return self._estimate_with_targets(features, complete)
+
+    def _estimate_with_targets(self, features, complete):
+        """MAP setting under a prior of targets at the exemplar settings.
+
+        The prior is a mixture of isotropic Gaussians of standard deviation
+        s (``target_spread``) centred on the targets. With s well below the
+        targets' spacing it puts nearly all its mass within a few s of them,
+        so the maximum lies next to the target whose exemplar model scores
+        X highest, where the prior is that target's Gaussian alone: the
+        estimate is that target moved by one Newton step of
+        ``log P(X | p) + log N(p; target, s^2 I)`` fitted on a stencil of
+        +-s/4 around it (:func:`newton_step`).
+        """
+        model, targets, spread = self.model_, self.targets_, self.target_spread
+        X = model.time_normalise(features, complete=complete)
+
+        def score(hmm):
+            return hmm.score(X) if complete else hmm.score_prefix(X)
+
+        step = 0.25 * spread
+        if self._stencils is None or self._stencils[0] != step:
+            self._stencils = self._stencil_blends(step)
+        stencils = self._stencils[1]
+        best = int(np.argmax([score(hmm) for hmm in model.exemplar_models_]))
+        values = np.empty((3, 3))
+        values[:, 1] = score(model.exemplar_models_[best])
+        for axis in range(3):
+            for column in (0, 2):
+                indices, weights = stencils[best][axis][column // 2]
+                values[axis, column] = score(model.blend(indices, weights))
+        return targets[best] + newton_step(values, step, spread)
+
+    def predict_target(self, X, *, complete=True):
+        """Index into :attr:`targets_` of the target nearest to :meth:`predict`."""
+        return int(nearest_target(self.predict(X, complete=complete), self.targets_))
