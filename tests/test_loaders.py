@@ -65,7 +65,7 @@ def write_csv(path, X, names, *, rate=None, fmt="%.9f"):
 
 def test_c3d_round_trip_is_exact_to_a_micrometre(tmp_path, movement):
     path = write_c3d(tmp_path / "trial.c3d", movement, C3D_LABELS)
-    loaded = load_c3d(path, markers=MAPPING, label="grasp", parameter=(0.15, 0.3), subject="S1")
+    loaded = load_c3d(path, point_names=MAPPING, label="grasp", parameter=(0.15, 0.3), subject="S1")
     assert isinstance(loaded, MovementSet) and len(loaded) == 1
     assert loaded.point_names == list(POINT_NAMES)
     assert loaded.rate == 60.0
@@ -77,13 +77,13 @@ def test_c3d_round_trip_is_exact_to_a_micrometre(tmp_path, movement):
 def test_c3d_markers_are_chosen_in_order_and_matched_after_a_subject_prefix(tmp_path, movement):
     prefixed = [f"Anna:{label}" for label in C3D_LABELS]
     path = write_c3d(tmp_path / "prefixed.c3d", movement, prefixed, rate=120.0)
-    loaded = load_c3d(path, markers={"RFIN": "index_tip", "STRN": "sternum"})
+    loaded = load_c3d(path, point_names={"RFIN": "index_tip", "STRN": "sternum"})
     assert loaded.point_names == ["index_tip", "sternum"]
     assert loaded.rate == 120.0
     np.testing.assert_allclose(loaded[0][:, :3], movement[:, 12:15], atol=1e-6)
     everything = load_c3d(path)
     assert everything.point_names == prefixed
-    assert load_c3d(path, markers=["Anna:RTHU"]).point_names == ["Anna:RTHU"]
+    assert load_c3d(path, point_names=["Anna:RTHU"]).point_names == ["Anna:RTHU"]
 
 
 def test_c3d_gaps_from_residuals_nan_and_zeros_are_filled(tmp_path, movement):
@@ -93,7 +93,7 @@ def test_c3d_gaps_from_residuals_nan_and_zeros_are_filled(tmp_path, movement):
     X[60:63, 9:12] = np.nan  # wrist gap as NaN
     X[70:72, 0:3] = 0.0  # sternum gap as zeros
     path = write_c3d(tmp_path / "gaps.c3d", X, C3D_LABELS, residuals=residuals)
-    loaded = load_c3d(path, markers=MAPPING)[0]
+    loaded = load_c3d(path, point_names=MAPPING)[0]
     assert np.all(np.isfinite(loaded))
     np.testing.assert_allclose(loaded, movement, atol=0.005)
 
@@ -104,14 +104,14 @@ def test_c3d_gap_longer_than_the_limit_names_file_marker_and_frames(tmp_path, mo
     path = write_c3d(tmp_path / "long.c3d", movement, C3D_LABELS, residuals=residuals)
     message = r"long\.c3d: marker 'index_tip' is missing in frames 30-49 \(20 frames"
     with pytest.raises(ValueError, match=message):
-        load_c3d(path, markers=MAPPING)
-    assert len(load_c3d(path, markers=MAPPING, max_gap=0.5)) == 1
+        load_c3d(path, point_names=MAPPING)
+    assert len(load_c3d(path, point_names=MAPPING, max_gap=0.5)) == 1
 
 
 def test_c3d_bad_input_is_refused(tmp_path, movement):
     path = write_c3d(tmp_path / "trial.c3d", movement, C3D_LABELS)
     with pytest.raises(ValueError, match=r"no marker labelled 'LFIN'; its markers are STRN, RSHO"):
-        load_c3d(path, markers={"LFIN": "index_tip"})
+        load_c3d(path, point_names={"LFIN": "index_tip"})
     with pytest.raises(ValueError, match=r"span .* m in units='m'.*millimetres \(units='mm'\)"):
         load_c3d(path, units="m")  # the file is in millimetres
     with pytest.raises(ValueError, match="unknown units 'inch'"):
@@ -122,8 +122,8 @@ def test_c3d_bad_input_is_refused(tmp_path, movement):
     np.testing.assert_allclose(load_c3d(bare, units="mm")[0], movement, atol=1e-6)
     with pytest.raises(FileNotFoundError, match="no such C3D file"):
         load_c3d(tmp_path / "absent.c3d")
-    with pytest.raises(TypeError, match="markers must be a mapping or a list"):
-        load_c3d(path, markers="RFIN")
+    with pytest.raises(TypeError, match="point_names must be a mapping or a list"):
+        load_c3d(path, point_names="RFIN")
 
 
 # ------------------------------------------------------------------------ CSV
@@ -138,7 +138,7 @@ def test_csv_round_trip_is_exact_to_a_micrometre(tmp_path, movement):
 
 def test_csv_rate_comes_from_its_time_column_and_units_are_converted(tmp_path, movement):
     path = write_csv(tmp_path / "timed.csv", 1000.0 * movement, POINT_NAMES, rate=100.0)
-    loaded = load_csv(path, units="mm", points=["wrist", "sternum"])
+    loaded = load_csv(path, units="mm", point_names=["wrist", "sternum"])
     assert loaded.rate == pytest.approx(100.0)
     assert loaded.point_names == ["wrist", "sternum"]
     np.testing.assert_allclose(loaded[0][:, :3], movement[:, 9:12], atol=1e-6)
@@ -175,7 +175,7 @@ def test_planar_csv_gives_two_axes_per_point(tmp_path):
         ("time,a_x,a_y,a_z\n0,0.1,0,0\n0.1,0.2,0,0\n0.3,0.3,0,0\n", {}, "not evenly spaced"),
         ("time,a_x,a_y,a_z\n0,0.1,0,0\n0.1,0.2,0,0\n", {"rate": 60.0}, "disagrees with its time"),
         ("time,a_x,a_y,a_z\n0,1,0,0\n0,2,0,0\n", {}, "must increase"),
-        ("a_x,a_y,a_z\n0.1,0.2,0.3\n", {"rate": 60.0, "points": ["b"]}, "no point 'b'"),
+        ("a_x,a_y,a_z\n0.1,0.2,0.3\n", {"rate": 60.0, "point_names": ["b"]}, "no point 'b'"),
         ("a_x,a_y,a_z\n0.1,0.2,0.3\n", {"rate": 60.0, "units": "yd"}, "unknown units 'yd'"),
         (
             "a_x,a_y,a_z,b_x,b_y,b_z\n0.1,0.2,0.3,0.1,0.2,0.301\n",
@@ -227,7 +227,7 @@ def test_numpy_bad_input_is_refused(tmp_path, movement):
     )
 
 
-def test_load_movements_picks_the_loader_from_the_suffix(tmp_path, movement):
+def test_load_movements_picks_the_loader_from_the_content_and_suffix(tmp_path, movement):
     write_c3d(tmp_path / "a.c3d", movement, C3D_LABELS)
     write_csv(tmp_path / "a.csv", movement, POINT_NAMES)
     np.save(tmp_path / "a.npy", movement)
@@ -236,7 +236,8 @@ def test_load_movements_picks_the_loader_from_the_suffix(tmp_path, movement):
     assert load_movements(tmp_path / "a.npy", rate=60.0).n_dims == 21
     with pytest.raises(ValueError, match="states its own frame rate; omit rate"):
         load_movements(tmp_path / "a.c3d", rate=60.0)
-    with pytest.raises(ValueError, match=r"expected a \.c3d, \.csv, \.npy or \.npz file"):
+    (tmp_path / "a.txt").write_text("just some notes\n")
+    with pytest.raises(ValueError, match=r"cannot tell the format of .*a\.txt: expected C3D"):
         load_movements(tmp_path / "a.txt")
     with pytest.raises(FileNotFoundError, match="no such file"):
         load_movements(tmp_path / "b.csv")
@@ -359,7 +360,7 @@ def test_a_settings_table_loads_a_folder_of_c3d_trials_with_labels_splits_and_se
         write_c3d(tmp_path / f"trial{k}.c3d", X, C3D_LABELS)
         rows.append(f"trial{k}.c3d,{label},{'train' if k < 2 else 'test'},{p[0]},{p[1]}")
     (tmp_path / "settings.csv").write_text("\n".join(rows) + "\n")
-    data = ph.datasets.load_table(tmp_path / "settings.csv", markers=MAPPING)
+    data = ph.datasets.load_table(tmp_path / "settings.csv", point_names=MAPPING)
     assert set(data) == {"train", "test"}
     assert data["train"].labels == ["point", "point"] and data["test"].labels == ["grasp"]
     np.testing.assert_allclose(data["train"].parameters, trials.parameters[:2])

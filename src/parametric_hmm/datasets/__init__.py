@@ -1,9 +1,22 @@
 """Movement data: the MovementSet container, the built-in table-top simulator, loaders."""
 
 from .diagnostic import DiagnosticBaseline, diagnostic_baseline, diagnostic_feature
+from .formats import (
+    UNITS,
+    FormatError,
+    load_bvh,
+    load_c3d,
+    load_csv,
+    load_numpy,
+    load_qualisys_tsv,
+    load_trc,
+    load_vicon_csv,
+    save_c3d,
+    save_trc,
+)
 from .gaps import fill_gaps, missing_frames
 from .lasa import LASA_SHAPES, load_lasa  # LASA loader, optional extra "lasa"
-from .loaders import UNITS, load_c3d, load_csv, load_movements, load_numpy, load_table
+from .loaders import FORMATS, detect_format, load_movements, load_table
 from .movement_set import MovementSet
 from .preprocessing import center_on, resample, trim_rest
 from .session import Session, SessionMovement, simulate_session
@@ -20,6 +33,7 @@ from .simulator import (
 )
 
 __all__ = [
+    "FORMATS",
     "KINDS",
     "LASA_SHAPES",
     "OBJECT_HEIGHT",
@@ -27,24 +41,32 @@ __all__ = [
     "TABLE_REGION",
     "UNITS",
     "DiagnosticBaseline",
+    "FormatError",
     "MovementSet",
     "Session",
     "SessionMovement",
     "Variability",
     "center_on",
+    "detect_format",
     "diagnostic_baseline",
     "diagnostic_feature",
     "fill_gaps",
+    "load_bvh",
     "load_c3d",
     "load_csv",
     "load_lasa",
     "load_movements",
     "load_numpy",
+    "load_qualisys_tsv",
     "load_table",
+    "load_trc",
+    "load_vicon_csv",
     "missing_frames",
     "paper_protocol",
     "resample",
     "rest_pose",
+    "save_c3d",
+    "save_trc",
     "simulate_session",
     "simulate_table_top",
     "table_raster",

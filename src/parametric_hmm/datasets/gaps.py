@@ -6,7 +6,8 @@ gaps are filled by a cubic smoothing spline through the point's valid frames
 (smoothing chosen by generalised cross-validation, so measurement noise next
 to a gap does not swing the fill); a gap longer than the limit cannot be
 filled honestly and raises an error that names the file, the point and the
-frames.
+frames. The loaders and the streaming recognizer (dropped tracker frames,
+filled linearly as they arrive) use this one implementation.
 """
 
 from __future__ import annotations
@@ -47,13 +48,14 @@ def missing_frames(X, n_points: int, *, zero_is_gap: bool = False) -> np.ndarray
 def fill_gaps(
     X,
     *,
-    rate: float,
-    max_gap: float = 0.2,
+    rate: float | None = None,
+    max_gap: float | None = 0.2,
     point_names=None,
     zero_is_gap: bool = False,
+    method: str = "spline",
     source: str = "the sequence",
 ) -> np.ndarray:
-    """Fill short marker gaps by a cubic spline through each point's valid frames.
+    """Fill short marker gaps by a curve through each point's valid frames.
 
     A gap is a run of consecutive frames in which a point is missing (see
     :func:`missing_frames`). Interior gaps are filled coordinate by
@@ -62,7 +64,8 @@ def fill_gaps(
     (:func:`scipy.interpolate.make_smoothing_spline`; with fewer than 5 valid
     frames the interpolating cubic spline); valid frames are never changed.
     A gap at the start or end (no valid frame on one side) holds the nearest
-    valid position, since the arm rests there. On the simulator's movements
+    valid position, since the arm rests there. ``method="linear"`` joins the
+    valid frames by straight lines instead (cheap, for a live stream). On the simulator's movements
     with 1 mm marker noise a 5-frame gap (83 ms at 60 Hz) is restored to
     1-2 mm while the hand holds still and to 3 mm (median; 8 mm at worst) at
     the wrist's peak speed; the fast-turning fingertip comes out worse
@@ -73,16 +76,18 @@ def fill_gaps(
     X : array-like of shape (n_frames, n_axes * n_points)
         Stacked point coordinates, NaN (or zero) where missing.
     rate : float
-        Frame rate, Hz.
-    max_gap : float, default 0.2
+        Frame rate, Hz (needed with a ``max_gap``).
+    max_gap : float or None, default 0.2
         Longest fillable gap, seconds (``round(max_gap * rate)`` frames):
         over 0.2 s a reaching hand moves too far for a spline to guess.
-        0 allows no gaps at all.
+        0 allows no gaps at all, ``None`` any gap.
     point_names : sequence of str, optional
         Names for the error messages; their number fixes the number of
         points. Default: one point per 3 columns.
     zero_is_gap : bool, default False
         Treat all-zero points as missing too.
+    method : {"spline", "linear"}, default "spline"
+        The smoothing cubic spline, or straight lines between valid frames.
     source : str
         What the data are, for error messages (a file name).
 
@@ -100,16 +105,21 @@ def fill_gaps(
     X = np.array(X, dtype=float)
     if X.ndim != 2:
         raise ValueError(f"X must have shape (n_frames, n_dims) (got {X.shape})")
-    if not isinstance(rate, numbers.Real) or not np.isfinite(rate) or rate <= 0:
-        raise ValueError(f"rate must be a positive frame rate in Hz (got {rate!r})")
-    if not isinstance(max_gap, numbers.Real) or not np.isfinite(max_gap) or max_gap < 0:
-        raise ValueError(f"max_gap must be a duration >= 0 in seconds (got {max_gap!r})")
+    if max_gap is not None or rate is not None:
+        if not isinstance(rate, numbers.Real) or not np.isfinite(rate) or rate <= 0:
+            raise ValueError(f"rate must be a positive frame rate in Hz (got {rate!r})")
+    if max_gap is not None and (
+        not isinstance(max_gap, numbers.Real) or not np.isfinite(max_gap) or max_gap < 0
+    ):
+        raise ValueError(f"max_gap must be a duration >= 0 in seconds, or None (got {max_gap!r})")
+    if method not in _CURVES:
+        raise ValueError(f"method must be one of {', '.join(_CURVES)} (got {method!r})")
     names = _names(point_names, X.shape[1])
     n_axes = X.shape[1] // len(names)
     if np.any(np.isinf(X)):
         raise ValueError(f"{source} has infinite coordinates; mark missing values with NaN")
     missing = missing_frames(X, len(names), zero_is_gap=zero_is_gap)
-    limit = round(max_gap * rate)
+    limit = len(X) if max_gap is None else round(max_gap * rate)
     frames = np.arange(len(X))
     for k, name in enumerate(names):
         gone = missing[:, k]
@@ -129,7 +139,7 @@ def fill_gaps(
         seen = frames[~gone]
         inside = gone & (frames > seen[0]) & (frames < seen[-1])
         if inside.any():
-            X[inside, columns] = _spline(seen, X[seen, columns])(frames[inside])
+            X[inside, columns] = _CURVES[method](seen, X[seen, columns])(frames[inside])
         X[frames < seen[0], columns] = X[seen[0], columns]
         X[frames > seen[-1], columns] = X[seen[-1], columns]
     return X
@@ -143,12 +153,20 @@ def _spline(t: np.ndarray, values: np.ndarray):
     return lambda query: np.column_stack([spline(query) for spline in splines])
 
 
+def _line(t: np.ndarray, values: np.ndarray):
+    """Straight lines through values (n, n_axes) over frames t."""
+    return lambda query: np.column_stack(
+        [np.interp(query, t, values[:, k]) for k in range(values.shape[1])]
+    )
+
+
+_CURVES = {"spline": _spline, "linear": _line}
+
+
 def _names(point_names, n_dims: int) -> list[str]:
     if point_names is None:
         if n_dims % 3:
-            raise ValueError(
-                f"cannot split {n_dims} columns into 3-D points; pass point_names"
-            )
+            raise ValueError(f"cannot split {n_dims} columns into 3-D points; pass point_names")
         return [f"p{k}" for k in range(n_dims // 3)]
     names = [str(name) for name in point_names]
     if not names or n_dims % len(names):

@@ -1,0 +1,100 @@
+"""NumPy ``.npy`` / ``.npz`` arrays, read without pickle."""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+from pathlib import Path
+
+import numpy as np
+
+from ..movement_set import _FORMAT, MovementSet
+from ._common import check_rate, finish_trial, trial_set
+
+__all__ = ["load_numpy"]
+
+
+def load_numpy(
+    path,
+    *,
+    rate: float | None = None,
+    point_names: Sequence[str] | None = None,
+    label: str = "unlabelled",
+    parameter=None,
+    units: str = "m",
+    max_gap: float = 0.2,
+    zero_is_gap: bool = False,
+    subject: str = "",
+) -> MovementSet:
+    """Load sequences from ``.npy`` / ``.npz`` files (read without pickle).
+
+    Parameters
+    ----------
+    path : str or path-like
+        An ``.npy`` holding one array of shape (n_frames, D); an ``.npz``
+        holding several (one sequence each, in archive order, all with the
+        same label and setting); or a file from :meth:`MovementSet.save`,
+        returned as saved (the other arguments are then not used).
+    rate : float
+        Frame rate, Hz (required for plain arrays).
+    point_names : sequence of str, optional
+        Names of the points (the arrays carry none); default one per 3 columns.
+    label, parameter, units, max_gap, subject
+        As in :func:`load_csv`.
+    zero_is_gap : bool, default False
+        Treat all-zero points as missing.
+
+    Returns
+    -------
+    MovementSet
+    """
+    path = Path(path)
+    content = np.load(path, allow_pickle=False)
+    if isinstance(content, np.ndarray):
+        arrays = [content]
+    else:
+        with content:
+            if "format" in content.files and str(content["format"]) == _FORMAT:
+                return MovementSet.load(path)
+            arrays = [content[name] for name in content.files]
+    if not arrays:
+        raise ValueError(f"{path} holds no arrays")
+    if rate is None:
+        raise ValueError(f"{path} holds plain arrays without a frame rate; pass rate= (Hz)")
+    rate = check_rate(rate)
+    if isinstance(point_names, str):
+        raise TypeError("point_names must be a list of point names (got one str)")
+    sequences = []
+    for k, array in enumerate(arrays):
+        X = np.asarray(array, dtype=float)
+        if X.ndim != 2:
+            raise ValueError(
+                f"{path}: array {k} must have shape (n_frames, n_dims) (got {X.shape})"
+            )
+        names = list(point_names) if point_names is not None else _default_names(X.shape[1], path)
+        sequences.append(
+            finish_trial(
+                X,
+                rate=rate,
+                names=names,
+                units=units,
+                path=f"{path} (sequence {k})" if len(arrays) > 1 else path,
+                max_gap=max_gap,
+                zero_is_gap=zero_is_gap,
+            )
+        )
+    return trial_set(
+        sequences,
+        rate=rate,
+        names=names,
+        label=label,
+        parameter=parameter,
+        subject=subject,
+        path=path,
+        file_format="NumPy",
+    )
+
+
+def _default_names(n_dims: int, path: Path) -> list[str]:
+    if n_dims % 3:
+        raise ValueError(f"{path}: {n_dims} columns are not 3-D points; pass point_names")
+    return [f"p{k}" for k in range(n_dims // 3)]
