@@ -95,6 +95,34 @@ def parse_number(cell: str, path: Path, line: int, column) -> float:
     return value
 
 
+def frame_table(
+    body: list[tuple[int, list[str]]], columns: list[int], width: int, path
+) -> np.ndarray:
+    """The chosen columns of the frame rows as numbers, NaN where a cell is empty.
+
+    ``body`` holds (line number, fields) per frame row, at least one. Every
+    row must have as many fields as the first, which holds ``width`` values
+    and then only empty fields (a trailing separator): a row with one field
+    more or less is ragged, and reading it would shift its values into
+    another marker's columns.
+    """
+    first_line, first = body[0]
+    n_fields = len(first)
+    if n_fields < width or any(cell.strip() for cell in first[width:]):
+        raise FormatError(path, f"{n_fields} fields where {width} were expected", line=first_line)
+    raw = np.empty((len(body), len(columns)))
+    for k, (line, cells) in enumerate(body):
+        if len(cells) != n_fields:
+            raise FormatError(
+                path,
+                f"{len(cells)} fields where the first frame row (line {first_line}) has "
+                f"{n_fields}; leave a lost marker's cells empty rather than dropping them",
+                line=line,
+            )
+        raw[k] = [parse_number(cells[c], path, line, c + 1) for c in columns]
+    return raw
+
+
 def parse_count(cell: str, path: Path, line: int, what: str, *, column=None) -> int:
     """A non-negative integer header value (a number of frames or markers)."""
     text = cell.strip()

@@ -26,13 +26,12 @@ from __future__ import annotations
 
 from pathlib import Path
 
-import numpy as np
-
 from ..movement_set import MovementSet
 from ._common import (
     FormatError,
     PointChoice,
     finish_trial,
+    frame_table,
     parse_count,
     parse_number,
     parse_rate,
@@ -105,8 +104,11 @@ def load_qualisys_tsv(
         lead = _check_columns(lines[first], labels, path, first + 1)
         first += 1
     columns = [lead + 3 * k + axis for k in chosen for axis in range(3)]
-    width = lead + 3 * n_markers
-    body = [(k + 1, line) for k, line in enumerate(lines[first:], start=first) if line.strip()]
+    body = [
+        (k + 1, line.split("\t"))
+        for k, line in enumerate(lines[first:], start=first)
+        if line.strip()
+    ]
     if len(body) != n_frames:
         raise FormatError(
             path,
@@ -115,14 +117,7 @@ def load_qualisys_tsv(
         )
     if not body:
         raise FormatError(path, "no frames", line=len(lines))
-    raw = np.empty((len(body), len(columns)))
-    for row_index, (line, text) in enumerate(body):
-        cells = text.split("\t")
-        while len(cells) > width and not cells[-1].strip():
-            cells.pop()
-        if len(cells) != width:
-            raise FormatError(path, f"{len(cells)} fields where {width} were expected", line=line)
-        raw[row_index] = [parse_number(cells[c], path, line, c + 1) for c in columns]
+    raw = frame_table(body, columns, lead + 3 * n_markers, path)
     X = finish_trial(
         raw,
         rate=rate,

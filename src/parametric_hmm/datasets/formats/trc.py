@@ -28,8 +28,8 @@ from ._common import (
     check_rate,
     file_units,
     finish_trial,
+    frame_table,
     parse_count,
-    parse_number,
     parse_rate,
     read_text_lines,
     select_points,
@@ -122,8 +122,7 @@ def load_trc(
         )
     names, chosen = select_points(labels[2:], point_names, path)
     columns = [2 + 3 * k + axis for k in chosen for axis in range(3)]
-    width = 2 + 3 * n_markers
-    body = [(k + 1, line) for k, line in enumerate(lines[5:], start=5) if line.strip()]
+    body = [(k + 1, line.split("\t")) for k, line in enumerate(lines[5:], start=5) if line.strip()]
     if len(body) != n_frames:
         raise FormatError(
             path,
@@ -132,14 +131,7 @@ def load_trc(
         )
     if not body:
         raise FormatError(path, "no frames", line=len(lines))
-    raw = np.empty((len(body), len(columns)))
-    for row_index, (line, text) in enumerate(body):
-        cells = text.rstrip("\r").split("\t")
-        while len(cells) > width and not cells[-1].strip():
-            cells.pop()
-        if len(cells) != width:
-            raise FormatError(path, f"{len(cells)} fields where {width} were expected", line=line)
-        raw[row_index] = [parse_number(cells[c], path, line, c + 1) for c in columns]
+    raw = frame_table(body, columns, 2 + 3 * n_markers, path)
     X = finish_trial(
         raw,
         rate=rate,

@@ -20,15 +20,13 @@ from __future__ import annotations
 import csv
 from pathlib import Path
 
-import numpy as np
-
 from ..movement_set import MovementSet
 from ._common import (
     FormatError,
     PointChoice,
     file_units,
     finish_trial,
-    parse_number,
+    frame_table,
     parse_rate,
     read_text_lines,
     select_points,
@@ -91,17 +89,8 @@ def load_vicon_csv(
     body = _body(rows, top + 5)
     if not body:
         raise FormatError(path, f"the {SECTION} section has no frames", line=top + 6)
-    raw = np.empty((len(body), len(wanted)))
-    width = max(wanted) + 1
     first_frame = _frame(body[0], path)
     for row_index, (line, row) in enumerate(body):
-        if len(row) < width:
-            raise FormatError(
-                path,
-                f"{len(row)} fields but the {SECTION} header needs {width}; every frame "
-                "row has a cell for each column (empty for a missing marker)",
-                line=line,
-            )
         expected = str(first_frame + row_index)
         if row[0].strip() != expected:
             raise FormatError(
@@ -111,7 +100,7 @@ def load_vicon_csv(
                 line=line,
                 column=1,
             )
-        raw[row_index] = [parse_number(row[c], path, line, c + 1) for c in wanted]
+    raw = frame_table(body, wanted, len(_trimmed(rows[top + 3])), path)
     X = finish_trial(
         raw,
         rate=rate,
@@ -231,6 +220,13 @@ def _body(rows: list[list[str]], first: int) -> list[tuple[int, list[str]]]:
             break
         body.append((k + 1, rows[k]))
     return body
+
+
+def _trimmed(row: list[str]) -> list[str]:
+    """The row without its trailing empty fields."""
+    while row and not row[-1].strip():
+        row = row[:-1]
+    return row
 
 
 def _frame(entry: tuple[int, list[str]], path: Path) -> int:
