@@ -141,8 +141,8 @@ def write_arm_bvh(path, n_frames=40, seed=0):
     """The arm skeleton above with smooth random motion (cm, degrees); returns the frames."""
     rng = np.random.default_rng(seed)
     t = np.linspace(0.0, 1.0, n_frames)[:, None]
-    amplitude = rng.uniform(-60.0, 60.0, (1, 18))
-    phase = rng.uniform(0.0, np.pi, (1, 18))
+    amplitude = rng.uniform(-60.0, 60.0, (1, 21))
+    phase = rng.uniform(0.0, np.pi, (1, 21))
     frames = amplitude * np.sin(2 * np.pi * t + phase)
     frames[:, :3] = [5.0, 95.0, -3.0] + 10.0 * t * [1.0, 0.1, 0.5]  # the hips walk slowly
     text = ARM_BVH + f"Frames: {n_frames}\nFrame Time: 0.008333\n"
