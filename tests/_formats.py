@@ -14,8 +14,8 @@ MAPPING = dict(zip(LABELS, POINT_NAMES, strict=True))
 
 
 def movement(seed=2):
-    """One simulated grasp, metres, with 1 mm marker noise: (n_frames, 21)."""
-    return simulate_table_top("grasp", [[0.15, 0.3]], seed=seed)[0]
+    """One simulated grasp, metres, with 1 mm marker noise: a writable (n_frames, 21) array."""
+    return np.array(simulate_table_top("grasp", [[0.15, 0.3]], seed=seed)[0])
 
 
 def _mm(value):
