@@ -117,6 +117,7 @@ def load_c3d(
     path = Path(path)
     if not path.is_file():
         raise FileNotFoundError(f"no such C3D file: {path}")
+    check_structure(path)
     try:
         content = ezc3d.c3d(str(path))
     except (RuntimeError, OSError, IndexError) as error:
@@ -131,6 +132,11 @@ def load_c3d(
     units = file_units(stated, units, path, "POINT:UNITS")
     names, rows = select_points(labels, point_names, path)
     data = np.asarray(content["data"]["points"], dtype=float)  # (4, n_markers, n_frames)
+    if data.ndim != 3 or data.shape[1] < len(labels) or data.shape[2] == 0:
+        raise ValueError(
+            f"{path} holds {data.shape[1] if data.ndim == 3 else 0} points in "
+            f"{data.shape[-1]} frames for its {len(labels)} labels; the file is corrupt or empty"
+        )
     coordinates = np.moveaxis(data[:3, rows], 0, 2)  # (n_markers, n_frames, 3)
     residuals = np.asarray(content["data"]["meta_points"]["residuals"])[0, rows]
     coordinates[residuals < 0] = np.nan
@@ -163,6 +169,66 @@ def load_c3d(
         file_format="C3D",
         **extra,
     )
+
+
+def check_structure(path: Path) -> None:
+    """Refuse a C3D file whose parameter records do not fit together, before ezc3d reads it.
+
+    ezc3d trusts the record sizes it reads (a corrupted dimension count made
+    it read past its buffer and crash the interpreter), so every record of
+    the parameter section is walked here first: its name, data, dimensions
+    and description must end before the next record, inside the section.
+
+    Raises
+    ------
+    ValueError
+        Naming the byte offset of the first record that does not fit.
+    """
+    data = path.read_bytes()
+    if len(data) < 512 or data[1] != 0x50 or data[0] < 2:
+        raise ValueError(f"{path} is not a C3D file: no C3D header (byte 2 must be 0x50)")
+    start = 512 * (data[0] - 1)
+    if start + 4 > len(data) or data[start + 3] not in (84, 85, 86):
+        raise ValueError(f"{path} is not a C3D file: no parameter section at byte {start}")
+    order = ">" if data[start + 3] == 86 else "<"  # MIPS processors wrote big-endian words
+    end = min(len(data), start + 512 * max(data[start + 2], 1))
+    at = start + 4
+    while at + 2 <= end and data[at] != 0:
+        name_end = at + 2 + abs(_int8(data[at]))
+        if name_end + 2 > end:
+            raise ValueError(f"{path}: the C3D parameter record at byte {at} runs past its section")
+        step = int.from_bytes(
+            data[name_end : name_end + 2], "big" if order == ">" else "little", signed=True
+        )
+        following = name_end + step if step else end
+        if step < 0 or following > end or _record_end(data, at, name_end) > following:
+            raise ValueError(
+                f"{path}: the C3D parameter record at byte {at} does not fit before the next "
+                "one; the file is corrupt"
+            )
+        if not step:
+            break
+        at = following
+
+
+def _record_end(data: bytes, at: int, name_end: int) -> int:
+    """Byte after a parameter record's own content (past the end of data if it is cut)."""
+    if _int8(data[at + 1]) < 0:  # a group: description length, description
+        return name_end + 3 + (data[name_end + 2] if name_end + 2 < len(data) else 255)
+    if name_end + 4 > len(data):
+        return len(data) + 1
+    size, n_dims = abs(_int8(data[name_end + 2])), data[name_end + 3]
+    dims_end = name_end + 4 + n_dims
+    if size not in (1, 2, 4) or dims_end > len(data):
+        return len(data) + 1
+    values_end = dims_end + size * int(np.prod(list(data[name_end + 4 : dims_end]), dtype=np.int64))
+    if values_end >= len(data):
+        return len(data) + 1
+    return values_end + 1 + data[values_end]
+
+
+def _int8(byte: int) -> int:
+    return byte - 256 if byte > 127 else byte
 
 
 def _values(group, key: str) -> list:

@@ -10,7 +10,8 @@ The layout OpenSim's ``TRCFileAdapter`` reads and writes::
                                                  <- an optional blank line
     1  0.000  12.1  503.2  871.0  ...
 
-(all separated by tabs). A marker that was not seen has empty cells (or NaN).
+(all separated by tabs; files resaved from a spreadsheet use commas, which
+are read too). A marker that was not seen has empty cells (or NaN).
 """
 
 from __future__ import annotations
@@ -94,18 +95,19 @@ def load_trc(
     """
     path = Path(path)
     lines = read_text_lines(path)
-    if not lines or lines[0].split()[:1] != ["PathFileType"]:
+    if not is_trc(lines):
         raise FormatError(path, "a TRC file starts with 'PathFileType'", line=1)
     if len(lines) < 5:
         raise FormatError(
             path, "the five header lines of a TRC file are incomplete", line=len(lines)
         )
-    header = _header(lines, path)
+    separator = "\t" if "\t" in lines[1] else ","
+    header = _header(lines, separator, path)
     rate = parse_rate(header["DataRate"], path, 3, "DataRate")
     n_frames = parse_count(header["NumFrames"], path, 3, "NumFrames")
     n_markers = parse_count(header["NumMarkers"], path, 3, "NumMarkers")
     units = file_units(header["Units"], units, path, "line 3")
-    labels = _fields(lines[3])
+    labels = _fields(lines[3], separator)
     if labels[:2] != ["Frame#", "Time"] or len(labels) != n_markers + 2:
         raise FormatError(
             path,
@@ -113,7 +115,7 @@ def load_trc(
             f"{len(labels)} names",
             line=4,
         )
-    components = _fields(lines[4])
+    components = _fields(lines[4], separator)
     if len(components) != 3 * n_markers:
         raise FormatError(
             path,
@@ -122,7 +124,11 @@ def load_trc(
         )
     names, chosen = select_points(labels[2:], point_names, path)
     columns = [2 + 3 * k + axis for k in chosen for axis in range(3)]
-    body = [(k + 1, line.split("\t")) for k, line in enumerate(lines[5:], start=5) if line.strip()]
+    body = [
+        (k + 1, cells)
+        for k, cells in enumerate((line.split(separator) for line in lines[5:]), start=5)
+        if any(cell.strip() for cell in cells)
+    ]
     if len(body) != n_frames:
         raise FormatError(
             path,
@@ -155,15 +161,15 @@ def load_trc(
 
 def is_trc(lines: list[str]) -> bool:
     """Whether the file starts like a TRC file."""
-    return bool(lines) and lines[0].split()[:1] == ["PathFileType"]
+    return bool(lines) and lines[0].replace(",", "\t").split()[:1] == ["PathFileType"]
 
 
-def _fields(line: str) -> list[str]:
-    return [cell.strip() for cell in line.split("\t") if cell.strip()]
+def _fields(line: str, separator: str) -> list[str]:
+    return [cell.strip() for cell in line.split(separator) if cell.strip()]
 
 
-def _header(lines: list[str], path: Path) -> dict[str, str]:
-    keys, values = _fields(lines[1]), _fields(lines[2])
+def _header(lines: list[str], separator: str, path: Path) -> dict[str, str]:
+    keys, values = _fields(lines[1], separator), _fields(lines[2], separator)
     if len(keys) != len(values):
         raise FormatError(
             path, f"{len(values)} values for the {len(keys)} header keys of line 2", line=3
