@@ -19,17 +19,25 @@ from .lasa import LASA_SHAPES, load_lasa  # LASA loader, optional extra "lasa"
 from .loaders import FORMATS, detect_format, load_movements, load_table
 from .movement_set import MovementSet
 from .preprocessing import center_on, resample, trim_rest
-from .session import Session, SessionMovement, simulate_session
+from .session import SessionMovement, SessionRecording, simulate_session
 from .simulator import (
     KINDS,
     OBJECT_HEIGHT,
     POINT_NAMES,
     TABLE_REGION,
-    Variability,
+    HumanVariability,
     paper_protocol,
     rest_pose,
     simulate_table_top,
     table_raster,
+)
+from .vr_pointing import (
+    VR_POINTING_POINTS,
+    DroppedTrialsWarning,
+    VRPointingParticipant,
+    load_vr_pointing,
+    load_vr_pointing_participants,
+    vr_pointing_targets,
 )
 
 __all__ = [
@@ -40,12 +48,15 @@ __all__ = [
     "POINT_NAMES",
     "TABLE_REGION",
     "UNITS",
+    "VR_POINTING_POINTS",
     "DiagnosticBaseline",
+    "DroppedTrialsWarning",
     "FormatError",
+    "HumanVariability",
     "MovementSet",
-    "Session",
     "SessionMovement",
-    "Variability",
+    "SessionRecording",
+    "VRPointingParticipant",
     "center_on",
     "detect_format",
     "diagnostic_baseline",
@@ -61,6 +72,8 @@ __all__ = [
     "load_table",
     "load_trc",
     "load_vicon_csv",
+    "load_vr_pointing",
+    "load_vr_pointing_participants",
     "missing_frames",
     "paper_protocol",
     "resample",
@@ -71,4 +84,5 @@ __all__ = [
     "simulate_table_top",
     "table_raster",
     "trim_rest",
+    "vr_pointing_targets",
 ]
