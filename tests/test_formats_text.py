@@ -279,5 +279,5 @@ def test_text_exports_are_recognised_by_their_content_whatever_their_suffix(tmp_
         assert detect_format(path) == name
         loaded = load_movements(path, label="grasp")
         assert loaded.labels == ["grasp"] and loaded.n_dims == 21
-    with pytest.raises(ValueError, match="states its own frame rate; omit rate"):
-        load_movements(files["trc"], rate=60.0)
+    with pytest.raises(ValueError, match="TRC file at 60 Hz, which disagrees with rate=100"):
+        load_movements(files["trc"], rate=100.0)

@@ -234,8 +234,9 @@ def test_load_movements_picks_the_loader_from_the_content_and_suffix(tmp_path, m
     assert load_movements(tmp_path / "a.c3d").point_names == C3D_LABELS
     assert load_movements(tmp_path / "a.csv", rate=60.0).point_names == list(POINT_NAMES)
     assert load_movements(tmp_path / "a.npy", rate=60.0).n_dims == 21
-    with pytest.raises(ValueError, match="states its own frame rate; omit rate"):
-        load_movements(tmp_path / "a.c3d", rate=60.0)
+    assert load_movements(tmp_path / "a.c3d", rate=60.0).rate == 60.0  # agrees with the file
+    with pytest.raises(ValueError, match=r"at 60 Hz, which disagrees with rate=50\.0; omit rate"):
+        load_movements(tmp_path / "a.c3d", rate=50.0)
     (tmp_path / "a.txt").write_text("just some notes\n")
     with pytest.raises(ValueError, match=r"cannot tell the format of .*a\.txt: expected C3D"):
         load_movements(tmp_path / "a.txt")
@@ -374,3 +375,21 @@ def test_a_settings_table_without_needed_columns_or_numbers_is_refused(tmp_path)
     (tmp_path / "settings.csv").write_text("file,label,x\nt.c3d,point,left\n")
     with pytest.raises(ValueError, match="line 2: the settings \\['left'\\] are not all numbers"):
         ph.datasets.load_table(tmp_path / "settings.csv")
+
+
+def test_linear_gap_filling_is_interpolation_between_valid_frames_with_no_limit():
+    rng = np.random.default_rng(3)
+    X = rng.normal(size=(40, 5))  # five coordinates of one tracked body, dropped frames as NaN
+    dropped = np.zeros(40, bool)
+    dropped[[0, 1, 7, 8, 9, 10, 11, 12, 30, 39]] = True
+    holed = X.copy()
+    holed[dropped, 2] = np.nan  # one coordinate lost drops the whole frame
+    filled = fill_gaps(holed, max_gap=None, point_names=["frame"], method="linear")
+    frames = np.arange(40)
+    for k in range(5):  # np.interp holds the ends, as the nearest valid frame does
+        expected = np.interp(frames, frames[~dropped], X[~dropped, k])
+        np.testing.assert_allclose(filled[:, k], expected, atol=1e-15)
+    with pytest.raises(ValueError, match="method must be one of spline, linear"):
+        fill_gaps(holed, rate=60.0, method="cubic")
+    with pytest.raises(ValueError, match="rate must be a positive frame rate"):
+        fill_gaps(holed, point_names=["frame"])  # a max_gap in seconds needs the rate

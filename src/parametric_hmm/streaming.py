@@ -14,6 +14,8 @@ from typing import NamedTuple
 
 import numpy as np
 
+from .datasets.gaps import fill_gaps
+
 __all__ = ["Event", "StreamingRecognizer"]
 
 
@@ -251,14 +253,7 @@ class StreamingRecognizer:
 
 
 def _fill_gaps(segment):
-    """Linearly interpolate NaN rows; ``None`` if fewer than two frames are valid."""
-    valid = np.all(np.isfinite(segment), axis=1)
-    if valid.sum() < 2:
+    """Dropped frames (NaN rows) joined linearly; ``None`` if fewer than two frames are valid."""
+    if np.all(np.isfinite(segment), axis=1).sum() < 2:
         return None
-    if valid.all():
-        return segment
-    index = np.arange(len(segment))
-    filled = np.empty_like(segment)
-    for k in range(segment.shape[1]):
-        filled[:, k] = np.interp(index, index[valid], segment[valid, k])
-    return filled
+    return fill_gaps(segment, max_gap=None, point_names=["frame"], method="linear")

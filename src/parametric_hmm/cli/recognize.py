@@ -54,7 +54,7 @@ def _run_recognize(args) -> int:
     sets = {
         path: MovementSet.load(path)
         if path.endswith(".npz")
-        else load_movements(path, rate=None if path.endswith(".c3d") else args.rate)
+        else load_movements(path, rate=args.rate)
         for path in inputs
     }
     sources = [

@@ -86,10 +86,12 @@ def _run_train(args) -> int:
 def _register_synthesize(commands) -> None:
     synthesize = commands.add_parser(
         "synthesize",
-        help="synthesize the movement of a model file at a setting, as CSV",
-        description="Writes one row per frame and one column per coordinate, named "
-        "<point>_x, <point>_y, <point>_z (dim0, dim1, ... when the model has no point "
-        "names), at the training frame rate unless --frames or --rate say otherwise.",
+        help="synthesize the movement of a model file at a setting, as CSV, C3D or TRC",
+        description="Writes -o FILE.csv with one row per frame and one column per "
+        "coordinate, named <point>_x, <point>_y, <point>_z (dim0, dim1, ... when the model "
+        "has no point names), or -o FILE.c3d / FILE.trc (points in mm, labels, frame rate; "
+        "for Mokka, Nexus, Visual3D or OpenSim), at the training frame rate unless "
+        "--frames or --rate say otherwise.",
     )
     synthesize.add_argument("model", metavar="MODEL.phmm", help="model file from phmm train")
     synthesize.add_argument(
@@ -99,7 +101,7 @@ def _register_synthesize(commands) -> None:
         metavar="P",
         help="setting, comma-separated, e.g. 0.10,0.25 (write --at=-0.1,0.2 for a leading minus)",
     )
-    options.add_output_file(synthesize, metavar="CSV", help="output file")
+    options.add_output_file(synthesize, metavar="FILE", help="output file: .csv, .c3d or .trc")
     synthesize.add_argument("--plot", metavar="PNG", help="also draw the synthesis to this image")
     synthesize.add_argument(
         "--point",
@@ -126,7 +128,6 @@ def _register_synthesize(commands) -> None:
 
 
 def _run_synthesize(args) -> int:
-    import numpy as np
 
     import parametric_hmm as ph
 
@@ -142,13 +143,40 @@ def _run_synthesize(args) -> int:
 
         point = int(args.point) if args.point.isdigit() else args.point
         figure = plot_synthesis(model, args.at, point=point, clip=args.clip)
-    np.savetxt(args.out, trajectory, delimiter=",", header=",".join(_columns(model)), comments="")
+    _write_movement(args, model, trajectory)
     message = f"wrote {args.out}: {len(trajectory)} frames x {trajectory.shape[1]} columns"
     if figure is not None:
         figure.savefig(args.plot)
         message += f", and {args.plot}"
     print(message)
     return 0
+
+
+def _write_movement(args, model, trajectory) -> None:
+    """The synthesis as C3D or TRC (by the suffix of ``--out``: points, labels, rate) or CSV."""
+    import numpy as np
+
+    from parametric_hmm.datasets import save_c3d, save_trc
+
+    suffix = args.out.lower().rsplit(".", 1)[-1]
+    if suffix not in ("c3d", "trc"):
+        header = ",".join(_columns(model))
+        np.savetxt(args.out, trajectory, delimiter=",", header=header, comments="")
+        return
+    names = model.point_names_ or [f"p{k}" for k in range(model.n_dims // 3)]
+    if model.n_dims != 3 * len(names):
+        raise ValueError(
+            f"a .{suffix} file holds 3-D points; the model's {model.n_dims} coordinates are "
+            f"not x, y, z of {len(names)} points: write a .csv instead"
+        )
+    rate = args.rate or model.rate_
+    if rate is None:
+        raise ValueError(
+            f"the model has no frame rate (fit without rate=): give --rate for .{suffix}"
+        )
+    if args.frames is not None:  # the same duration as at the model's own length
+        rate *= args.frames / len(model.synthesize(args.at, clip=args.clip))
+    (save_c3d if suffix == "c3d" else save_trc)(args.out, trajectory, names, rate)
 
 
 def _frame_argument(text, model, *, row: int, option: str):

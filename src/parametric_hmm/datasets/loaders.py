@@ -17,6 +17,8 @@ from __future__ import annotations
 import csv
 from pathlib import Path
 
+import numpy as np
+
 from .formats import (
     load_bvh,
     load_c3d,
@@ -105,19 +107,22 @@ def load_movements(path, *, rate: float | None = None, **options) -> MovementSet
     """Load a file with the loader its format (:func:`detect_format`) calls for.
 
     ``rate`` (Hz) is for the formats that may lack one (CSV without a time
-    column, plain arrays); ``options`` are passed on to the loader
-    (``point_names``, ``label``, ``parameter``, ``units``, ``events``, ...).
+    column, plain arrays); a file that states its own rate must agree with
+    it. ``options`` are passed on to the loader (``point_names``, ``label``,
+    ``parameter``, ``units``, ``events``, ...).
     """
     path = Path(path)
     name = detect_format(path)
     description, loader = FORMATS[name]
     if name in _NEEDS_RATE:
         return loader(path, rate=rate, **options)
-    if rate is not None:
+    movements = loader(path, **options)
+    if rate is not None and not np.allclose(movements.rates, rate, rtol=1e-3):
         raise ValueError(
-            f"{path} is a {description} file, which states its own frame rate; omit rate"
+            f"{path} is a {description} file at {movements.rates[0]:g} Hz, which disagrees "
+            f"with rate={rate}; omit rate for files that state their own"
         )
-    return loader(path, **options)
+    return movements
 
 
 def load_table(path, *, rate: float | None = None, **options):
