@@ -34,7 +34,8 @@ def write_vicon_csv(path, X, labels, *, rate=100, subject="Anna", devices=True, 
         ]
         lines += [",,N,N,N"] + [f"1,{k},0.5,0.25,-700.1" for k in range(3)] + [""]
     per_marker = 6 if velocities else 3
-    names = "".join(f"{subject}:{name}" + "," * per_marker for name in labels)
+    prefix = f"{subject}:" if subject else ""  # unlabelled markers have no subject
+    names = "".join(f"{prefix}{name}" + "," * per_marker for name in labels)
     parts = ("X,Y,Z,X',Y',Z'," if velocities else "X,Y,Z,") * len(labels)
     units = ("mm,mm,mm,mm/s,mm/s,mm/s," if velocities else "mm,mm,mm,") * len(labels)
     lines += ["Trajectories", str(rate), ",," + names, "Frame,Sub Frame," + parts, ",," + units]

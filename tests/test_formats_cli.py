@@ -10,6 +10,7 @@ from parametric_hmm.datasets import (
     POINT_NAMES,
     load_c3d,
     load_trc,
+    save_trc,
     simulate_table_top,
     table_raster,
 )
@@ -76,3 +77,33 @@ def test_data_info_names_the_format_of_each_export(tmp_path, capsys):
     bad.write_text(files["Qualisys TSV"].read_text().replace("FREQUENCY\t100", "FREQUENCY\tx"))
     assert main(["data", "info", str(bad)]) == 2
     assert "bad.tsv, line 4: FREQUENCY must be a positive frame rate" in capsys.readouterr().err
+
+
+def test_train_reads_a_settings_table_of_trials_in_any_format(tmp_path, capsys):
+    data = simulate_table_top("point", table_raster(2, 2), repetitions=2, seed=4)
+    rows = ["file,label,split,x,y"]
+    for k, (X, p) in enumerate(zip(data.sequences, data.parameters, strict=True)):
+        name = f"trial{k}.trc" if k % 2 else f"trial{k}.csv"  # TRC and Vicon Nexus CSV mixed
+        if k % 2:
+            save_trc(tmp_path / name, X, POINT_NAMES, data.rate)
+        else:
+            write_vicon_csv(tmp_path / name, X, POINT_NAMES, rate=60, subject=None)
+        rows.append(f"{name},point,{'test' if k == 7 else 'train'},{p[0]},{p[1]}")
+    (tmp_path / "settings.csv").write_text("\n".join(rows) + "\n")
+    out = tmp_path / "point.phmm"
+    argv = [
+        "train",
+        str(tmp_path / "settings.csv"),
+        "--label",
+        "point",
+        "--states",
+        "6",
+        "--samples",
+        "25",
+    ]
+    assert main([*argv, "--min-duration", "2", "--max-duration", "5", "-o", str(out)]) == 0
+    assert "'point' from 7 sequences at 4 settings" in capsys.readouterr().out
+    assert main(["data", "info", str(tmp_path / "settings.csv")]) == 2
+    assert "is a settings table (CSV: file, label, setting columns); read it with load_table" in (
+        capsys.readouterr().err
+    )

@@ -14,11 +14,14 @@ def _register_train(commands) -> None:
     train = commands.add_parser(
         "train",
         help="train a ParametricHMM on one movement type and save it as a model file",
-        description="DATA is a MovementSet .npz file (phmm simulate writes them); the settings "
-        "of its sequences are their parameters, and repetitions at one setting form an "
-        "exemplar. A progress bar runs over the exemplar models.",
+        description="DATA is a MovementSet .npz file (phmm simulate writes them) or a "
+        "settings table (CSV: file, label, optionally split and trial, one column per "
+        "setting coordinate; the 'train' split when split), whose trial files may be in "
+        "any format the loaders read; the settings of its sequences are their parameters, "
+        "and repetitions at one setting form an exemplar. A progress bar runs over the "
+        "exemplar models.",
     )
-    train.add_argument("data", metavar="DATA", help="MovementSet .npz file")
+    train.add_argument("data", metavar="DATA", help="MovementSet .npz file or settings table")
     train.add_argument("--label", required=True, help="movement type to train on, e.g. point")
     train.add_argument(
         "--layout",
@@ -64,9 +67,8 @@ def _register_train(commands) -> None:
 
 def _run_train(args) -> int:
     import parametric_hmm as ph
-    from parametric_hmm.datasets import MovementSet
 
-    movements = MovementSet.load(args.data).select(label=args.label)
+    movements = _training_set(args.data).select(label=args.label)
     model = ph.ParametricHMM(
         n_states=args.states,
         min_duration=args.min_duration,
@@ -81,6 +83,20 @@ def _run_train(args) -> int:
         f"{len(model.exemplar_models_)} settings ({type(model.layout_).__name__})"
     )
     return 0
+
+
+def _training_set(path: str):
+    """A saved MovementSet, or the trials of a settings table (its ``train`` split if split)."""
+    from parametric_hmm.datasets import MovementSet, detect_format, load_table
+
+    if detect_format(path) != "settings-table":
+        return MovementSet.load(path)
+    data = load_table(path)
+    if isinstance(data, MovementSet):
+        return data
+    if "train" not in data:
+        raise ValueError(f"{path} has a split column without a 'train' split ({', '.join(data)})")
+    return data["train"]
 
 
 def _register_synthesize(commands) -> None:

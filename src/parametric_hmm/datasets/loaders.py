@@ -45,6 +45,7 @@ FORMATS = {
     "bvh": ("BVH", load_bvh),
     "csv": ("CSV with <point>_x/_y/_z columns", load_csv),
     "numpy": ("NumPy .npy/.npz", load_numpy),
+    "settings-table": ("settings table (CSV: file, label, setting columns)", None),
 }
 """Format name -> (description, loader), for every format :func:`load_movements` reads."""
 
@@ -59,7 +60,8 @@ def detect_format(path) -> str:
     -------
     str
         A key of :data:`FORMATS`: ``"c3d"``, ``"vicon-csv"``, ``"qualisys-tsv"``,
-        ``"trc"``, ``"bvh"``, ``"csv"`` or ``"numpy"``.
+        ``"trc"``, ``"bvh"``, ``"csv"``, ``"numpy"`` or ``"settings-table"`` (a CSV
+        with ``file`` and ``label`` columns, read by :func:`load_table`).
 
     Raises
     ------
@@ -87,7 +89,8 @@ def detect_format(path) -> str:
         if test(lines):
             return name
     if path.suffix.lower() == ".csv":
-        return "csv"
+        header = {cell.strip() for cell in next(csv.reader(lines[:1]), [])}
+        return "settings-table" if {"file", "label"} <= header else "csv"
     raise ValueError(
         f"cannot tell the format of {path}: expected C3D, a Vicon Nexus CSV, a Qualisys TSV, "
         "an OpenSim TRC, a BVH, a CSV with <point>_x/_y/_z columns, or a NumPy .npy/.npz file"
@@ -114,6 +117,8 @@ def load_movements(path, *, rate: float | None = None, **options) -> MovementSet
     path = Path(path)
     name = detect_format(path)
     description, loader = FORMATS[name]
+    if loader is None:
+        raise ValueError(f"{path} is a {description}; read it with load_table")
     if name in _NEEDS_RATE:
         return loader(path, rate=rate, **options)
     movements = loader(path, **options)
