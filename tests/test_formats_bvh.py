@@ -164,8 +164,8 @@ def bvh_cases():
         (good.replace("Frames: 1", "Frames: one"), r"line 41: expected 'Frames: <count>'"),
         (good.replace("Frame Time: 0.01", "Frame Time: 0"), r"line 42: expected 'Frame Time: "),
         (good.replace(" 0\n", "\n"), r"line 43: 20 values where the hierarchy has 21 channels"),
-        (good.replace("0 0 0 0\n", "0 0 0 x\n"), r"line 43, column 41: 'x' is not a finite number"),
-        (good.replace("0 0 0 0\n", "0 0 0 nan\n"), r"line 43, column 41: 'nan' is not a finite"),
+        (good.replace("0 0 0 0\n", "0 0 0 x\n"), r"line 43, column 21: 'x' is not a finite number"),
+        (good.replace("0 0 0 0\n", "0 0 0 nan\n"), r"line 43, column 21: 'nan' is not a finite"),
     ]
 
 

@@ -95,6 +95,33 @@ def parse_number(cell: str, path: Path, line: int, column) -> float:
     return value
 
 
+def frame_rows(
+    lines: list[str], first: int, n_frames: int, key: str, path, separator: str | None = "\t"
+) -> list[tuple[int, list[str]]]:
+    """(line number, fields) of every non-blank line from index ``first`` on.
+
+    Raises
+    ------
+    FormatError
+        If their number is not the ``n_frames`` the header's ``key`` states
+        (a truncated file), or there are none.
+    """
+    body = [
+        (k + 1, cells)
+        for k, cells in enumerate((line.split(separator) for line in lines[first:]), start=first)
+        if any(cell.strip() for cell in cells)
+    ]
+    if len(body) != n_frames:
+        raise FormatError(
+            path,
+            f"{len(body)} frame rows but {key} says {n_frames}; the file may be truncated",
+            line=body[-1][0] if body else len(lines),
+        )
+    if not body:
+        raise FormatError(path, f"no frames ({key} 0)", line=len(lines))
+    return body
+
+
 def frame_table(
     body: list[tuple[int, list[str]]], columns: list[int], width: int, path
 ) -> np.ndarray:
@@ -278,6 +305,44 @@ def finish_trial(
         point_names=names,
         zero_is_gap=zero_is_gap,
         source=str(path),
+    )
+
+
+def single_trial(
+    raw: np.ndarray,
+    *,
+    rate: float,
+    names: list[str],
+    units: str,
+    path,
+    max_gap: float,
+    zero_is_gap: bool,
+    label,
+    parameter,
+    subject: str,
+    file_format: str,
+    **metadata,
+) -> MovementSet:
+    """A file read as one trial: :func:`finish_trial`, then :func:`trial_set`."""
+    X = finish_trial(
+        raw,
+        rate=rate,
+        names=names,
+        units=units,
+        path=path,
+        max_gap=max_gap,
+        zero_is_gap=zero_is_gap,
+    )
+    return trial_set(
+        [X],
+        rate=rate,
+        names=names,
+        label=label,
+        parameter=parameter,
+        subject=subject,
+        path=path,
+        file_format=file_format,
+        **metadata,
     )
 
 

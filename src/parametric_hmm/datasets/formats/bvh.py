@@ -49,6 +49,7 @@ from ._common import (
     FormatError,
     PointChoice,
     finish_trial,
+    frame_rows,
     read_text_lines,
     select_points,
     trial_set,
@@ -337,18 +338,10 @@ def parse_bvh(path) -> tuple[list[Joint], np.ndarray, float]:
     if not joints:
         raise FormatError(path, "the hierarchy has no ROOT joint", line=motion)
     n_frames, frame_time, first = _motion_header(lines, motion, path)
-    if n_frames == 0:
-        raise FormatError(path, "'Frames: 0': the file holds no motion", line=first)
-    body = [(k + 1, text) for k, text in enumerate(lines[first:], start=first) if text.strip()]
-    if len(body) != n_frames:
-        raise FormatError(
-            path,
-            f"{len(body)} frame rows but 'Frames:' says {n_frames}; the file may be truncated",
-            line=body[-1][0] if body else len(lines),
-        )
+    body = frame_rows(lines, first, n_frames, "'Frames:'", path, separator=None)
     frames = np.empty((n_frames, n_channels))
-    for row, (line, text) in enumerate(body):
-        frames[row] = _frame_row(text, n_channels, path, line)
+    for row, (line, values) in enumerate(body):
+        frames[row] = _frame_row(values, n_channels, path, line)
     return joints, frames, frame_time
 
 
@@ -437,27 +430,18 @@ def _motion_header(lines: list[str], motion: int, path: Path) -> tuple[int, floa
     return n_frames, frame_time, k + 1
 
 
-def _frame_row(text: str, n_channels: int, path: Path, line: int) -> np.ndarray:
-    words = text.split()
-    if len(words) != n_channels:
+def _frame_row(values: list[str], n_channels: int, path: Path, line: int) -> np.ndarray:
+    """One frame's channel values; a bad one is named by its place in the row (column)."""
+    if len(values) != n_channels:
         raise FormatError(
-            path, f"{len(words)} values where the hierarchy has {n_channels} channels", line=line
+            path, f"{len(values)} values where the hierarchy has {n_channels} channels", line=line
         )
-    try:
-        values = np.array(words, dtype=float)
-    except ValueError:
-        values = None
-    if values is None or not np.all(np.isfinite(values)):
-        column = 0
-        for word in words:
-            column = text.find(word, column)
-            try:
-                if np.isfinite(float(word)):
-                    column += len(word)
-                    continue
-            except ValueError:
-                pass
-            raise FormatError(
-                path, f"{word!r} is not a finite number", line=line, column=column + 1
-            )
-    return values
+    row = np.empty(n_channels)
+    for k, word in enumerate(values):
+        try:
+            row[k] = float(word)
+        except ValueError:
+            row[k] = np.nan
+        if not np.isfinite(row[k]):
+            raise FormatError(path, f"{word!r} is not a finite number", line=line, column=k + 1)
+    return row

@@ -30,14 +30,14 @@ from ..movement_set import MovementSet
 from ._common import (
     FormatError,
     PointChoice,
-    finish_trial,
+    frame_rows,
     frame_table,
     parse_count,
     parse_number,
     parse_rate,
     read_text_lines,
     select_points,
-    trial_set,
+    single_trial,
 )
 
 __all__ = ["is_qualisys_tsv", "load_qualisys_tsv"]
@@ -104,21 +104,9 @@ def load_qualisys_tsv(
         lead = _check_columns(lines[first], labels, path, first + 1)
         first += 1
     columns = [lead + 3 * k + axis for k in chosen for axis in range(3)]
-    body = [
-        (k + 1, line.split("\t"))
-        for k, line in enumerate(lines[first:], start=first)
-        if line.strip()
-    ]
-    if len(body) != n_frames:
-        raise FormatError(
-            path,
-            f"{len(body)} frame rows but NO_OF_FRAMES says {n_frames}; the file may be truncated",
-            line=body[-1][0] if body else len(lines),
-        )
-    if not body:
-        raise FormatError(path, "no frames", line=len(lines))
+    body = frame_rows(lines, first, n_frames, "NO_OF_FRAMES", path)
     raw = frame_table(body, columns, lead + 3 * n_markers, path)
-    X = finish_trial(
+    return single_trial(
         raw,
         rate=rate,
         names=names,
@@ -126,15 +114,9 @@ def load_qualisys_tsv(
         path=path,
         max_gap=max_gap,
         zero_is_gap=zero_is_gap,
-    )
-    return trial_set(
-        [X],
-        rate=rate,
-        names=names,
         label=label,
         parameter=parameter,
         subject=subject,
-        path=path,
         file_format="Qualisys TSV",
         events=events,
     )

@@ -28,13 +28,13 @@ from ._common import (
     PointChoice,
     check_rate,
     file_units,
-    finish_trial,
+    frame_rows,
     frame_table,
     parse_count,
     parse_rate,
     read_text_lines,
     select_points,
-    trial_set,
+    single_trial,
 )
 
 __all__ = ["is_trc", "load_trc", "save_trc"]
@@ -124,21 +124,9 @@ def load_trc(
         )
     names, chosen = select_points(labels[2:], point_names, path)
     columns = [2 + 3 * k + axis for k in chosen for axis in range(3)]
-    body = [
-        (k + 1, cells)
-        for k, cells in enumerate((line.split(separator) for line in lines[5:]), start=5)
-        if any(cell.strip() for cell in cells)
-    ]
-    if len(body) != n_frames:
-        raise FormatError(
-            path,
-            f"{len(body)} frame rows but NumFrames says {n_frames}; the file may be truncated",
-            line=body[-1][0] if body else len(lines),
-        )
-    if not body:
-        raise FormatError(path, "no frames", line=len(lines))
+    body = frame_rows(lines, 5, n_frames, "NumFrames", path, separator)
     raw = frame_table(body, columns, 2 + 3 * n_markers, path)
-    X = finish_trial(
+    return single_trial(
         raw,
         rate=rate,
         names=names,
@@ -146,15 +134,9 @@ def load_trc(
         path=path,
         max_gap=max_gap,
         zero_is_gap=zero_is_gap,
-    )
-    return trial_set(
-        [X],
-        rate=rate,
-        names=names,
         label=label,
         parameter=parameter,
         subject=subject,
-        path=path,
         file_format="TRC",
     )
 

@@ -25,12 +25,11 @@ from ._common import (
     FormatError,
     PointChoice,
     file_units,
-    finish_trial,
     frame_table,
     parse_rate,
     read_text_lines,
     select_points,
-    trial_set,
+    single_trial,
 )
 
 __all__ = ["is_vicon_csv", "load_vicon_csv"]
@@ -101,7 +100,7 @@ def load_vicon_csv(
                 column=1,
             )
     raw = frame_table(body, wanted, len(_trimmed(rows[top + 3])), path)
-    X = finish_trial(
+    return single_trial(
         raw,
         rate=rate,
         names=names,
@@ -109,15 +108,9 @@ def load_vicon_csv(
         path=path,
         max_gap=max_gap,
         zero_is_gap=zero_is_gap,
-    )
-    return trial_set(
-        [X],
-        rate=rate,
-        names=names,
         label=label,
         parameter=parameter,
         subject=subject,
-        path=path,
         file_format="Vicon Nexus CSV",
     )
 
