@@ -49,7 +49,7 @@ def test_data_info_reads_csv_with_a_rate(tmp_path, capsys):
     ("arguments", "message"),
     [
         (["data", "info", "missing.npz"], "no such file"),
-        (["data", "info", "notes.txt"], r"expected a \.c3d, \.csv, \.npy or \.npz file"),
+        (["data", "info", "notes.txt"], r"cannot tell the format of notes\.txt: expected C3D"),
     ],
 )
 def test_data_info_reports_bad_files_as_errors(tmp_path, monkeypatch, capsys, arguments, message):
