@@ -1,7 +1,6 @@
 """The viewer's JSON API, over HTTP against a real uvicorn server on 127.0.0.1."""
 
 import http.client
-import inspect
 import json
 import re
 import select
@@ -235,8 +234,17 @@ BAD_REQUESTS = [
         "GET",
         "/api/synthesize?model=point&p=0.1,0.2&start=a",
         None,
+        400,
+        r"start must be comma-separated numbers such as x,y,z of each point in order "
+        r"\(21 values, nan where free\), got 'a'",
+    ),
+    (
+        "start of wrong length",
+        "GET",
+        "/api/synthesize?model=point&p=0.1,0.2&start=0.1,0.2,nan",
+        None,
         422,
-        r"start",
+        r"start has 3 numbers but this model needs 21",
     ),
     (
         "malformed JSON",
@@ -377,23 +385,27 @@ def test_a_body_sent_in_chunks_is_refused_once_it_exceeds_the_limit(models):
         assert status == 422 and "too few" in payload["error"]
 
 
-def test_start_and_goal_condition_the_synthesis_where_synthesize_supports_them(server, models):
+def test_start_and_goal_make_the_synthesis_pass_through_given_frames(server, models):
     model = models["point"]
-    start = model.synthesize([0.1, 0.25])[0] + 0.01
+    free = model.synthesize([0.1, 0.25])
+    start, goal = free[0] + 0.01, free[-1] - 0.01
     start[3:] = np.nan  # only the sternum's position is given
-    text = ",".join(repr(float(v)) for v in start)
-    status, payload, _ = synthesize(server, "point", (0.1, 0.25), start=text)
-    if "start" in inspect.signature(model.synthesize).parameters:
-        assert status == 200
-        expected = model.synthesize([0.1, 0.25], start=start)
-        np.testing.assert_allclose(payload["frames"], expected, rtol=0, atol=1e-9)
-        np.testing.assert_allclose(payload["frames"][0][:3], start[:3], rtol=0, atol=1e-9)
-    else:
-        assert status == 422
-        assert "start conditioning needs ParametricHMM.synthesize(start=...)" in payload["error"]
+    status, payload, _ = synthesize(
+        server,
+        "point",
+        (0.1, 0.25),
+        start=",".join(repr(float(v)) for v in start),
+        goal=",".join(repr(float(v)) for v in goal),
+    )
+    assert status == 200
+    expected, std = model.synthesize([0.1, 0.25], start=start, goal=goal, return_std=True)
+    np.testing.assert_allclose(payload["frames"], expected, rtol=0, atol=1e-9)
+    np.testing.assert_allclose(payload["std"], std, rtol=0, atol=1e-12)
+    np.testing.assert_allclose(payload["frames"][0][:3], start[:3], rtol=0, atol=1e-9)
+    np.testing.assert_allclose(payload["frames"][-1], goal, rtol=0, atol=1e-9)
     status, payload, _ = synthesize(server, "point", (0.1, 0.25), goal="inf," * 20 + "0")
     assert status == 422
-    assert "goal" in payload["error"]
+    assert payload["error"].startswith("goal must be finite numbers or nan where free")
 
 
 # ------------------------------------------------------------------- start-up errors

@@ -11,7 +11,6 @@ from the API as from ``phmm synthesize``.
 
 from __future__ import annotations
 
-import inspect
 import json
 import math
 import threading
@@ -254,26 +253,18 @@ class ViewerService:
         """The movement of model ``name`` at setting ``p`` and its standard deviation.
 
         ``start`` and ``goal`` (comma-separated frames, ``nan`` where free)
-        condition it on its first and last frame when the installed
-        :meth:`ParametricHMM.synthesize` accepts them.
+        make it pass exactly through its first and last frame
+        (:meth:`ParametricHMM.synthesize` conditions on them).
         """
         model = self.model(name)
         d = model.n_parameters
         example = "p=" + ",".join(f"{v:g}" for v in model.exemplar_settings_[0])
         setting = parse_numbers(p, "p", d, example)
-        accepted = inspect.signature(model.synthesize).parameters
         kwargs = {}
         for key, text in (("start", start), ("goal", goal)):
-            if text is None:
-                continue
-            if key not in accepted:
-                raise RequestError(
-                    f"{key} conditioning needs ParametricHMM.synthesize({key}=...), which this "
-                    f"parametric-hmm version does not have; drop {key}=.",
-                    422,
-                )
-            frame = f"{model.n_dims} numbers, nan where free"
-            kwargs[key] = parse_numbers(text, key, model.n_dims, frame, free=True)
+            if text is not None:
+                frame = f"x,y,z of each point in order ({model.n_dims} values, nan where free)"
+                kwargs[key] = parse_numbers(text, key, model.n_dims, frame, free=True)
         with self._lock:
             used, clipped = setting, False
             try:
