@@ -14,13 +14,15 @@ reference eye:
 ``u_t = unit(e_t + R * unit(f_t - e_t) - e_ref)``
 
 with ``e_t``, ``f_t`` the eye and fingertip at frame t, ``e_ref`` the mean
-eye of the training people and ``R`` the typical distance from the eye to the
-targets. For a target at distance R from the eye, u is exactly the direction
-from ``e_ref`` to the target whoever points at it and wherever they stand;
-for a target at distance D it is off by about ``|e - e_ref| * |1/R - 1/D|``
-radians (a third of the uncorrected error for the study's targets 1.75 to
-3.75 m away). The feature does not depend on the length of the arm or on
-where along the ray the finger is held.
+eye of the training people and ``R`` a distance from the eye to the targets
+(by default that of the nearest target). For a target at distance R from the
+eye, u is exactly the direction from ``e_ref`` to the target whoever points
+at it and wherever they stand; for a target at distance D it is off by about
+``|e - e_ref| * |1/R - 1/D|`` radians against ``|e - e_ref| / D`` without
+re-anchoring: smaller for every D below 2R, and largest gain on the near
+targets, where one metre of depth turns the ray most. The feature does not
+depend on the length of the arm or on where along the ray the finger is
+held.
 
 :class:`PointingFeatures` computes these features; :class:`PointingRecognizer`
 trains a ParametricHMM over the target positions on them and predicts the
@@ -32,8 +34,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from .datasets import resample
-from .hmm import check_sequence
+from .arrays import check_frames
 from .parametric import ParametricHMM
 
 __all__ = [
@@ -151,6 +152,12 @@ class PointingFeatures:
     eye, finger : str
         The point that stands for the sighting eye (a headset) and the
         pointing fingertip.
+    directions : sequence of (str, str)
+        Point pairs (from, to) whose unit direction is appended to the
+        features, e.g. ``[("forearm", "index_finger")]``: how the limb
+        points, which (unlike the sighting ray) differs with the target's
+        depth for a given person. Invariant to where the person stands and
+        to the body's size.
     distance : float or None
         R, the distance (metres) at which rays are re-anchored; ``None``
         takes the distance of the nearest training target from the
@@ -163,14 +170,23 @@ class PointingFeatures:
     distance_ : float
     """
 
-    def __init__(self, point_names, *, eye="headset", finger="index_finger", distance=None):
+    def __init__(
+        self, point_names, *, eye="headset", finger="index_finger", directions=(), distance=None
+    ):
         names = list(point_names)
-        for role, name in (("eye", eye), ("finger", finger)):
+        directions = [tuple(pair) for pair in directions]
+        roles = [("eye", eye), ("finger", finger)]
+        for pair in directions:
+            if len(pair) != 2 or pair[0] == pair[1]:
+                raise ValueError(f"a direction is a pair of two different points, got {pair!r}.")
+            roles += [("direction", name) for name in pair]
+        for role, name in roles:
             if name not in names:
                 raise ValueError(f"the {role} point {name!r} is not among the points {names}.")
         self.point_names = names
         self.eye = eye
         self.finger = finger
+        self.directions = directions
         self.distance = distance
         self.reference_eye_ = None
         self.distance_ = None
@@ -178,14 +194,14 @@ class PointingFeatures:
     @property
     def n_dims(self):
         """Dimension of a feature frame."""
-        return 3
+        return 3 * (1 + len(self.directions))
 
     def _columns(self, name):
         k = self.point_names.index(name)
         return slice(3 * k, 3 * k + 3)
 
     def _check(self, X):
-        return check_sequence(X, 3 * len(self.point_names))
+        return check_frames(X, n_dims=3 * len(self.point_names))
 
     def fit(self, sequences, targets):
         """Learn the reference eye (and R) from training movements.
@@ -217,17 +233,23 @@ class PointingFeatures:
 
         Returns
         -------
-        array of shape (n_frames, 3)
+        array of shape (n_frames, n_dims)
+            The re-anchored ray, then each of ``directions``, unit vectors.
         """
         if self.reference_eye_ is None:
             raise ValueError("these PointingFeatures are not fitted yet: call fit first.")
         X = self._check(X)
-        return reanchored_rays(
+        ray = reanchored_rays(
             X[:, self._columns(self.eye)],
             X[:, self._columns(self.finger)],
             self.reference_eye_,
             self.distance_,
         )
+        limbs = [
+            _unit(X[:, self._columns(end)] - X[:, self._columns(start)], f"{start}->{end}")
+            for start, end in self.directions
+        ]
+        return np.hstack([ray, *limbs])
 
 
 # --------------------------------------------------------------------------
@@ -240,8 +262,12 @@ class PointingRecognizer:
 
     Parameters
     ----------
-    eye, finger, distance
-        As for :class:`PointingFeatures`.
+    eye, finger, directions, distance
+        As for :class:`PointingFeatures`; the default names are those of
+        :func:`parametric_hmm.datasets.load_vr_pointing`. By default the
+        features are the sighting ray alone: adding the forearm direction
+        helped when the test people were also in the training set but cost
+        accuracy on new people (the README's pointing section).
     n_states, n_samples, min_duration, max_duration, covariance_shrinkage
         As for :class:`~parametric_hmm.ParametricHMM`. The defaults were
         chosen by leave-one-participant-out on a real capture (the README's
@@ -250,6 +276,15 @@ class PointingRecognizer:
         (``covariance_shrinkage=1``), so that a held-out person's offsets
         do not pull the estimate toward targets whose exemplars happen to
         be more variable.
+    target_spread : float or None
+        Metres. The estimate is the most probable setting under a prior
+        that the target is one of the training targets, known up to this
+        standard deviation: the best-scoring target, moved by at most this
+        much per axis toward higher likelihood. ``None``: the plain
+        maximum-likelihood setting, anywhere on the grid. Across people
+        the plain estimate slides along the line of sight, where the ray
+        carries little information, and names the target about 8 points
+        less often (README).
 
     Attributes
     ----------
@@ -264,16 +299,18 @@ class PointingRecognizer:
         *,
         eye="headset",
         finger="index_finger",
+        directions=(),
         distance=None,
         n_states=10,
         n_samples=50,
         min_duration=3,
         max_duration=7,
         covariance_shrinkage=1.0,
-        target_spread=0.1,
+        target_spread=0.05,
     ):
         self.eye = eye
         self.finger = finger
+        self.directions = directions
         self.distance = distance
         self.n_states = n_states
         self.n_samples = n_samples
@@ -312,7 +349,11 @@ class PointingRecognizer:
             )
         sequences = movements.sequences
         features = PointingFeatures(
-            movements.point_names, eye=self.eye, finger=self.finger, distance=self.distance
+            movements.point_names,
+            eye=self.eye,
+            finger=self.finger,
+            directions=self.directions,
+            distance=self.distance,
         ).fit(sequences, targets)
         model = ParametricHMM(
             n_states=self.n_states,
@@ -361,7 +402,9 @@ class PointingRecognizer:
         X : array of shape (n_frames, 3 * n_points), metres
         complete : bool
             ``False``: X is the start of a movement (its first frames, at
-            the training frame rate); its prefix likelihood is maximised.
+            the training frame rate), time-normalised by the factor of a
+            movement of the exemplars' mean length; its prefix likelihood
+            is maximised.
 
         Returns
         -------
@@ -371,22 +414,8 @@ class PointingRecognizer:
         self._check_fitted()
         features = self.features_.transform(X)
         if self.target_spread is None:
-            if not complete:
-                raise ValueError(
-                    "the start of a movement needs target_spread (the prior over the "
-                    "targets); the plain setting search takes complete movements."
-                )
-            return self.model_.estimate(features).parameter
+            return self.model_.estimate(features, complete=complete).parameter
         return self._estimate_with_targets(features, complete)
-
-    def _time_normalise(self, features, complete):
-        """Resample like the training movements; a prefix by the mean length's factor."""
-        model = self.model_
-        if complete:
-            return model.prepare(features)
-        n_frames = round(len(features) * model.n_samples / float(np.mean(model.exemplar_lengths_)))
-        longest = model.global_model_.length_range[1]
-        return resample(features, int(np.clip(n_frames, 2, longest)))
 
     def _estimate_with_targets(self, features, complete):
         """MAP setting under a prior of targets at the exemplar settings.
@@ -401,7 +430,7 @@ class PointingRecognizer:
         +-s/4 around it (:func:`newton_step`).
         """
         model, targets, spread = self.model_, self.targets_, self.target_spread
-        X = self._time_normalise(features, complete)
+        X = model.time_normalise(features, complete=complete)
 
         def score(hmm):
             return hmm.score(X) if complete else hmm.score_prefix(X)
