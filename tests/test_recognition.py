@@ -358,3 +358,17 @@ def test_recognizer_classifies_an_unfinished_movement(toy_point_model, toy_grasp
     assert result.log_likelihoods["grasp"] == pytest.approx(
         toy_grasp_model.model_at(result.parameter).score_prefix(X), rel=1e-9
     )
+
+
+@pytest.mark.parametrize("complete", [True, False])
+@pytest.mark.parametrize("p", [[0.25, 0.3], [0.83, 0.21]])
+def test_compiled_blend_gradient_equals_the_step_by_step_path(
+    monkeypatch, toy_point_model, complete, p
+):
+    X = reach([0.3, 0.33], noise=0.03, rng=np.random.default_rng(19))[: 100 if complete else 60]
+    args = dict(observation_noise=0.02, complete=complete)
+    fused = toy_point_model.log_likelihood_gradient(X, np.array(p), **args)
+    monkeypatch.setattr(ph.hmm, "BACKEND", "numpy")  # blended_gradient declines
+    stepwise = toy_point_model.log_likelihood_gradient(X, np.array(p), **args)
+    assert fused[0] == pytest.approx(stepwise[0], rel=1e-12)
+    np.testing.assert_allclose(fused[1], stepwise[1], rtol=1e-9)

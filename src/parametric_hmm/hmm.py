@@ -14,11 +14,18 @@ from typing import NamedTuple
 
 import numpy as np
 
-from . import _kernels, gaussian
+from . import _fused, _kernels, gaussian
+from ._jit import BACKEND
 from .arrays import check_frames, check_sequences
 from .estimator import ParamsMixin, fresh_copy
 
-__all__ = ["ConvergenceWarning", "LeftRightHMM", "ScoreGradient"]
+__all__ = [
+    "ConvergenceWarning",
+    "LeftRightHMM",
+    "ScoreGradient",
+    "blended_gradient",
+    "log_likelihood_gradient",
+]
 
 
 class ConvergenceWarning(UserWarning):
@@ -296,23 +303,12 @@ class LeftRightHMM(ParamsMixin):
         """
         factors, log_durations = self._inference_args()
         X = check_frames(X, n_dims=self.n_dims)
-        result = _kernels.forward_backward(
-            gaussian.log_densities(X, factors), log_durations, complete=complete
+        gradient = _gradients(
+            X, factors, log_durations, self.duration_probs_, self.covariance_type, complete
         )
-        if result.log_likelihood == -np.inf:
+        if gradient is None:
             self._raise_infeasible(X, complete=complete)
-        d_means, d_covars = gaussian.log_density_gradients(
-            X, result.state_posteriors, factors, self.covariance_type
-        )
-        probs = self.duration_probs_
-        d_log_probs = result.duration_posteriors
-        if not complete:
-            survival = np.exp(_kernels.log_survival(log_durations))
-            with np.errstate(divide="ignore", invalid="ignore"):
-                ratio = np.where(survival > 0, result.open_posteriors / survival, 0.0)
-            d_log_probs = d_log_probs + probs * np.cumsum(ratio, axis=1)
-        d_eta = d_log_probs - probs * d_log_probs.sum(axis=1, keepdims=True)
-        return ScoreGradient(result.log_likelihood, d_means, d_covars, d_eta)
+        return gradient
 
     def score_many(self, sequences) -> np.ndarray:
         """Log-likelihoods of many complete movements in one call, array of shape (K,)."""
@@ -599,6 +595,143 @@ class LeftRightHMM(ParamsMixin):
         self.means_ = np.array(means)
         if "durations" not in fixed:
             self.duration_probs_ = duration_counts / duration_counts.sum(axis=1, keepdims=True)
+
+
+# --------------------------------------------------------------------------
+# The gradient without a model object (the setting search's inner loop)
+# --------------------------------------------------------------------------
+
+
+_ZERO_PROBABILITY = (
+    "the sequence has probability zero under the model (an emission density underflowed "
+    "or its length is impossible); check that its units match the training data."
+)
+
+
+def log_likelihood_gradient(
+    X,
+    means,
+    covars,
+    duration_probs,
+    *,
+    covariance_type: str = "full",
+    complete: bool = True,
+) -> ScoreGradient:
+    """:meth:`LeftRightHMM.score_gradient` for given parameters, without building a model.
+
+    The setting search evaluates dozens of blended models per movement; this
+    skips the model object, its cache and the input checks.
+
+    Parameters
+    ----------
+    X : float64 array of shape (n_frames, n_dims), already validated
+    means, covars, duration_probs
+        As the fitted attributes of a :class:`LeftRightHMM`.
+    covariance_type : str
+    complete : bool
+
+    Raises
+    ------
+    ValueError
+        If X has probability zero under the parameters.
+    """
+    factors = gaussian.factorize(means, covars, covariance_type)
+    with np.errstate(divide="ignore"):
+        log_durations = np.log(duration_probs)
+    outcome = _gradients(X, factors, log_durations, duration_probs, covariance_type, complete)
+    if outcome is None:
+        raise ValueError(_ZERO_PROBABILITY)
+    return outcome
+
+
+def _gradients(X, factors, log_durations, probs, covariance_type, complete):
+    """ScoreGradient from one forward-backward pass; None if X is impossible."""
+    result = _kernels.forward_backward(
+        gaussian.log_densities(X, factors), log_durations, complete=complete
+    )
+    if result.log_likelihood == -np.inf:
+        return None
+    d_means, d_covars = gaussian.log_density_gradients(
+        X, result.state_posteriors, factors, covariance_type
+    )
+    d_eta = _duration_gradient(
+        result.duration_posteriors, result.open_posteriors, log_durations, probs, complete
+    )
+    return ScoreGradient(result.log_likelihood, d_means, d_covars, d_eta)
+
+
+def _duration_gradient(finished, unfinished, log_durations, probs, complete):
+    """d l / d eta (duration log-weights) from the finished and unfinished visit posteriors."""
+    d_log_probs = finished
+    if not complete:
+        survival = np.exp(_kernels.log_survival(log_durations))
+        with np.errstate(divide="ignore", invalid="ignore"):
+            ratio = np.where(survival > 0, unfinished / survival, 0.0)
+        d_log_probs = d_log_probs + probs * np.cumsum(ratio, axis=1)
+    return d_log_probs - probs * d_log_probs.sum(axis=1, keepdims=True)
+
+
+def blended_gradient(
+    X,
+    means_stack,
+    covars_stack,
+    indices,
+    weights,
+    duration_probs,
+    *,
+    covariance_type: str,
+    noise_variance: float = 0.0,
+    complete: bool = True,
+):
+    """The compiled path for a blend of full-covariance models, or None where it does not apply.
+
+    The model has means ``sum_c w_c means_stack[indices[c]]``, covariances
+    ``sum_c w_c covars_stack[indices[c]] + noise_variance I`` and the given duration
+    distributions. Returns None (use :func:`log_likelihood_gradient` on the
+    blended parameters) without numba, for diagonal or spherical
+    covariances, or when a blended covariance is not positive definite.
+
+    Parameters
+    ----------
+    X : float64 array of shape (n_frames, n_dims), already validated
+    means_stack : C-contiguous array of shape (n_exemplars, n_states, n_dims)
+    covars_stack : C-contiguous array of shape (n_exemplars, n_states, n_dims, n_dims)
+    indices : int array of shape (m,)
+    weights : array of shape (m,)
+    duration_probs : array of shape (n_states, max_duration)
+
+    Returns
+    -------
+    log_likelihood : float
+    weight_gradient : array of shape (m,)
+        The means and covariances' part of d l / d weights.
+    d_log_durations : array of shape (n_states, max_duration)
+        d l / d eta, as ``ScoreGradient.log_durations``.
+    """
+    if BACKEND != "numba" or covariance_type != "full":
+        return None
+    with np.errstate(divide="ignore"):
+        log_durations = np.log(duration_probs)
+    ending = _kernels.complete_ending if complete else _kernels.prefix_ending
+    ok, log_likelihood, gradient, finished, unfinished = _fused.blended_gradient_full(
+        X,
+        means_stack,
+        covars_stack,
+        np.asarray(indices, dtype=np.int64),
+        np.asarray(weights, dtype=float),
+        float(noise_variance),
+        log_durations,
+        *ending(log_durations),
+        complete,
+    )
+    if not ok:
+        return None
+    if log_likelihood == -np.inf:
+        raise ValueError(_ZERO_PROBABILITY)
+    if complete:
+        finished, unfinished = finished + unfinished, np.zeros_like(unfinished)
+    d_eta = _duration_gradient(finished, unfinished, log_durations, duration_probs, complete)
+    return float(log_likelihood), gradient, d_eta
 
 
 def _check_duration_probs(duration_probs, n_states):

@@ -24,8 +24,9 @@ from .blending import (
 )
 from .datasets.preprocessing import resample
 from .estimator import ParamsMixin
+from .gaussian import add_variance
 from .grid import OutOfRangeError, make_layout
-from .hmm import LeftRightHMM
+from .hmm import LeftRightHMM, blended_gradient, log_likelihood_gradient
 from .search import ParameterEstimate, estimate_setting
 
 __all__ = ["ParameterEstimate", "ParametricHMM"]
@@ -127,6 +128,7 @@ class ParametricHMM(ParamsMixin):
         self.layout_ = None
         self.point_names_ = None
         self._means = self._covars = self._duration_probs = None
+        self._duration_support = self._log_duration_probs = None
         self._corner_layout = None
 
     # -------------------------------------------------------------- training
@@ -278,6 +280,8 @@ class ParametricHMM(ParamsMixin):
         self._means = np.stack([m.means_ for m in self.exemplar_models_])
         self._covars = np.stack([m.covars_ for m in self.exemplar_models_])
         self._duration_probs = np.stack([m.duration_probs_ for m in self.exemplar_models_])
+        self._duration_support = self._duration_probs > 0
+        self._log_duration_probs = np.log(np.where(self._duration_support, self._duration_probs, 1))
         self.layout_ = make_layout(
             self.exemplar_settings_, self.layout, extrapolation=self.extrapolation
         )
@@ -416,16 +420,46 @@ class ParametricHMM(ParamsMixin):
         log_likelihood : float
         gradient : array of shape (m,)
         """
-        model = self.blend(indices, weights).with_observation_noise(observation_noise)
-        gradient = model.score_gradient(X, complete=complete)
         m = len(indices)
-        chosen = self._duration_probs[indices]
-        possible = np.all(chosen > 0, axis=0)
-        log_probs = np.log(np.where(possible, chosen, 1.0))  # 0 where impossible
+        probs = blend_duration_probs(self._duration_probs, indices, weights)
+        # log P^c on the durations every blended exemplar allows, 0 elsewhere.
+        log_probs = np.where(
+            self._duration_support[indices].all(axis=0), self._log_duration_probs[indices], 0.0
+        ).reshape(m, -1)
+        noise = float(observation_noise) ** 2
+        # The compiled path blends noise in before its definiteness check; the guard of
+        # blend_covariances acts before the noise: with negative weights and noise, step by step.
+        fast = None
+        if not noise or np.all(weights >= 0):
+            fast = blended_gradient(
+                X,
+                self._means,
+                self._covars,
+                indices,
+                weights,
+                probs,
+                covariance_type=self.covariance_type,
+                noise_variance=noise,
+                complete=complete,
+            )
+        if fast is not None:  # one compiled pass (numba, full covariances, no guard needed)
+            value, weight_gradient, d_log_durations = fast
+            return value, weight_gradient + log_probs @ d_log_durations.ravel()
+        covars = blend_covariances(
+            self._covars, indices, weights, self.covariance_type, self.min_covar
+        )
+        gradient = log_likelihood_gradient(
+            X,
+            blend_means(self._means, indices, weights),
+            add_variance(covars, noise) if noise else covars,
+            probs,
+            covariance_type=self.covariance_type,
+            complete=complete,
+        )
         return gradient.log_likelihood, (
             self._means[indices].reshape(m, -1) @ gradient.means.ravel()
             + self._covars[indices].reshape(m, -1) @ gradient.covars.ravel()
-            + log_probs.reshape(m, -1) @ gradient.log_durations.ravel()
+            + log_probs @ gradient.log_durations.ravel()
         )
 
     def log_likelihood_gradient(
