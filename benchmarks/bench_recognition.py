@@ -1,34 +1,44 @@
-"""Recognition speed: our gradient search against a dense grid search, and streaming cost.
+"""Recognition speed: the setting search against a dense grid search, its steps, and streaming.
 
 The paper setting: two movement types (point, grasp), each a 3x3 ParametricHMM
 with 20 states, durations 4..6, 21-D full covariances, trained on the built-in
-simulator's paper protocol. Times
+simulator's paper protocol. In one run it times
 
 * ``recognize`` of one test movement against both types (hierarchical
-  gradient search of the setting for each type, then classification);
+  gradient search of the setting for each type, then classification), with
+  the compiled blend-to-gradient pass (``_fused``) and with the step-by-step
+  path of the same search (one kernel call per step: the search as it was
+  before the compiled pass; identical evaluations and results);
+* the share of each step of one likelihood-and-gradient evaluation
+  (blend, factorisation, emissions, forward-backward, moments and gradient)
+  and of the search around the evaluations;
 * the obvious brute force of the same accuracy: for each type, the
   log-likelihood on a 1 cm raster of the extended table region, then on a
   0.5 mm raster of +-1 cm around its best point, keeping the best;
+* ``LeftRightHMM.score`` of one movement;
 * ``StreamingRecognizer.update`` per frame over a simulated 60 Hz session of
-  movements with 3 cm tracker noise (including the recognitions at the ends
-  of movements).
+  movements with 3 cm tracker noise (with and without the recognitions at the
+  ends of movements), and ``current()`` (a provisional estimate of the
+  movement under way, every 10th frame).
 
-Medians over repeats, ours and the brute force in the same run, and the
-speed-up. Run: ``.venv/bin/python benchmarks/bench_recognition.py [--quick]``.
+Medians over repeats. Run: ``.venv/bin/python benchmarks/bench_recognition.py [--quick]``.
 """
 
 from __future__ import annotations
 
 import argparse
+import os
 import time
 
 import numpy as np
 
 import parametric_hmm as ph
+from parametric_hmm import _kernels, gaussian, hmm
+from parametric_hmm.blending import blend_covariances, blend_duration_probs, blend_means
 from parametric_hmm.datasets import paper_protocol
 from parametric_hmm.datasets.session import simulate_session
 
-TARGETS_MS = {"recognize": 20.0, "stream update": 1.0}
+TARGETS_MS = {"recognize": 3.0, "current": 1.0, "update": 0.2, "score": 0.1}
 
 
 def dense_search(model, X, region):
@@ -56,11 +66,53 @@ def median_ms(function, repeats):
     return 1e3 * float(np.median(times))
 
 
+def step_shares(model, X, repeats):
+    """Median time of each step of one likelihood-and-gradient evaluation, ms."""
+    interp = model.interpolation(model.exemplar_settings_.mean(axis=0))
+    indices, weights = interp.indices, interp.weights
+    means = blend_means(model._means, indices, weights)
+    covars = blend_covariances(model._covars, indices, weights, "full", model.min_covar)
+    probs = blend_duration_probs(model._duration_probs, indices, weights)
+    factors = gaussian.factorize(means, covars, "full")
+    with np.errstate(divide="ignore"):
+        log_d = np.log(probs)
+    log_b = gaussian.log_densities(X, factors)
+    result = _kernels.forward_backward(log_b, log_d)
+    steps = {
+        "blend": lambda: (
+            blend_means(model._means, indices, weights),
+            blend_covariances(model._covars, indices, weights, "full", model.min_covar),
+            blend_duration_probs(model._duration_probs, indices, weights),
+        ),
+        "factorise": lambda: gaussian.factorize(means, covars, "full"),
+        "emissions": lambda: gaussian.log_densities(X, factors),
+        "forward-backward": lambda: _kernels.forward_backward(log_b, log_d),
+        "moments + gradient": lambda: gaussian.log_density_gradients(
+            X, result.state_posteriors, factors, "full"
+        ),
+    }
+    return {
+        name: median_ms(lambda f=f: [f() for _ in range(20)], repeats) / 20
+        for name, f in steps.items()
+    }
+
+
+def with_path(fused, function):
+    """Run function with the compiled blend pass on (fused) or off (step by step)."""
+    saved = hmm.BACKEND
+    hmm.BACKEND = saved if fused else "numpy"  # blended_gradient declines without numba
+    try:
+        return function()
+    finally:
+        hmm.BACKEND = saved
+
+
 def main(argv=None):
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--quick", action="store_true", help="fewer movements and repeats")
     args = parser.parse_args(argv)
     n_test, n_dense, repeats = (6, 2, 3) if args.quick else (40, 6, 5)
+    print(f"load average at start: {os.getloadavg()[0]:.1f} on {os.cpu_count()} CPUs")
 
     data = paper_protocol(seed=0)
     models = {
@@ -72,11 +124,34 @@ def main(argv=None):
     picks = np.linspace(0, len(test) - 1, n_test).astype(int)
     recognizer.recognize(test.sequences[0])  # compile and warm up
 
-    ours = [median_ms(lambda X=test.sequences[k]: recognizer.recognize(X), repeats) for k in picks]
+    timings = {}
+    for name, fused in (("compiled pass", True), ("step by step", False)):
+        timings[name] = with_path(
+            fused,
+            lambda: [
+                median_ms(lambda X=test.sequences[k]: recognizer.recognize(X), repeats)
+                for k in picks
+            ],
+        )
+    ours, before = np.median(timings["compiled pass"]), np.median(timings["step by step"])
+    evaluations = [models[kind].estimate(test.sequences[k]).n_evaluations for k in picks
+                   for kind in models]  # fmt: skip
     print(
-        f"recognize, 2 types x 3x3 PHMM (20 states, 21-D full): median {np.median(ours):.2f} ms "
-        f"over {n_test} test movements (target {TARGETS_MS['recognize']:.0f} ms)"
+        f"recognize, 2 types x 3x3 PHMM (20 states, 21-D full), median over {n_test} test "
+        f"movements: {ours:.2f} ms with the compiled pass, {before:.2f} ms step by step "
+        f"({before / ours:.2f}x); {np.mean(evaluations):.1f} evaluations per type "
+        f"(target {TARGETS_MS['recognize']:.0f} ms)"
     )
+
+    model = models["point"]
+    X = model.time_normalise(test.sequences[picks[0]])
+    shares = step_shares(model, X, repeats)
+    per_evaluation = sum(shares.values())
+    search_ms = before / 2 - np.mean(evaluations) * per_evaluation
+    print(f"one evaluation step by step, {per_evaluation:.3f} ms:")
+    for name, value in shares.items():
+        print(f"  {name:<20} {value:.3f} ms  {100 * value / per_evaluation:4.0f} %")
+    print(f"  search around the evaluations, per type: {max(search_ms, 0.0):.2f} ms")
 
     region = [(-0.25 - 0.04, 0.55 + 0.04), (0.10 - 0.015, 0.40 + 0.015)]
     brute, agreement = [], []
@@ -88,32 +163,56 @@ def main(argv=None):
         result = recognizer.recognize(X)
         best = max(dense, key=lambda kind: dense[kind][1])
         agreement.append(
-            (best == result.label, np.linalg.norm(dense[best][0] - result.parameters[best]))
+            (
+                best == result.label,
+                np.linalg.norm(dense[best][0] - result.parameters[best]),
+                result.log_likelihoods[best] - dense[best][1],
+            )
         )
     print(
         f"dense grid search of the same accuracy (1 cm, then 0.5 mm): median "
-        f"{np.median(brute):.0f} ms per movement; "
-        f"speed-up {np.median(brute) / np.median(ours):.0f}x"
+        f"{np.median(brute):.0f} ms per movement; speed-up {np.median(brute) / ours:.0f}x"
     )
-    same_label = np.mean([a for a, _ in agreement])
-    distance = np.max([d for _, d in agreement])
     print(
-        f"  agreement: same label {100 * same_label:.0f} %, largest setting difference "
-        f"{1000 * distance:.2f} mm"
+        f"  agreement: same label {100 * np.mean([a[0] for a in agreement]):.0f} %, largest "
+        f"setting difference {1000 * np.max([a[1] for a in agreement]):.2f} mm, smallest "
+        f"log-likelihood gain over the raster {np.min([a[2] for a in agreement]):.4f}"
     )
+
+    plain = model.model_at(model.exemplar_settings_.mean(axis=0))
+    X = test.sequences[picks[0]]
+    normalised = model.time_normalise(X)
+    score = median_ms(lambda: [plain.score(normalised) for _ in range(50)], repeats) / 50
+    print(f"LeftRightHMM.score, 100 frames: {score:.3f} ms (target {TARGETS_MS['score']} ms)")
 
     session = simulate_session(8 if args.quick else 30, tracker_noise=0.03, seed=1)
     online = ph.StreamingRecognizer(
         ph.MovementRecognizer(models, observation_noise=0.03), rate=session.rate
     )
-    start = time.perf_counter()
-    events = online.feed(session.frames)
-    per_frame = 1e3 * (time.perf_counter() - start) / len(session.frames)
+    update_times, current_times, n_events = [], [], 0
+    for t, frame in enumerate(session.frames):
+        start = time.perf_counter()
+        events = online.update(frame)
+        elapsed = time.perf_counter() - start
+        n_events += len(events)
+        if not events:
+            update_times.append(elapsed)
+        if t % 10 == 0:
+            start = time.perf_counter()
+            provisional = online.current()
+            if provisional is not None:
+                current_times.append(time.perf_counter() - start)
+    total = 1e3 * (np.sum(update_times)) / len(session.frames)
     print(
-        f"stream update: {per_frame:.3f} ms per frame on average over {len(session.frames)} "
-        f"frames at {session.rate:.0f} Hz ({len(events)} events for {len(session.movements)} "
-        f"movements; target {TARGETS_MS['stream update']:.0f} ms)"
+        f"stream update: {1e3 * np.median(update_times):.3f} ms median per frame without an "
+        f"ending movement, {total:.3f} ms on average ({n_events} events for "
+        f"{len(session.movements)} movements; target {TARGETS_MS['update']} ms)"
     )
+    print(
+        f"current() mid-movement: median {1e3 * np.median(current_times):.2f} ms over "
+        f"{len(current_times)} calls (target {TARGETS_MS['current']:.0f} ms)"
+    )
+    print(f"load average at end: {os.getloadavg()[0]:.1f}")
 
 
 if __name__ == "__main__":

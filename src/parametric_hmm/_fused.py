@@ -35,10 +35,10 @@ __all__ = ["blended_gradient_full"]
 
 @compile_kernel(fastmath=_FAST)
 def blended_gradient_full(
-    X, means_stack, covars_stack, indices, weights, noise_variance, log_durations, log_last,
-    log_terminal, complete,
+    X, means_stack, covars_stack, log_probs_stack, support_stack, indices, weights,
+    noise_variance, complete,
 ):  # fmt: skip
-    """Log-likelihood of X under the blended model and its means/covariance weight gradient.
+    """Log-likelihood of X under the blended model and its gradient with respect to the weights.
 
     Parameters
     ----------
@@ -47,30 +47,32 @@ def blended_gradient_full(
     covars_stack : array of shape (n_exemplars, n_states, n_dims, n_dims)
     indices : int array of shape (m,)
         The exemplars blended.
+    log_probs_stack : array of shape (n_exemplars, n_states, max_duration)
+        Exemplar duration log-probabilities, 0 where impossible.
+    support_stack : bool array of shape (n_exemplars, n_states, max_duration)
+        Where the exemplar durations are possible.
     weights : array of shape (m,)
     noise_variance : float
         Added to every blended variance.
-    log_durations : array of shape (n_states, max_duration)
-        Log duration table of the blended model.
-    log_last, log_terminal
-        As :func:`parametric_hmm._kernels.complete_ending` or ``prefix_ending``.
     complete : bool
 
     Returns
     -------
     ok : bool
-        False if a blended covariance is not positive definite (nothing else is valid).
+        False if a blended covariance is not positive definite or a state has
+        no duration all blended exemplars allow (nothing else is valid then).
     log_likelihood : float
     gradient : array of shape (m,)
-        The means and covariance terms of d l / d weights.
-    duration_posteriors, open_posteriors : arrays of shape (n_states, max_duration)
+        d l / d weights: means, covariance and duration terms.
     """
     m = indices.shape[0]
     n_states, n_dims = means_stack.shape[1], means_stack.shape[2]
-    max_duration = log_durations.shape[1]
     gradient = np.zeros(m)
-    durations = np.zeros((n_states, max_duration))
-    last = np.zeros((n_states, max_duration))
+    probs, log_durations, log_last, log_terminal, survival = _blend_durations(
+        log_probs_stack, support_stack, indices, weights, complete
+    )
+    if probs.shape[0] == 0:
+        return False, -np.inf, gradient
     means = np.zeros((n_states, n_dims))
     covars = np.zeros((n_states, n_dims, n_dims))
     for c in range(m):
@@ -87,7 +89,7 @@ def blended_gradient_full(
                 covars[i, s, r] = covars[i, r, s]
     whitening, log_det, ok = _whitening_loops(covars)
     if not ok:
-        return False, -np.inf, gradient, durations, last
+        return False, -np.inf, gradient
     log_normalizer = -0.5 * n_dims * LOG_2PI - log_det
     log_b = _full_loops(X, means, whitening, log_normalizer)
     alpha = _forward_loops(log_b, log_durations)
@@ -96,7 +98,7 @@ def blended_gradient_full(
     else:
         log_likelihood = _prefix_loops(log_b, log_last, alpha)
     if log_likelihood == -np.inf:
-        return True, log_likelihood, gradient, durations, last
+        return True, log_likelihood, gradient
     beta = _backward_loops(log_b, log_durations, log_last, log_terminal)
     posteriors, durations, last = _segment_posteriors_loops(
         log_b, log_durations, log_last, alpha, beta, log_likelihood
@@ -138,4 +140,78 @@ def blended_gradient_full(
                 for s in range(n_dims):
                     total += covars_stack[e, i, r, s] * d_covar[r, s]
             gradient[c] += total
-    return True, log_likelihood, gradient, durations, last
+    _add_duration_gradient(
+        gradient, durations, last, probs, survival, log_probs_stack, indices, complete
+    )
+    return True, log_likelihood, gradient
+
+
+@compile_kernel
+def _blend_durations(log_probs_stack, support_stack, indices, weights, complete):
+    """Log-domain blend of the duration distributions and the tables of the chain's ending.
+
+    Returns ``probs, log_durations, log_last, log_terminal, survival``; ``probs`` has
+    no rows if some state has no duration every blended exemplar allows.
+    """
+    n_states, max_duration = log_probs_stack.shape[1], log_probs_stack.shape[2]
+    log_durations = np.full((n_states, max_duration), -np.inf)
+    for i in range(n_states):
+        peak = -np.inf
+        for d in range(max_duration):
+            possible = True
+            total = 0.0
+            for c in range(indices.shape[0]):
+                possible = possible and support_stack[indices[c], i, d]
+                total += weights[c] * log_probs_stack[indices[c], i, d]
+            if possible:
+                log_durations[i, d] = total
+                peak = max(peak, total)
+        if peak == -np.inf:
+            return np.zeros((0, 0)), log_durations, log_durations, np.zeros(0), log_durations
+        norm = 0.0
+        for d in range(max_duration):
+            norm += np.exp(log_durations[i, d] - peak)
+        for d in range(max_duration):
+            log_durations[i, d] -= peak + np.log(norm)
+    probs = np.exp(log_durations)
+    survival = np.zeros((n_states, max_duration))
+    for i in range(n_states):
+        running = 0.0
+        for d in range(max_duration - 1, -1, -1):
+            running += probs[i, d]
+            survival[i, d] = running
+    log_terminal = np.zeros(n_states)
+    if complete:
+        for i in range(n_states - 1):
+            log_terminal[i] = -np.inf
+        return probs, log_durations, log_durations, log_terminal, survival
+    return probs, log_durations, np.log(survival), log_terminal, survival
+
+
+@compile_kernel
+def _add_duration_gradient(
+    gradient, finished, unfinished, probs, survival, log_probs_stack, indices, complete
+):  # fmt: skip
+    """Add ``sum <log P^c, d l / d eta>`` to the weight gradient (see LeftRightHMM.score_gradient).
+
+    ``d l / d log P_i(d)`` counts the finished visits of length d and, for a
+    prefix, ``P_i(d) sum_{e<=d} k_i(e) / S_i(e)`` of the visit under way.
+    """
+    n_states, max_duration = probs.shape
+    d_log = np.empty(max_duration)
+    for i in range(n_states):
+        running = 0.0
+        total = 0.0
+        for d in range(max_duration):
+            value = finished[i, d]
+            if complete:
+                value += unfinished[i, d]
+            elif survival[i, d] > 0.0:
+                running += unfinished[i, d] / survival[i, d]
+                value += probs[i, d] * running
+            d_log[d] = value
+            total += value
+        for d in range(max_duration):
+            d_eta = d_log[d] - probs[i, d] * total
+            for c in range(indices.shape[0]):
+                gradient[c] += log_probs_stack[indices[c], i, d] * d_eta

@@ -675,63 +675,61 @@ def blended_gradient(
     X,
     means_stack,
     covars_stack,
+    log_probs_stack,
+    support_stack,
     indices,
     weights,
-    duration_probs,
     *,
     covariance_type: str,
     noise_variance: float = 0.0,
     complete: bool = True,
 ):
-    """The compiled path for a blend of full-covariance models, or None where it does not apply.
+    """Log-likelihood of a blend of exemplar models and its gradient w.r.t. the blend weights.
 
-    The model has means ``sum_c w_c means_stack[indices[c]]``, covariances
-    ``sum_c w_c covars_stack[indices[c]] + noise_variance I`` and the given duration
-    distributions. Returns None (use :func:`log_likelihood_gradient` on the
-    blended parameters) without numba, for diagonal or spherical
-    covariances, or when a blended covariance is not positive definite.
+    The compiled path of the setting search: the model has means
+    ``sum_c w_c means_stack[indices[c]]``, covariances ``sum_c w_c
+    covars_stack[indices[c]] + noise_variance I`` and duration distributions
+    blended in the log domain (``log P = sum_c w_c log P^c`` renormalised, on
+    the durations every blended exemplar allows); the gradient chains
+    :meth:`LeftRightHMM.score_gradient` through the blend. Returns None (use
+    :func:`log_likelihood_gradient` on the blended parameters) without
+    numba, for diagonal or spherical covariances, when a blended covariance
+    is not positive definite, or when a state has no common duration.
 
     Parameters
     ----------
     X : float64 array of shape (n_frames, n_dims), already validated
     means_stack : C-contiguous array of shape (n_exemplars, n_states, n_dims)
     covars_stack : C-contiguous array of shape (n_exemplars, n_states, n_dims, n_dims)
+    log_probs_stack : array of shape (n_exemplars, n_states, max_duration)
+        Exemplar duration log-probabilities, 0 where impossible.
+    support_stack : bool array of shape (n_exemplars, n_states, max_duration)
     indices : int array of shape (m,)
     weights : array of shape (m,)
-    duration_probs : array of shape (n_states, max_duration)
 
     Returns
     -------
     log_likelihood : float
     weight_gradient : array of shape (m,)
-        The means and covariances' part of d l / d weights.
-    d_log_durations : array of shape (n_states, max_duration)
-        d l / d eta, as ``ScoreGradient.log_durations``.
     """
     if BACKEND != "numba" or covariance_type != "full":
         return None
-    with np.errstate(divide="ignore"):
-        log_durations = np.log(duration_probs)
-    ending = _kernels.complete_ending if complete else _kernels.prefix_ending
-    ok, log_likelihood, gradient, finished, unfinished = _fused.blended_gradient_full(
+    ok, log_likelihood, gradient = _fused.blended_gradient_full(
         X,
         means_stack,
         covars_stack,
+        log_probs_stack,
+        support_stack,
         np.asarray(indices, dtype=np.int64),
         np.asarray(weights, dtype=float),
         float(noise_variance),
-        log_durations,
-        *ending(log_durations),
         complete,
     )
     if not ok:
         return None
     if log_likelihood == -np.inf:
         raise ValueError(_ZERO_PROBABILITY)
-    if complete:
-        finished, unfinished = finished + unfinished, np.zeros_like(unfinished)
-    d_eta = _duration_gradient(finished, unfinished, log_durations, duration_probs, complete)
-    return float(log_likelihood), gradient, d_eta
+    return float(log_likelihood), gradient
 
 
 def _check_duration_probs(duration_probs, n_states):

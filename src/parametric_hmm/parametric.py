@@ -420,31 +420,30 @@ class ParametricHMM(ParamsMixin):
         log_likelihood : float
         gradient : array of shape (m,)
         """
+        noise = float(observation_noise) ** 2
+        # The compiled path adds the noise before its definiteness check, the guard of
+        # blend_covariances acts before the noise: negative weights with noise go step by step.
+        if not noise or np.all(weights >= 0):
+            fast = blended_gradient(
+                X,
+                self._means,
+                self._covars,
+                self._log_duration_probs,
+                self._duration_support,
+                indices,
+                weights,
+                covariance_type=self.covariance_type,
+                noise_variance=noise,
+                complete=complete,
+            )
+            if fast is not None:
+                return fast
         m = len(indices)
         probs = blend_duration_probs(self._duration_probs, indices, weights)
         # log P^c on the durations every blended exemplar allows, 0 elsewhere.
         log_probs = np.where(
             self._duration_support[indices].all(axis=0), self._log_duration_probs[indices], 0.0
         ).reshape(m, -1)
-        noise = float(observation_noise) ** 2
-        # The compiled path blends noise in before its definiteness check; the guard of
-        # blend_covariances acts before the noise: with negative weights and noise, step by step.
-        fast = None
-        if not noise or np.all(weights >= 0):
-            fast = blended_gradient(
-                X,
-                self._means,
-                self._covars,
-                indices,
-                weights,
-                probs,
-                covariance_type=self.covariance_type,
-                noise_variance=noise,
-                complete=complete,
-            )
-        if fast is not None:  # one compiled pass (numba, full covariances, no guard needed)
-            value, weight_gradient, d_log_durations = fast
-            return value, weight_gradient + log_probs @ d_log_durations.ravel()
         covars = blend_covariances(
             self._covars, indices, weights, self.covariance_type, self.min_covar
         )

@@ -180,12 +180,16 @@ class MovementRecognizer(ParamsMixin):
 
     # ------------------------------------------------------------ inference
 
-    def _fit_one(self, model, X, complete):
+    def _fit_one(self, model, X, complete, start=None):
         """(maximised log-likelihood, setting or None, frames it was computed on)."""
         noise = self.observation_noise
         if isinstance(model, ParametricHMM):
             estimate = model.estimate(
-                X, hierarchical=self.hierarchical, observation_noise=noise, complete=complete
+                X,
+                start=start,
+                hierarchical=self.hierarchical,
+                observation_noise=noise,
+                complete=complete,
             )
             if complete:
                 n_frames = model.n_samples or len(X)
@@ -196,7 +200,7 @@ class MovementRecognizer(ParamsMixin):
         value = noisy.score(X) if complete else noisy.score_prefix(X)
         return value, None, len(X)
 
-    def recognize(self, X, *, complete: bool = True) -> Recognition:
+    def recognize(self, X, *, complete: bool = True, starts: Mapping | None = None) -> Recognition:
         """Classify one movement and estimate its setting.
 
         Parameters
@@ -205,6 +209,10 @@ class MovementRecognizer(ParamsMixin):
         complete : bool
             ``False``: X is an unfinished movement (its first frames); every
             type is scored by its maximised prefix likelihood.
+        starts : dict of str -> array of shape (d,), optional
+            Starting settings of some types' searches (a warm start, e.g.
+            the previous estimate of a movement under way); the others
+            search from scratch.
 
         Returns
         -------
@@ -214,8 +222,9 @@ class MovementRecognizer(ParamsMixin):
         priors = self._check_configuration()
         X = check_frames(X, n_dims=self.n_dims)
         log_likelihoods, parameters, per_frame = {}, {}, {}
+        starts = starts or {}
         for label, model in models.items():
-            value, parameter, n_frames = self._fit_one(model, X, complete)
+            value, parameter, n_frames = self._fit_one(model, X, complete, starts.get(label))
             log_likelihoods[label] = value
             parameters[label] = parameter
             per_frame[label] = value / n_frames

@@ -113,6 +113,7 @@ class StreamingRecognizer:
         self._start = 0
         self._quiet = 0
         self._peak = 0.0
+        self._starts = {}  # the latest provisional settings, warm starts for current()
 
     def _average(self, n, end=0):
         """Mean of the valid frames among the n before the last ``end`` frames."""
@@ -200,6 +201,7 @@ class StreamingRecognizer:
         start = max(onset - self._window // 2 - self._padding, index - len(self._recent) + 1)
         self._frames = list(self._recent)[start - index - 1 :]
         self._start = start
+        self._starts = {}
         self._moving = True
         self._quiet = 0
         self._peak = 0.0
@@ -235,12 +237,18 @@ class StreamingRecognizer:
         """Provisional recognition of the movement under way, or ``None`` at rest.
 
         Uses the frames seen so far as the start of a movement (the prefix
-        likelihood: any state at the end); it sharpens as the movement proceeds.
+        likelihood: any state at the end); it sharpens as the movement
+        proceeds. Each type's search starts from its previous provisional
+        setting of the same movement.
         """
         if not self._moving or len(self._frames) < self._min_length:
             return None
         filled = _fill_gaps(np.array(self._frames))
-        return None if filled is None else self.recognizer.recognize(filled, complete=False)
+        if filled is None:
+            return None
+        result = self.recognizer.recognize(filled, complete=False, starts=self._starts)
+        self._starts = {k: p for k, p in result.parameters.items() if p is not None}
+        return result
 
     def feed(self, frames):
         """:meth:`update` over many frames, list of every event completed."""
