@@ -146,6 +146,10 @@ def multilinear_weights(u):
     weights : array of shape (2^d,)
     gradient : array of shape (2^d, d), d weight / d u
     """
+    if len(u) == 2:  # the common case, written out (the search calls it per evaluation)
+        a0, a1, b0, b1 = 1.0 - u[0], u[0], 1.0 - u[1], u[1]
+        weights = np.array([a0 * b0, a0 * b1, a1 * b0, a1 * b1])
+        return weights, np.array([[-b0, -a0], [-b1, a0], [b0, -a1], [b1, a1]])
     upper, signs, others = _corner_tables(len(u))
     factors = np.where(upper, u, 1.0 - u)  # (2^d, d)
     weights = factors.prod(axis=1)
