@@ -33,7 +33,7 @@ import time
 import numpy as np
 
 import parametric_hmm as ph
-from parametric_hmm import _kernels, gaussian, hmm
+from parametric_hmm import _kernels, gaussian, gradient
 from parametric_hmm.blending import blend_covariances, blend_duration_probs, blend_means
 from parametric_hmm.datasets import paper_protocol
 from parametric_hmm.datasets.session import simulate_session
@@ -99,12 +99,12 @@ def step_shares(model, X, repeats):
 
 def with_path(fused, function):
     """Run function with the compiled blend pass on (fused) or off (step by step)."""
-    saved = hmm.BACKEND
-    hmm.BACKEND = saved if fused else "numpy"  # blended_gradient declines without numba
+    saved = gradient.BACKEND
+    gradient.BACKEND = saved if fused else "numpy"  # blended_gradient declines without numba
     try:
         return function()
     finally:
-        hmm.BACKEND = saved
+        gradient.BACKEND = saved
 
 
 def main(argv=None):

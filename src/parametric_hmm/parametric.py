@@ -25,8 +25,9 @@ from .blending import (
 from .datasets.preprocessing import resample
 from .estimator import ParamsMixin
 from .gaussian import add_variance
+from .gradient import blended_gradient, log_likelihood_gradient
 from .grid import OutOfRangeError, make_layout
-from .hmm import LeftRightHMM, blended_gradient, log_likelihood_gradient
+from .hmm import LeftRightHMM
 from .search import ParameterEstimate, estimate_setting
 
 __all__ = ["ParameterEstimate", "ParametricHMM"]
