@@ -57,13 +57,18 @@ def dense_search(model, X, region):
     return fine[index], surface[index]
 
 
-def median_ms(function, repeats):
+def median_ms(function, repeats, clock=time.perf_counter):
     times = []
     for _ in range(repeats):
-        start = time.perf_counter()
+        start = clock()
         function()
-        times.append(time.perf_counter() - start)
+        times.append(clock() - start)
     return 1e3 * float(np.median(times))
+
+
+def cpu_ms(function, repeats):
+    """Median CPU time of this process (less sensitive than wall time to other jobs)."""
+    return median_ms(function, repeats, clock=time.process_time)
 
 
 def step_shares(model, X, repeats):
@@ -124,7 +129,7 @@ def main(argv=None):
     picks = np.linspace(0, len(test) - 1, n_test).astype(int)
     recognizer.recognize(test.sequences[0])  # compile and warm up
 
-    timings = {}
+    timings, cpu = {}, {}
     for name, fused in (("compiled pass", True), ("step by step", False)):
         timings[name] = with_path(
             fused,
@@ -133,13 +138,19 @@ def main(argv=None):
                 for k in picks
             ],
         )
+        cpu[name] = with_path(
+            fused,
+            lambda: [cpu_ms(lambda X=test.sequences[k]: recognizer.recognize(X), 1) for k in picks],
+        )
     ours, before = np.median(timings["compiled pass"]), np.median(timings["step by step"])
+    ours_cpu, before_cpu = np.median(cpu["compiled pass"]), np.median(cpu["step by step"])
     evaluations = [models[kind].estimate(test.sequences[k]).n_evaluations for k in picks
                    for kind in models]  # fmt: skip
     print(
         f"recognize, 2 types x 3x3 PHMM (20 states, 21-D full), median over {n_test} test "
         f"movements: {ours:.2f} ms with the compiled pass, {before:.2f} ms step by step "
-        f"({before / ours:.2f}x); {np.mean(evaluations):.1f} evaluations per type "
+        f"({before / ours:.2f}x); CPU time {ours_cpu:.2f} ms and {before_cpu:.2f} ms "
+        f"({before_cpu / ours_cpu:.2f}x); {np.mean(evaluations):.1f} evaluations per type "
         f"(target {TARGETS_MS['recognize']:.0f} ms)"
     )
 
@@ -147,11 +158,22 @@ def main(argv=None):
     X = model.time_normalise(test.sequences[picks[0]])
     shares = step_shares(model, X, repeats)
     per_evaluation = sum(shares.values())
-    search_ms = before / 2 - np.mean(evaluations) * per_evaluation
-    print(f"one evaluation step by step, {per_evaluation:.3f} ms:")
+    interp = model.interpolation(model.exemplar_settings_.mean(axis=0))
+    fused = (
+        cpu_ms(
+            lambda: [model._weight_gradient(X, interp.indices, interp.weights) for _ in range(20)],
+            repeats,
+        )
+        / 20
+    )
+    print(f"one evaluation step by step, {per_evaluation:.3f} ms CPU:")
     for name, value in shares.items():
         print(f"  {name:<20} {value:.3f} ms  {100 * value / per_evaluation:4.0f} %")
-    print(f"  search around the evaluations, per type: {max(search_ms, 0.0):.2f} ms")
+    print(
+        f"one evaluation by the compiled pass: {fused:.3f} ms CPU; per type "
+        f"{np.mean(evaluations) * fused:.2f} ms in evaluations, "
+        f"{ours_cpu / 2 - np.mean(evaluations) * fused:.2f} ms in the rest of the search"
+    )
 
     region = [(-0.25 - 0.04, 0.55 + 0.04), (0.10 - 0.015, 0.40 + 0.015)]
     brute, agreement = [], []
@@ -183,33 +205,39 @@ def main(argv=None):
     X = test.sequences[picks[0]]
     normalised = model.time_normalise(X)
     score = median_ms(lambda: [plain.score(normalised) for _ in range(50)], repeats) / 50
-    print(f"LeftRightHMM.score, 100 frames: {score:.3f} ms (target {TARGETS_MS['score']} ms)")
+    score_cpu = cpu_ms(lambda: [plain.score(normalised) for _ in range(50)], repeats) / 50
+    print(
+        f"LeftRightHMM.score, 100 frames: {score:.3f} ms, CPU {score_cpu:.3f} ms "
+        f"(target {TARGETS_MS['score']} ms)"
+    )
 
     session = simulate_session(8 if args.quick else 30, tracker_noise=0.03, seed=1)
     online = ph.StreamingRecognizer(
         ph.MovementRecognizer(models, observation_noise=0.03), rate=session.rate
     )
-    update_times, current_times, n_events = [], [], 0
+    update_times, all_updates, current_times, n_events = [], [], [], 0
+    clock = time.process_time
     for t, frame in enumerate(session.frames):
-        start = time.perf_counter()
+        start = clock()
         events = online.update(frame)
-        elapsed = time.perf_counter() - start
+        elapsed = clock() - start
         n_events += len(events)
+        all_updates.append(elapsed)
         if not events:
             update_times.append(elapsed)
         if t % 10 == 0:
-            start = time.perf_counter()
+            start = clock()
             provisional = online.current()
             if provisional is not None:
-                current_times.append(time.perf_counter() - start)
-    total = 1e3 * (np.sum(update_times)) / len(session.frames)
+                current_times.append(clock() - start)
+    total = 1e3 * np.mean(all_updates)
     print(
-        f"stream update: {1e3 * np.median(update_times):.3f} ms median per frame without an "
-        f"ending movement, {total:.3f} ms on average ({n_events} events for "
+        f"stream update (CPU): {1e3 * np.median(update_times):.3f} ms median per frame without an "
+        f"ending movement, {total:.3f} ms on average with the recognitions ({n_events} events for "
         f"{len(session.movements)} movements; target {TARGETS_MS['update']} ms)"
     )
     print(
-        f"current() mid-movement: median {1e3 * np.median(current_times):.2f} ms over "
+        f"current() mid-movement (CPU): median {1e3 * np.median(current_times):.2f} ms over "
         f"{len(current_times)} calls (target {TARGETS_MS['current']:.0f} ms)"
     )
     print(f"load average at end: {os.getloadavg()[0]:.1f}")
