@@ -37,6 +37,7 @@ from parametric_hmm import _kernels, gaussian, gradient
 from parametric_hmm.blending import blend_covariances, blend_duration_probs, blend_means
 from parametric_hmm.datasets import paper_protocol
 from parametric_hmm.datasets.session import simulate_session
+from parametric_hmm.experiments.training import fit_per_type
 
 TARGETS_MS = {"recognize": 3.0, "current": 1.0, "update": 0.2, "score": 0.1}
 
@@ -120,10 +121,7 @@ def main(argv=None):
     print(f"load average at start: {os.getloadavg()[0]:.1f} on {os.cpu_count()} CPUs")
 
     data = paper_protocol(seed=0)
-    models = {
-        kind: ph.ParametricHMM().fit(data["train"].select(label=kind))
-        for kind in ("point", "grasp")
-    }
+    models = fit_per_type(data["train"], ("point", "grasp"))
     recognizer = ph.MovementRecognizer(models)
     test = data["test"]
     picks = np.linspace(0, len(test) - 1, n_test).astype(int)

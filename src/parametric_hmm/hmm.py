@@ -17,6 +17,7 @@ from . import _kernels, gaussian
 from .arrays import check_frames, check_sequences
 from .estimator import ParamsMixin, fresh_copy
 from .gradient import ScoreGradient, gradients
+from .parallel import map_chunks
 
 __all__ = ["ConvergenceWarning", "LeftRightHMM", "ScoreGradient"]
 
@@ -288,10 +289,17 @@ class LeftRightHMM(ParamsMixin):
             self._raise_infeasible(X, complete=complete)
         return gradient
 
-    def score_many(self, sequences) -> np.ndarray:
-        """Log-likelihoods of many complete movements in one call, array of shape (K,)."""
+    def score_many(self, sequences, *, n_jobs: int | None = None) -> np.ndarray:
+        """Log-likelihoods of many complete movements in one call, array of shape (K,).
+
+        ``n_jobs`` threads (``-1``: every core) score chunks of the sequences
+        at once; the kernels release the GIL, and the values are identical.
+        """
         factors, log_durations = self._inference_args()
         sequences = check_sequences(sequences, self.n_dims)
+        if n_jobs not in (None, 1):
+            scores = map_chunks(LeftRightHMM.score_many, sequences, shared=self, n_jobs=n_jobs)
+            return np.array(scores, dtype=float)
         offsets = np.cumsum([0] + [len(X) for X in sequences])
         log_b = gaussian.log_densities(np.concatenate(sequences), factors)
         return _kernels.score_batch(log_b, offsets, log_durations)

@@ -14,6 +14,7 @@ from __future__ import annotations
 
 import numpy as np
 
+from . import gaussian
 from .arrays import check_frames, check_sequences, group_settings
 from .blending import (
     blend_covariances,
@@ -28,7 +29,16 @@ from .gaussian import add_variance
 from .gradient import blended_gradient, log_likelihood_gradient
 from .grid import OutOfRangeError, make_layout
 from .hmm import LeftRightHMM
+from .parallel import Each, map_chunks
 from .search import ParameterEstimate, estimate_setting
+from .trajectory import (
+    DEFAULT_PRIOR,
+    condition,
+    constraints,
+    marginal_std,
+    sample,
+    trajectory_gaussian,
+)
 
 __all__ = ["ParameterEstimate", "ParametricHMM"]
 
@@ -174,7 +184,14 @@ class ParametricHMM(ParamsMixin):
             raise ValueError(f"setting_tol must be >= 0, got {self.setting_tol!r}.")
 
     def fit(
-        self, sequences, parameters=None, *, groups=None, rate=None, progress: bool = False
+        self,
+        sequences,
+        parameters=None,
+        *,
+        groups=None,
+        rate=None,
+        progress: bool = False,
+        n_jobs: int | None = None,
     ) -> ParametricHMM:
         """Train the global and the synchronized exemplar models.
 
@@ -193,6 +210,10 @@ class ParametricHMM(ParamsMixin):
             frames at their mean rate.
         progress : bool
             Show a progress bar over the exemplars.
+        n_jobs : int, optional
+            Threads that train the exemplar models at once (``-1``: every
+            core); the global model before them is one EM run. The models are
+            identical to the serial ones.
 
         Returns
         -------
@@ -232,7 +253,7 @@ class ParametricHMM(ParamsMixin):
         global_model.fit(normalised)
         members = [np.flatnonzero(groups == e) for e in range(n_exemplars)]
         datasets = [[normalised[k] for k in rows] for rows in members]
-        exemplars = self._synchronized_exemplars(global_model, datasets, progress)
+        exemplars = self._synchronized_exemplars(global_model, datasets, progress, n_jobs)
 
         self.global_model_ = global_model
         self.exemplar_models_ = exemplars
@@ -243,38 +264,51 @@ class ParametricHMM(ParamsMixin):
         self._build()
         return self
 
-    def _synchronized_exemplars(self, global_model, datasets, progress):
+    def _synchronized_exemplars(self, global_model, datasets, progress, n_jobs=None):
         """One local model per exemplar's (time-normalised) sequences, DESIGN.md §1.2."""
         # Step 1, per exemplar: one EM step from the global model, whose
         # E-step aligns state i of every exemplar to the same phase.
-        exemplars = []
-        for data in datasets:
-            local = self._hmm()
-            local._fit_em(data, init=global_model, fixed=(), n_iter=1)
-            exemplars.append(local)
+        # The exemplars are independent and EM is kernel time (the kernels
+        # release the GIL), so n_jobs threads train them at once.
+        starts = [(global_model, data) for data in datasets]
+        exemplars = map_chunks(
+            Each(ParametricHMM._start_exemplar), starts, shared=self, n_jobs=n_jobs, chunk_size=1
+        )
         # The shrinkage target is the within-exemplar covariance pooled over
         # exemplars (weighted by their sequence counts): the global model's
         # covariances also hold the spread *between* settings, which would
         # blur exactly what recognition measures.
         counts = np.array([len(data) for data in datasets], dtype=float)
         pooled = weighted_sum(counts / counts.sum(), np.stack([m.covars_ for m in exemplars]))
-        alpha = self.covariance_shrinkage
         # Step 2: means frozen, covariances (shrunk) and durations re-estimated.
-        pairs = list(zip(exemplars, datasets, strict=True))
-        for local, data in _progress(pairs, progress, "exemplar models"):
-            local.covars_ = (1 - alpha) * local.covars_ + alpha * pooled
-            if self.local_iter > 0:
-                local._fit_em(
-                    data,
-                    init=local,
-                    fixed=("means",),
-                    n_iter=self.local_iter,
-                    shrinkage=(pooled, alpha),
-                )
-            local.duration_probs_ = floor_duration_probs(
-                local.duration_probs_, self.duration_floor, *local._bounds()
+        jobs = [(local, data, pooled) for local, data in zip(exemplars, datasets, strict=True)]
+        return map_chunks(
+            Each(ParametricHMM._refine_exemplar), jobs, shared=self, n_jobs=n_jobs, chunk_size=1,
+            progress=progress, description="exemplar models",
+        )  # fmt: skip
+
+    def _start_exemplar(self, job):
+        global_model, data = job
+        local = self._hmm()
+        local._fit_em(data, init=global_model, fixed=(), n_iter=1)
+        return local
+
+    def _refine_exemplar(self, job):
+        local, data, pooled = job
+        alpha = self.covariance_shrinkage
+        local.covars_ = (1 - alpha) * local.covars_ + alpha * pooled
+        if self.local_iter > 0:
+            local._fit_em(
+                data,
+                init=local,
+                fixed=("means",),
+                n_iter=self.local_iter,
+                shrinkage=(pooled, alpha),
             )
-        return exemplars
+        local.duration_probs_ = floor_duration_probs(
+            local.duration_probs_, self.duration_floor, *local._bounds()
+        )
+        return local
 
     def _build(self):
         """Stack exemplar parameters and build the layout (after fit or load)."""
@@ -598,13 +632,10 @@ class ParametricHMM(ParamsMixin):
 
     # -------------------------------------------------------------- synthesis
 
-    def synthesize(self, p, *, n_frames=None, rate=None, return_std=False, clip=False):
-        """The movement at setting p (DESIGN.md §1.4).
-
-        The interpolated model's state means are placed at the centres of
-        their expected durations and joined by a monotone spline
-        (:meth:`LeftRightHMM.mean_trajectory`); the first and last frames are
-        exactly the first and last state means.
+    def trajectory_distribution(
+        self, p, *, n_frames=None, rate=None, durations=None, clip=False, prior=DEFAULT_PRIOR
+    ):
+        """The Gaussian over the whole movement at setting p (:mod:`parametric_hmm.trajectory`).
 
         Parameters
         ----------
@@ -614,20 +645,21 @@ class ParametricHMM(ParamsMixin):
             interpolated at p (converted to ``rate`` if given).
         rate : float, optional
             Output frame rate (Hz); needs the training rate to be known.
-        return_std : bool
-            Also return a per-frame standard deviation, the state standard
-            deviations interpolated linearly between the same times.
+        durations : int array of shape (n_states,), optional
+            Output frames per state instead of the expected durations
+            (``n_frames`` is then their sum).
         clip : bool
             As for :meth:`model_at`.
+        prior : TrajectoryPrior
+            Smoothing time of the mean and correlation time of the deviations.
 
         Returns
         -------
-        trajectory : array of shape (n_frames, n_dims)
-        std : array of shape (n_frames, n_dims), only with ``return_std``
+        TrajectoryGaussian
         """
         interp = self.interpolation(p, clip=clip)
         model = self.blend(interp.indices, interp.weights)
-        if n_frames is None:
+        if n_frames is None and durations is None:
             length = float(interp.weights @ self.exemplar_lengths_[interp.indices])
             if rate is not None:
                 if self.rate_ is None:
@@ -637,12 +669,95 @@ class ParametricHMM(ParamsMixin):
                     )
                 length *= rate / self.rate_
             n_frames = max(2, round(length))
-        return model.mean_trajectory(n_frames, return_std=return_std)
+        probs = model.duration_probs_
+        expected = probs @ np.arange(1, probs.shape[1] + 1)
+        covariances = gaussian.as_full(model.covars_, self.covariance_type, self.n_dims)
+        return trajectory_gaussian(
+            model.means_, covariances, expected, n_frames, durations=durations, prior=prior
+        )
 
+    def synthesize(
+        self,
+        p,
+        *,
+        start=None,
+        goal=None,
+        via=None,
+        n_frames=None,
+        rate=None,
+        durations=None,
+        return_std=False,
+        clip=False,
+        prior=DEFAULT_PRIOR,
+    ):
+        """The movement at setting p, optionally through a given start, goal and via points.
 
-def _progress(items, enabled, description):
-    if not enabled:
-        return items
-    from tqdm.auto import tqdm
+        The mean of :meth:`trajectory_distribution`: the blended state means
+        on their expected-duration frames, tracked with minimum jerk, and
+        conditioned exactly on the given points (the free coordinates follow
+        the model's correlations: a start of the hand moves the elbow too).
 
-    return tqdm(items, desc=description, unit="exemplar")
+        Parameters
+        ----------
+        p : array of shape (d,)
+        start, goal : array of shape (n_dims,), optional
+            First / last frame, in data units; NaN where a coordinate is free.
+        via : list of (fraction, array of shape (n_dims,)), optional
+            Points to pass, at the frame nearest ``fraction * (n_frames - 1)``.
+        n_frames, rate, durations, clip, prior
+            As for :meth:`trajectory_distribution`.
+        return_std : bool
+            Also return the conditional marginal standard deviations (0 at
+            constrained coordinates).
+
+        Returns
+        -------
+        trajectory : array of shape (n_frames, n_dims)
+        std : array of shape (n_frames, n_dims), only with ``return_std``
+        """
+        distribution = self.trajectory_distribution(
+            p, n_frames=n_frames, rate=rate, durations=durations, clip=clip, prior=prior
+        )
+        conditioned = condition(
+            distribution,
+            *constraints(*distribution.mean.shape, start=start, goal=goal, via=via),
+        )
+        if return_std:
+            return conditioned.mean, marginal_std(distribution, conditioned)
+        return conditioned.mean
+
+    def sample_trajectories(
+        self,
+        p,
+        n_samples=1,
+        *,
+        start=None,
+        goal=None,
+        via=None,
+        n_frames=None,
+        rate=None,
+        durations=None,
+        clip=False,
+        prior=DEFAULT_PRIOR,
+        random_state=None,
+    ):
+        """Smooth random movements at setting p, spread as the demonstrations there.
+
+        Draws of :meth:`trajectory_distribution` conditioned as in
+        :meth:`synthesize` (every draw passes exactly through the given points).
+
+        Returns
+        -------
+        array of shape (n_samples, n_frames, n_dims)
+        """
+        if int(n_samples) != n_samples or n_samples < 1:
+            raise ValueError(f"n_samples must be a positive integer, got {n_samples!r}.")
+        distribution = self.trajectory_distribution(
+            p, n_frames=n_frames, rate=rate, durations=durations, clip=clip, prior=prior
+        )
+        conditioned = condition(
+            distribution,
+            *constraints(*distribution.mean.shape, start=start, goal=goal, via=via),
+        )
+        rng = np.random.default_rng(random_state)
+        return sample(distribution, conditioned, int(n_samples), rng)

@@ -19,6 +19,7 @@ from scipy.special import logsumexp
 from .arrays import check_frames, check_sequences
 from .estimator import ParamsMixin, fresh_copy
 from .hmm import LeftRightHMM
+from .parallel import Each, map_chunks
 from .parametric import ParametricHMM
 
 __all__ = ["MovementRecognizer", "Recognition"]
@@ -241,14 +242,43 @@ class MovementRecognizer(ParamsMixin):
             return Recognition(None, None, log_likelihoods, parameters, probabilities)
         return Recognition(best, parameters[best], log_likelihoods, parameters, probabilities)
 
-    def recognize_many(self, sequences, *, progress: bool = False) -> list[Recognition]:
-        """:meth:`recognize` for every sequence, list of Recognition."""
-        sequences = list(sequences)
-        if progress:
-            from tqdm.auto import tqdm
+    def recognize_many(
+        self,
+        sequences,
+        *,
+        n_jobs: int | None = None,
+        client=None,
+        chunk_size: int | None = None,
+        rate: float | None = None,
+        progress: bool = False,
+    ) -> list[Recognition]:
+        """:meth:`recognize` for every sequence, list of Recognition in input order.
 
-            sequences = tqdm(sequences, desc="recognize", unit="movement")
-        return [self.recognize(X) for X in sequences]
+        Parameters
+        ----------
+        sequences : iterable of arrays of shape (n_frames, n_dims), or of paths
+            A path (str or path-like) names a file of one movement, loaded
+            where it is recognized (see :func:`parametric_hmm.parallel.load_sequence`).
+        n_jobs : int, optional
+            Worker processes on this machine (``-1``: every core). The
+            search holds the GIL most of the time, so processes, not threads.
+        client : dask.distributed.Client, optional
+            Recognize on this Dask cluster instead: the models travel to each
+            worker once per call, the sequences in chunks.
+        chunk_size : int, optional
+            Sequences per task (default: a few tasks per worker).
+        rate : float, optional
+            Frame rate (Hz) of path items whose files do not state one.
+        progress : bool
+            A progress bar over recognized movements.
+
+        The results are identical whichever way they are computed.
+        """
+        task = Each(MovementRecognizer.recognize, paths=True, rate=rate)
+        return map_chunks(
+            task, list(sequences), shared=self, n_jobs=n_jobs, prefer="processes", client=client,
+            chunk_size=chunk_size, progress=progress, description="recognize",
+        )  # fmt: skip
 
     def predict(self, sequences) -> list:
         """The label of every movement (``None`` where rejected)."""

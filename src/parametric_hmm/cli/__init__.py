@@ -14,7 +14,7 @@ command.
 - ``simulate``: ``phmm simulate``; ``data``: ``phmm data info``;
   ``train``: ``phmm train``, ``phmm synthesize``; ``recognize``: ``phmm
   recognize``, ``phmm stream``; ``reproduce``: ``phmm reproduce``, ``phmm
-  demo``; ``robot``: ``phmm robot-demo``; ``benchmark/``: ``phmm benchmark
+  demo``; ``robot``: ``phmm robot-demo``; ``view``: ``phmm view``; ``benchmark/``: ``phmm benchmark
   KIND``, one module per benchmark (``benchmark/lasa.py``).
 
 Adding a command
@@ -25,8 +25,9 @@ options from ``options``, ``set_defaults(run=_run)``) and add ``"<name>"`` to
 ``register(kinds)`` and one line in ``BENCHMARKS`` of ``cli/benchmark``; a
 new action of ``phmm data`` is a parser added in ``data.register``. Errors
 the user can fix (``ValueError``, ``FileNotFoundError``, ``ImportError`` of a
-missing extra) are printed by ``main`` as ``phmm: error: ...`` with exit code
-2; raise them with a message that says what to do.
+missing extra, ``ConnectionError`` of an unreachable cluster) are printed by
+``main`` as ``phmm: error: ...`` with exit code 2; raise them with a message
+that says what to do.
 """
 
 from __future__ import annotations
@@ -45,6 +46,7 @@ COMMANDS = (
     "train",
     "simulate",
     "data",
+    "view",
 )
 
 
@@ -72,7 +74,8 @@ def main(argv: list[str] | None = None) -> int:
     args = parser.parse_args(argv)
     try:
         return int(args.run(args) or 0)
-    except (ValueError, FileNotFoundError, ImportError) as error:  # ImportError: a missing extra
+    # ImportError: a missing extra; ConnectionError: a cluster that cannot be reached.
+    except (ValueError, FileNotFoundError, ImportError, ConnectionError) as error:
         print(f"phmm: error: {error}", file=sys.stderr)
         return 2
 
