@@ -224,8 +224,14 @@ class MovementRecognizer(ParamsMixin):
         X = check_frames(X, n_dims=self.n_dims)
         log_likelihoods, parameters, per_frame = {}, {}, {}
         starts = starts or {}
+        normalised = {}  # one time normalisation per length, shared by the types
         for label, model in models.items():
-            value, parameter, n_frames = self._fit_one(model, X, complete, starts.get(label))
+            X_model = X
+            if complete and isinstance(model, ParametricHMM) and model.n_samples is not None:
+                if model.n_samples not in normalised:
+                    normalised[model.n_samples] = model.time_normalise(X)
+                X_model = normalised[model.n_samples]  # estimate keeps a sequence of that length
+            value, parameter, n_frames = self._fit_one(model, X_model, complete, starts.get(label))
             log_likelihoods[label] = value
             parameters[label] = parameter
             per_frame[label] = value / n_frames
