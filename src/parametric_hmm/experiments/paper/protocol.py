@@ -7,6 +7,8 @@ from pathlib import Path
 
 import numpy as np
 
+from parametric_hmm.arrays import group_settings
+
 MODELS = ("full", "corners")
 """Keys of the two model sets: every training exemplar, and the four outer corners."""
 
@@ -169,10 +171,10 @@ def subsample_repetitions(movements, n: int | None):
     """
     if n is None:
         return movements
-    _, setting_index = np.unique(movements.parameters, axis=0, return_inverse=True)
+    setting_index = group_settings(movements.parameters, tol=0.0).index
     seen: dict = {}
     keep = np.zeros(len(movements), dtype=bool)
-    for k, key in enumerate(zip(movements.labels, setting_index.ravel(), strict=True)):
+    for k, key in enumerate(zip(movements.labels, setting_index, strict=True)):
         seen[key] = seen.get(key, 0) + 1
         keep[k] = seen[key] <= n
     return movements[keep]
