@@ -8,7 +8,8 @@ run, serial and parallel interleaved so that both see the same load:
 
 * ``LeftRightHMM.score_many`` (threads), ``ParametricHMM.fit`` (threads for
   the exemplar models) and ``MovementRecognizer.recognize_many``
-  (processes): serial and ``n_jobs=-1``, medians over repeats, and the ratio;
+  (processes; and in threads, to show why not): serial and ``n_jobs=-1``,
+  medians over repeats, and the ratio;
 * ``phmm recognize`` on all the movements (one MovementSet file): one
   process, ``--jobs -1`` and ``--scheduler`` a running 2-worker
   ``LocalCluster``: throughput in movements/s, and the ratio to one process;
@@ -17,9 +18,12 @@ run, serial and parallel interleaved so that both see the same load:
   per call.
 
 Every parallel result is checked to equal the serial one exactly. The load
-average of the machine is printed with every figure: on a shared machine the
-ratios only mean something beside it.
-Run: ``.venv/bin/python benchmarks/bench_parallel.py [--quick] [--movements N]``.
+average of the machine and the cores each variant actually got (CPU seconds
+of this process and its worker processes per wall second) are printed with
+every figure: on a shared machine the ratios only mean something beside
+them (Linux shares the CPU between sessions first, so two workers of one
+busy session get no more than its share).
+Run: ``.venv/bin/python benchmarks/bench_parallel.py [--quick] [--movements N] [--repeats R]``.
 """
 
 from __future__ import annotations
@@ -37,7 +41,7 @@ import parametric_hmm as ph
 from parametric_hmm.cli import main as phmm
 from parametric_hmm.datasets import MovementSet, paper_protocol
 from parametric_hmm.distributed import connect, map_chunks_on_cluster
-from parametric_hmm.parallel import map_chunks
+from parametric_hmm.parallel import Each, map_chunks
 
 TARGETS = {"score_many": 1.6, "recognize_many": 1.6, "phmm recognize on the cluster": 1.5}
 
@@ -50,25 +54,64 @@ def _load():
     return f"load {os.getloadavg()[0]:.1f}"
 
 
+def tree_cpu_seconds():
+    """CPU seconds (user + system) of this process and all its descendants (Linux /proc).
+
+    Counts the worker processes of the local pool (children of the fork
+    server) and of the LocalCluster (children of its nannies) alike.
+    """
+    parents, cpu = {}, {}
+    tick = os.sysconf("SC_CLK_TCK")
+    for entry in os.listdir("/proc"):
+        if entry.isdigit():
+            try:
+                with open(f"/proc/{entry}/stat") as stat:
+                    fields = stat.read().rsplit(")", 1)[1].split()
+            except OSError:
+                continue
+            parents[int(entry)] = int(fields[1])
+            cpu[int(entry)] = (int(fields[11]) + int(fields[12])) / tick
+    ours, total = {os.getpid()}, 0.0
+    for pid in sorted(parents):
+        chain, seen = pid, set()
+        while chain not in ours and chain in parents and chain not in seen:
+            seen.add(chain)
+            chain = parents[chain]
+        if chain in ours:
+            ours.add(pid)
+            total += cpu[pid]
+    return total
+
+
 def interleaved(functions, repeats):
-    """Median seconds of each function, run in turn ``repeats`` times; and their last results."""
+    """Median wall and CPU seconds of each function, run in turn ``repeats`` times.
+
+    Returns ``({name: (wall, cpu)}, {name: last result})``.
+    """
     times = {name: [] for name in functions}
     results = {}
     for _ in range(repeats):
         for name, function in functions.items():
-            start = time.perf_counter()
+            cpu, start = tree_cpu_seconds(), time.perf_counter()
             results[name] = function()
-            times[name].append(time.perf_counter() - start)
-    return {name: float(np.median(values)) for name, values in times.items()}, results
+            times[name].append((time.perf_counter() - start, tree_cpu_seconds() - cpu))
+    medians = {name: tuple(np.median(values, axis=0)) for name, values in times.items()}
+    return medians, results
 
 
 def report(what, medians, unit_count=None, unit="movement"):
-    serial = medians["serial"]
-    for name, seconds in medians.items():
+    """One line per variant: wall time, throughput, CPU per item, ratio to serial, cores got.
+
+    CPU per item is the work a variant spends (all its processes); with the
+    cores free its speed-up over serial is at most (cores) x (serial CPU per
+    item / its CPU per item).
+    """
+    serial = next(iter(medians.values()))[0]
+    for name, (seconds, cpu) in medians.items():
         line = f"  {what:<28} {name:<10} {seconds * 1e3:9.1f} ms"
         if unit_count:
-            line += f"  {unit_count / seconds:7.1f} {unit}s/s"
-        line += f"  x{serial / seconds:4.2f}  ({_load()})"
+            line += f"  {unit_count / seconds:7.1f} {unit}s/s  CPU {cpu / unit_count * 1e3:7.2f} ms"
+        line += f"  x{serial / seconds:4.2f}  cores used {cpu / seconds:4.2f}  ({_load()})"
         print(line)
 
 
@@ -95,9 +138,10 @@ def main(argv=None):
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--quick", action="store_true", help="fewer movements and repeats")
     parser.add_argument("--movements", type=int, default=1120, help="movements for phmm recognize")
+    parser.add_argument("--repeats", type=int, default=3, help="repeats of each timing")
     args = parser.parse_args(argv)
     n_movements = 280 if args.quick else args.movements
-    repeats = 2 if args.quick else 3
+    repeats = 2 if args.quick else args.repeats
     print(f"{os.cpu_count()} cores, {_load()} at the start")
 
     train = paper_protocol(seed=0)["train"]
@@ -121,12 +165,16 @@ def main(argv=None):
 
     subset = movements[: 60 if args.quick else 200]
     recognizer.recognize_many(subset[:8], n_jobs=-1)  # start the worker processes
+    # Threads for comparison: why recognize_many uses processes.
+    in_threads = Each(ph.MovementRecognizer.recognize)
     medians, results = interleaved(
         {"serial": lambda: recognizer.recognize_many(subset),
-         "n_jobs=-1": lambda: recognizer.recognize_many(subset, n_jobs=-1)},
+         "n_jobs=-1": lambda: recognizer.recognize_many(subset, n_jobs=-1),
+         "threads": lambda: map_chunks(in_threads, subset, shared=recognizer, n_jobs=-1)},
         repeats,
     )  # fmt: skip
     assert same_recognitions(results["serial"], results["n_jobs=-1"])
+    assert same_recognitions(results["serial"], results["threads"])
     report("recognize_many (processes)", medians, len(subset))
 
     point = train.select(label="point")
@@ -176,7 +224,7 @@ def main(argv=None):
                     _nothing, range(n_tasks), n_jobs=2, prefer="processes", chunk_size=1)},
                 repeats,
             )  # fmt: skip
-            for name, seconds in tasks.items():
+            for name, (seconds, _) in tasks.items():
                 print(f"  {name:<10} {seconds / n_tasks * 1e3:6.2f} ms per task ({_load()})")
             sent, _ = interleaved(
                 {"with models": lambda: map_chunks_on_cluster(
@@ -185,8 +233,9 @@ def main(argv=None):
                     client, _nothing, [0, 1], chunk_size=1)},
                 repeats,
             )  # fmt: skip
+            scatter = sent["with models"][0] - sent["without"][0]
             print(f"  sending the models ({len(models)} types) to the workers: "
-                  f"{(sent['with models'] - sent['without']) * 1e3:.0f} ms per call")  # fmt: skip
+                  f"{scatter * 1e3:.0f} ms per call")  # fmt: skip
     print("\ntargets: " + ", ".join(f"{k} >= {v}x" for k, v in TARGETS.items()))
 
 

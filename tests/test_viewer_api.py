@@ -1,6 +1,7 @@
 """The viewer's JSON API, over HTTP against a real uvicorn server on 127.0.0.1."""
 
 import http.client
+import inspect
 import json
 import re
 import select
@@ -173,7 +174,14 @@ BAD_REQUESTS = [
         404,
         r"unknown model 'wave'; the models are 'point', 'grasp'",
     ),
-    ("no model", "GET", "/api/synthesize?p=0.1,0.2", None, 404, r"unknown model None"),
+    (
+        "no model",
+        "GET",
+        "/api/synthesize?p=0.1,0.2",
+        None,
+        400,
+        r"model is missing; add model=NAME, one of 'point', 'grasp'",
+    ),
     (
         "setting not numbers",
         "GET",
@@ -369,10 +377,23 @@ def test_a_body_sent_in_chunks_is_refused_once_it_exceeds_the_limit(models):
         assert status == 422 and "too few" in payload["error"]
 
 
-def test_start_conditioning_is_refused_until_synthesize_supports_it(server, models):
-    status, payload, _ = synthesize(server, "point", (0.1, 0.25), start=",".join(["0.1"] * 21))
+def test_start_and_goal_condition_the_synthesis_where_synthesize_supports_them(server, models):
+    model = models["point"]
+    start = model.synthesize([0.1, 0.25])[0] + 0.01
+    start[3:] = np.nan  # only the sternum's position is given
+    text = ",".join(repr(float(v)) for v in start)
+    status, payload, _ = synthesize(server, "point", (0.1, 0.25), start=text)
+    if "start" in inspect.signature(model.synthesize).parameters:
+        assert status == 200
+        expected = model.synthesize([0.1, 0.25], start=start)
+        np.testing.assert_allclose(payload["frames"], expected, rtol=0, atol=1e-9)
+        np.testing.assert_allclose(payload["frames"][0][:3], start[:3], rtol=0, atol=1e-9)
+    else:
+        assert status == 422
+        assert "start conditioning needs ParametricHMM.synthesize(start=...)" in payload["error"]
+    status, payload, _ = synthesize(server, "point", (0.1, 0.25), goal="inf," * 20 + "0")
     assert status == 422
-    assert "start conditioning needs ParametricHMM.synthesize(start=...)" in payload["error"]
+    assert "goal" in payload["error"]
 
 
 # ------------------------------------------------------------------- start-up errors
@@ -472,3 +493,20 @@ def test_a_model_of_three_setting_coordinates_is_synthesized_and_recognized_in_s
             rtol=1e-12,
             equal_nan=True,
         )
+
+
+def test_an_unexpected_failure_answers_500_without_a_traceback_and_the_server_goes_on(models):
+    class Failing(ph.ParametricHMM):
+        """A model whose synthesis breaks in a way the viewer does not expect."""
+
+        def synthesize(self, p, **kwargs):
+            raise RuntimeError("secret internal detail")
+
+    failing = Failing(n_states=10, n_samples=50)
+    failing.__dict__.update(models["point"].__dict__)
+    with start_server(create_app({"point": models["point"], "bad": failing}), port=0) as both:
+        status, payload, _ = synthesize(both, "bad", (0.1, 0.25))
+        assert status == 500
+        assert payload["error"].startswith("internal error (RuntimeError) while answering")
+        assert "secret" not in payload["error"] and "Traceback" not in payload["error"]
+        assert synthesize(both, "point", (0.1, 0.25))[0] == 200
