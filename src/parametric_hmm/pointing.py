@@ -32,8 +32,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from .datasets import resample
-from .hmm import check_sequence
+from .arrays import check_frames
 from .parametric import ParametricHMM
 
 __all__ = [
@@ -185,7 +184,7 @@ class PointingFeatures:
         return slice(3 * k, 3 * k + 3)
 
     def _check(self, X):
-        return check_sequence(X, 3 * len(self.point_names))
+        return check_frames(X, n_dims=3 * len(self.point_names))
 
     def fit(self, sequences, targets):
         """Learn the reference eye (and R) from training movements.
@@ -381,12 +380,7 @@ class PointingRecognizer:
 
     def _time_normalise(self, features, complete):
         """Resample like the training movements; a prefix by the mean length's factor."""
-        model = self.model_
-        if complete:
-            return model.prepare(features)
-        n_frames = round(len(features) * model.n_samples / float(np.mean(model.exemplar_lengths_)))
-        longest = model.global_model_.length_range[1]
-        return resample(features, int(np.clip(n_frames, 2, longest)))
+        return self.model_.time_normalise(features, complete=complete)
 
     def _estimate_with_targets(self, features, complete):
         """MAP setting under a prior of targets at the exemplar settings.
