@@ -98,14 +98,14 @@ def test_frame_covariances_are_local_averages_of_the_state_covariances():
     same = np.repeat(covariances[:1], 4, axis=0)
     gaussian = tr.trajectory_gaussian(means, same, expected, 30)
     np.testing.assert_allclose(gaussian.scales @ gaussian.scales, same[[0] * 30], rtol=1e-10)
-    # Different states: positive definite everywhere, each frame's variance
-    # between the smallest and largest state variance.
+    # Different states: positive definite everywhere, each frame's total
+    # variance between the smallest and largest state's.
     gaussian = tr.trajectory_gaussian(means, covariances, expected, 30)
     assert np.all(np.linalg.eigvalsh(gaussian.scales) > 0)
-    variances = np.einsum("tij,tij->ti", gaussian.scales, gaussian.scales)
-    state_variances = np.diagonal(covariances, axis1=1, axis2=2)
-    assert np.all(variances <= state_variances.max(axis=0) * (1 + 1e-12))
-    assert np.all(variances >= np.linalg.eigvalsh(covariances).min() * (1 - 1e-12))
+    totals = np.einsum("tij,tij->t", gaussian.scales, gaussian.scales)
+    state_totals = np.trace(covariances, axis1=1, axis2=2)
+    assert np.all(totals <= state_totals.max() * (1 + 1e-12))
+    assert np.all(totals >= state_totals.min() * (1 - 1e-12))
 
 
 # ---------------------------------------------------------------------------

@@ -317,7 +317,13 @@ def _blended_scales(covariances, centres, n_frames):
     kernel = np.exp(-0.5 * ((np.arange(n_frames)[:, None] - centres[None, :]) / width) ** 2)
     kernel /= kernel.sum(axis=1, keepdims=True)
     n_dims = covariances.shape[1]
-    return (kernel @ roots.reshape(len(roots), -1)).reshape(n_frames, n_dims, n_dims)
+    scales = (kernel @ roots.reshape(len(roots), -1)).reshape(n_frames, n_dims, n_dims)
+    # A blend of roots squares to less than the blend of the covariances
+    # (t^2 is operator convex): restore the blended total variance, one
+    # smooth scalar per frame, or fast phases would lose a quarter of it.
+    total = kernel @ np.trace(covariances, axis1=1, axis2=2)
+    scales *= np.sqrt(total / np.einsum("tij,tij->t", scales, scales))[:, None, None]
+    return scales
 
 
 def trajectory_gaussian(
