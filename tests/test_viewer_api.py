@@ -369,10 +369,13 @@ def test_a_body_sent_in_chunks_is_refused_once_it_exceeds_the_limit(models):
         assert status == 422 and "too few" in payload["error"]
 
 
-def test_start_conditioning_is_refused_until_synthesize_supports_it(server, models):
+def test_start_conditioning_passes_exactly_through_the_start(server, models):
     status, payload, _ = synthesize(server, "point", (0.1, 0.25), start=",".join(["0.1"] * 21))
-    assert status == 422
-    assert "start conditioning needs ParametricHMM.synthesize(start=...)" in payload["error"]
+    assert status == 200
+    frames, std = np.asarray(payload["frames"]), np.asarray(payload["std"])
+    np.testing.assert_allclose(frames[0], 0.1, atol=1e-9)
+    np.testing.assert_allclose(std[0], 0.0, atol=1e-12)
+    assert np.all(std[len(std) // 2] > 0)
 
 
 # ------------------------------------------------------------------- start-up errors
