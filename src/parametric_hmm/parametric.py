@@ -642,6 +642,14 @@ class ParametricHMM(ParamsMixin):
             model.means_, covariances, expected, n_frames, durations=durations, prior=prior
         )
 
+    def _conditioned(self, p, start, goal, via, **options):
+        """The trajectory distribution at p and its conditioning on start, goal and via."""
+        distribution = self.trajectory_distribution(p, **options)
+        frames, dims, values = constraints(
+            *distribution.mean.shape, start=start, goal=goal, via=via
+        )
+        return distribution, condition(distribution, frames, dims, values)
+
     def synthesize(
         self,
         p,
@@ -681,12 +689,16 @@ class ParametricHMM(ParamsMixin):
         trajectory : array of shape (n_frames, n_dims)
         std : array of shape (n_frames, n_dims), only with ``return_std``
         """
-        distribution = self.trajectory_distribution(
-            p, n_frames=n_frames, rate=rate, durations=durations, clip=clip, prior=prior
-        )
-        conditioned = condition(
-            distribution,
-            *constraints(*distribution.mean.shape, start=start, goal=goal, via=via),
+        distribution, conditioned = self._conditioned(
+            p,
+            start,
+            goal,
+            via,
+            n_frames=n_frames,
+            rate=rate,
+            durations=durations,
+            clip=clip,
+            prior=prior,
         )
         if return_std:
             return conditioned.mean, marginal_std(distribution, conditioned)
@@ -718,12 +730,16 @@ class ParametricHMM(ParamsMixin):
         """
         if int(n_samples) != n_samples or n_samples < 1:
             raise ValueError(f"n_samples must be a positive integer, got {n_samples!r}.")
-        distribution = self.trajectory_distribution(
-            p, n_frames=n_frames, rate=rate, durations=durations, clip=clip, prior=prior
-        )
-        conditioned = condition(
-            distribution,
-            *constraints(*distribution.mean.shape, start=start, goal=goal, via=via),
+        distribution, conditioned = self._conditioned(
+            p,
+            start,
+            goal,
+            via,
+            n_frames=n_frames,
+            rate=rate,
+            durations=durations,
+            clip=clip,
+            prior=prior,
         )
         rng = np.random.default_rng(random_state)
         return sample(distribution, conditioned, int(n_samples), rng)
