@@ -11,6 +11,14 @@ from parametric_hmm.experiments.robot.demonstrations import Demonstrations
 from parametric_hmm.experiments.robot.frames import RATE
 from parametric_hmm.experiments.robot.paths import home_position, repeated, tau_steps
 from parametric_hmm.experiments.robot.world import GRIPPER_OPEN, TOP_DOWN, PandaWorld
+from parametric_hmm.trajectory import TrajectoryPrior
+
+ROBOT_PRIOR = TrajectoryPrior(smoothing=0.01)
+"""Smoothing of the robot's synthesized paths: 0.01 of the duration, not the
+library's 0.006. The robot's demonstrations are minimum-jerk IK paths, smoother
+than a person's; on pointing (3 repetitions per raster position) the median
+peak jerk of joint-space PHMM paths was 63 rad/s^3 at 0.006, 24 at 0.01 and 17
+at 0.015, against 16 for direct IK (README, Robot demo)."""
 
 
 class PHMMPolicy:
@@ -34,6 +42,8 @@ class PHMMPolicy:
         function of the table position, so blending them between exemplars
         misses the target by centimetres; the hand pose blends almost
         linearly, and the projection keeps the learned posture and timing.
+    prior : TrajectoryPrior, default ``ROBOT_PRIOR``
+        Smoothness of the synthesized trajectories.
     progress : bool, default False
         Show progress bars while training.
     **options
@@ -52,11 +62,13 @@ class PHMMPolicy:
         demonstrations: Demonstrations,
         *,
         hand_space: bool = False,
+        prior: TrajectoryPrior | None = None,
         progress: bool = False,
         **options,
     ):
         self.kinematics = kinematics
         self.hand_space = bool(hand_space)
+        self.prior = ROBOT_PRIOR if prior is None else prior
         sequences = demonstrations.sequences
         if self.hand_space:
             sequences = [
@@ -95,7 +107,9 @@ class PHMMPolicy:
             if self.hand_space:
                 position, axis = self.kinematics.forward_kinematics(joints[None])
                 first = np.r_[first, position[0], axis[0]]
-        synthesized = self.model_.synthesize(np.asarray(p, dtype=float), start=first)
+        synthesized = self.model_.synthesize(
+            np.asarray(p, dtype=float), start=first, prior=self.prior
+        )
         if not self.hand_space:
             return synthesized
         return _project_onto_hand(self.kinematics, synthesized)
