@@ -235,8 +235,8 @@ BAD_REQUESTS = [
         "GET",
         "/api/synthesize?model=point&p=0.1,0.2&start=a",
         None,
-        422,
-        r"start",
+        400,
+        r"start must be comma-separated numbers",
     ),
     (
         "malformed JSON",
