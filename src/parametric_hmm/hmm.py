@@ -11,13 +11,13 @@ from __future__ import annotations
 
 import itertools
 import warnings
-from typing import NamedTuple
 
 import numpy as np
 
 from . import _kernels, gaussian
 from .arrays import check_frames, check_sequences
 from .estimator import ParamsMixin, fresh_copy
+from .gradient import ScoreGradient, gradients
 from .parallel import map_chunks
 
 __all__ = ["ConvergenceWarning", "LeftRightHMM", "ScoreGradient"]
@@ -25,21 +25,6 @@ __all__ = ["ConvergenceWarning", "LeftRightHMM", "ScoreGradient"]
 
 class ConvergenceWarning(UserWarning):
     """Baum-Welch stopped at ``n_iter`` before the log-likelihood converged."""
-
-
-class ScoreGradient(NamedTuple):
-    """Result of :meth:`LeftRightHMM.score_gradient`: a log-likelihood and its gradients."""
-
-    log_likelihood: float
-    means: np.ndarray
-    """(n_states, n_dims): d l / d means_."""
-    covars: np.ndarray
-    """d l / d covars_, in the shape of ``covars_``; for full covariances the symmetric
-    matrix G with ``dl = sum(G * dSigma)`` for every symmetric change dSigma."""
-    log_durations: np.ndarray
-    """(n_states, max_duration): d l / d eta for duration log-weights eta with
-    ``duration_probs_ = softmax(eta)`` over each state's possible durations (zero elsewhere;
-    rows sum to zero)."""
 
 
 # --------------------------------------------------------------------------
@@ -298,23 +283,12 @@ class LeftRightHMM(ParamsMixin):
         """
         factors, log_durations = self._inference_args()
         X = check_frames(X, n_dims=self.n_dims)
-        result = _kernels.forward_backward(
-            gaussian.log_densities(X, factors), log_durations, complete=complete
+        gradient = gradients(
+            X, factors, log_durations, self.duration_probs_, self.covariance_type, complete
         )
-        if result.log_likelihood == -np.inf:
+        if gradient is None:
             self._raise_infeasible(X, complete=complete)
-        d_means, d_covars = gaussian.log_density_gradients(
-            X, result.state_posteriors, factors, self.covariance_type
-        )
-        probs = self.duration_probs_
-        d_log_probs = result.duration_posteriors
-        if not complete:
-            survival = np.exp(_kernels.log_survival(log_durations))
-            with np.errstate(divide="ignore", invalid="ignore"):
-                ratio = np.where(survival > 0, result.open_posteriors / survival, 0.0)
-            d_log_probs = d_log_probs + probs * np.cumsum(ratio, axis=1)
-        d_eta = d_log_probs - probs * d_log_probs.sum(axis=1, keepdims=True)
-        return ScoreGradient(result.log_likelihood, d_means, d_covars, d_eta)
+        return gradient
 
     def score_many(self, sequences, *, n_jobs: int | None = None) -> np.ndarray:
         """Log-likelihoods of many complete movements in one call, array of shape (K,).

@@ -14,6 +14,8 @@ from typing import NamedTuple
 
 import numpy as np
 
+from .datasets.gaps import fill_gaps
+
 __all__ = ["Event", "StreamingRecognizer"]
 
 
@@ -113,6 +115,7 @@ class StreamingRecognizer:
         self._start = 0
         self._quiet = 0
         self._peak = 0.0
+        self._starts = {}  # the latest provisional settings, warm starts for current()
 
     def _average(self, n, end=0):
         """Mean of the valid frames among the n before the last ``end`` frames."""
@@ -200,6 +203,7 @@ class StreamingRecognizer:
         start = max(onset - self._window // 2 - self._padding, index - len(self._recent) + 1)
         self._frames = list(self._recent)[start - index - 1 :]
         self._start = start
+        self._starts = {}
         self._moving = True
         self._quiet = 0
         self._peak = 0.0
@@ -235,12 +239,18 @@ class StreamingRecognizer:
         """Provisional recognition of the movement under way, or ``None`` at rest.
 
         Uses the frames seen so far as the start of a movement (the prefix
-        likelihood: any state at the end); it sharpens as the movement proceeds.
+        likelihood: any state at the end); it sharpens as the movement
+        proceeds. Each type's search starts from its previous provisional
+        setting of the same movement.
         """
         if not self._moving or len(self._frames) < self._min_length:
             return None
         filled = _fill_gaps(np.array(self._frames))
-        return None if filled is None else self.recognizer.recognize(filled, complete=False)
+        if filled is None:
+            return None
+        result = self.recognizer.recognize(filled, complete=False, starts=self._starts)
+        self._starts = {k: p for k, p in result.parameters.items() if p is not None}
+        return result
 
     def feed(self, frames):
         """:meth:`update` over many frames, list of every event completed."""
@@ -251,14 +261,7 @@ class StreamingRecognizer:
 
 
 def _fill_gaps(segment):
-    """Linearly interpolate NaN rows; ``None`` if fewer than two frames are valid."""
-    valid = np.all(np.isfinite(segment), axis=1)
-    if valid.sum() < 2:
+    """Dropped frames (NaN rows) joined linearly; ``None`` if fewer than two frames are valid."""
+    if np.all(np.isfinite(segment), axis=1).sum() < 2:
         return None
-    if valid.all():
-        return segment
-    index = np.arange(len(segment))
-    filled = np.empty_like(segment)
-    for k in range(segment.shape[1]):
-        filled[:, k] = np.interp(index, index[valid], segment[valid, k])
-    return filled
+    return fill_gaps(segment, max_gap=None, point_names=["frame"], method="linear")
