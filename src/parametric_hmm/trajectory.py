@@ -62,6 +62,8 @@ import numpy as np
 from scipy.fft import dct, idct
 from scipy.linalg import cho_factor, cho_solve, solve_triangular, solveh_banded
 
+from ._blas import serial_blas
+
 __all__ = [
     "DEFAULT_PRIOR",
     "ConditionedTrajectory",
@@ -326,6 +328,7 @@ def _blended_scales(covariances, centres, n_frames):
     return scales
 
 
+@serial_blas
 def trajectory_gaussian(
     state_means,
     state_covariances,
@@ -377,6 +380,7 @@ def trajectory_gaussian(
 # --------------------------------------------------------------------------
 
 
+@serial_blas
 def condition(gaussian, frames, dims, values):
     """Condition on ``c[frames[k], dims[k]] = values[k]`` (exactly).
 
@@ -430,6 +434,7 @@ def condition(gaussian, frames, dims, values):
     return ConditionedTrajectory(mean, frames, dims, cross, factor)
 
 
+@serial_blas
 def marginal_std(gaussian, conditioned):
     """Conditional marginal standard deviations, shape (n_frames, n_dims); 0 where fixed."""
     variance = np.einsum("tij,tij->ti", gaussian.scales, gaussian.scales)  # diag(S_t S_t)
@@ -443,6 +448,7 @@ def marginal_std(gaussian, conditioned):
     return np.sqrt(np.maximum(variance, 0.0))
 
 
+@serial_blas
 def sample(gaussian, conditioned, n_samples, rng):
     """Draws of the conditioned Gaussian, shape (n_samples, n_frames, n_dims).
 
