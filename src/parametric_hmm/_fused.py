@@ -1,0 +1,217 @@
+"""One compiled pass from blend weights to the log-likelihood and its weight gradient.
+
+The setting search evaluates dozens of blended full-covariance models per
+movement. This kernel does, with no Python between the steps: blend the
+exemplar means and covariances (plus the observation noise), factorise
+(:func:`parametric_hmm.gaussian._whitening_loops`), emissions
+(``_full_loops``), forward-backward (:mod:`parametric_hmm._kernels` loop
+forms), the whitened moments and the gradient through the blend,
+
+``d l / d w_c = sum_i mu_i^c . W_i^T f_i + 0.5 < Sigma_i^c, W_i^T (S_i - n_i I) W_i >``
+
+(``f_i``, ``S_i``: posterior-weighted first and second moments of the
+whitened residuals, ``n_i`` the state's posterior mass). The duration term
+of the gradient is left to the caller (it needs no pass over the frames).
+
+Only for the numba backend and full covariances; callers use the
+step-by-step path otherwise (:func:`parametric_hmm.hmm.log_likelihood_gradient`).
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from ._jit import compile_kernel
+from ._kernels import (
+    _backward_loops,
+    _forward_loops,
+    _prefix_loops,
+    _segment_posteriors_loops,
+)
+from .gaussian import _FAST, LOG_2PI, _full_loops, _full_moments_loops, _whitening_loops
+
+__all__ = ["blended_gradient_full"]
+
+
+@compile_kernel(fastmath=_FAST)
+def blended_gradient_full(
+    X, means_stack, covars_stack, log_probs_stack, support_stack, indices, weights,
+    noise_variance, complete,
+):  # fmt: skip
+    """Log-likelihood of X under the blended model and its gradient with respect to the weights.
+
+    Parameters
+    ----------
+    X : array of shape (n_frames, n_dims)
+    means_stack : array of shape (n_exemplars, n_states, n_dims)
+    covars_stack : array of shape (n_exemplars, n_states, n_dims, n_dims)
+    indices : int array of shape (m,)
+        The exemplars blended.
+    log_probs_stack : array of shape (n_exemplars, n_states, max_duration)
+        Exemplar duration log-probabilities, 0 where impossible.
+    support_stack : bool array of shape (n_exemplars, n_states, max_duration)
+        Where the exemplar durations are possible.
+    weights : array of shape (m,)
+    noise_variance : float
+        Added to every blended variance.
+    complete : bool
+
+    Returns
+    -------
+    ok : bool
+        False if a blended covariance is not positive definite or a state has
+        no duration all blended exemplars allow (nothing else is valid then).
+    log_likelihood : float
+    gradient : array of shape (m,)
+        d l / d weights: means, covariance and duration terms.
+    """
+    m = indices.shape[0]
+    n_states, n_dims = means_stack.shape[1], means_stack.shape[2]
+    gradient = np.zeros(m)
+    probs, log_durations, log_last, log_terminal, survival = _blend_durations(
+        log_probs_stack, support_stack, indices, weights, complete
+    )
+    if probs.shape[0] == 0:
+        return False, -np.inf, gradient
+    means = np.zeros((n_states, n_dims))
+    covars = np.zeros((n_states, n_dims, n_dims))
+    for c in range(m):
+        w, e = weights[c], indices[c]
+        for i in range(n_states):
+            for r in range(n_dims):
+                means[i, r] += w * means_stack[e, i, r]
+                for s in range(r + 1):
+                    covars[i, r, s] += w * covars_stack[e, i, r, s]
+    for i in range(n_states):
+        for r in range(n_dims):
+            covars[i, r, r] += noise_variance
+            for s in range(r):
+                covars[i, s, r] = covars[i, r, s]
+    whitening, log_det, ok = _whitening_loops(covars)
+    if not ok:
+        return False, -np.inf, gradient
+    log_normalizer = -0.5 * n_dims * LOG_2PI - log_det
+    log_b = _full_loops(X, means, whitening, log_normalizer)
+    alpha = _forward_loops(log_b, log_durations)
+    if complete:
+        log_likelihood = alpha[-1, -1]
+    else:
+        log_likelihood = _prefix_loops(log_b, log_last, alpha)
+    if log_likelihood == -np.inf:
+        return True, log_likelihood, gradient
+    beta = _backward_loops(log_b, log_durations, log_last, log_terminal)
+    posteriors, durations, last = _segment_posteriors_loops(
+        log_b, log_durations, log_last, alpha, beta, log_likelihood
+    )
+    first, second = _full_moments_loops(X, posteriors, means, whitening)
+    d_mean = np.empty(n_dims)
+    product = np.empty((n_dims, n_dims))
+    d_covar = np.empty((n_dims, n_dims))
+    for i in range(n_states):
+        mass = 0.0
+        for t in range(X.shape[0]):
+            mass += posteriors[t, i]
+        for r in range(n_dims):
+            second[i, r, r] -= mass
+        # d_mean = W^T f ; d_covar = 0.5 W^T (S - n I) W, W lower triangular;
+        # loops ordered so the innermost runs over contiguous rows.
+        d_mean[:] = 0.0
+        product[:, :] = 0.0
+        d_covar[:, :] = 0.0
+        for k in range(n_dims):
+            f = first[i, k]
+            for s in range(k + 1):
+                d_mean[s] += whitening[i, k, s] * f
+        for r in range(n_dims):  # product = (S - n I) W
+            for k in range(n_dims):
+                a = second[i, r, k]
+                for s in range(k + 1):
+                    product[r, s] += a * whitening[i, k, s]
+        for k in range(n_dims):  # d_covar = 0.5 W^T product
+            for r in range(k + 1):
+                a = 0.5 * whitening[i, k, r]
+                for s in range(n_dims):
+                    d_covar[r, s] += a * product[k, s]
+        for c in range(m):
+            e = indices[c]
+            total = 0.0
+            for r in range(n_dims):
+                total += means_stack[e, i, r] * d_mean[r]
+                for s in range(n_dims):
+                    total += covars_stack[e, i, r, s] * d_covar[r, s]
+            gradient[c] += total
+    _add_duration_gradient(
+        gradient, durations, last, probs, survival, log_probs_stack, indices, complete
+    )
+    return True, log_likelihood, gradient
+
+
+@compile_kernel
+def _blend_durations(log_probs_stack, support_stack, indices, weights, complete):
+    """Log-domain blend of the duration distributions and the tables of the chain's ending.
+
+    Returns ``probs, log_durations, log_last, log_terminal, survival``; ``probs`` has
+    no rows if some state has no duration every blended exemplar allows.
+    """
+    n_states, max_duration = log_probs_stack.shape[1], log_probs_stack.shape[2]
+    log_durations = np.full((n_states, max_duration), -np.inf)
+    for i in range(n_states):
+        peak = -np.inf
+        for d in range(max_duration):
+            possible = True
+            total = 0.0
+            for c in range(indices.shape[0]):
+                possible = possible and support_stack[indices[c], i, d]
+                total += weights[c] * log_probs_stack[indices[c], i, d]
+            if possible:
+                log_durations[i, d] = total
+                peak = max(peak, total)
+        if peak == -np.inf:
+            return np.zeros((0, 0)), log_durations, log_durations, np.zeros(0), log_durations
+        norm = 0.0
+        for d in range(max_duration):
+            norm += np.exp(log_durations[i, d] - peak)
+        for d in range(max_duration):
+            log_durations[i, d] -= peak + np.log(norm)
+    probs = np.exp(log_durations)
+    survival = np.zeros((n_states, max_duration))
+    for i in range(n_states):
+        running = 0.0
+        for d in range(max_duration - 1, -1, -1):
+            running += probs[i, d]
+            survival[i, d] = running
+    log_terminal = np.zeros(n_states)
+    if complete:
+        for i in range(n_states - 1):
+            log_terminal[i] = -np.inf
+        return probs, log_durations, log_durations, log_terminal, survival
+    return probs, log_durations, np.log(survival), log_terminal, survival
+
+
+@compile_kernel
+def _add_duration_gradient(
+    gradient, finished, unfinished, probs, survival, log_probs_stack, indices, complete
+):  # fmt: skip
+    """Add ``sum <log P^c, d l / d eta>`` to the weight gradient (see LeftRightHMM.score_gradient).
+
+    ``d l / d log P_i(d)`` counts the finished visits of length d and, for a
+    prefix, ``P_i(d) sum_{e<=d} k_i(e) / S_i(e)`` of the visit under way.
+    """
+    n_states, max_duration = probs.shape
+    d_log = np.empty(max_duration)
+    for i in range(n_states):
+        running = 0.0
+        total = 0.0
+        for d in range(max_duration):
+            value = finished[i, d]
+            if complete:
+                value += unfinished[i, d]
+            elif survival[i, d] > 0.0:
+                running += unfinished[i, d] / survival[i, d]
+                value += probs[i, d] * running
+            d_log[d] = value
+            total += value
+        for d in range(max_duration):
+            d_eta = d_log[d] - probs[i, d] * total
+            for c in range(indices.shape[0]):
+                gradient[c] += log_probs_stack[indices[c], i, d] * d_eta
