@@ -55,12 +55,12 @@ def body_at_rest(height: float) -> np.ndarray:
     )
 
 
-def pointing_posture(height: float, target: np.ndarray, rng) -> np.ndarray:
-    """(7, 3): the finger on the headset-target ray, the arm along shoulder-finger."""
+def pointing_posture(height: float, target: np.ndarray, rng, noise: float = 0.01) -> np.ndarray:
+    """(7, 3): the finger on the headset-target ray (plus ``noise``, m), the arm along it."""
     rest = body_at_rest(height)
     eye, shoulder = rest[5], rest[4]
     direction = (target - eye) / np.linalg.norm(target - eye)
-    finger = eye + 0.55 * direction + rng.normal(0.0, 0.01, 3)
+    finger = eye + 0.55 * direction + rng.normal(0.0, noise, 3)
     arm = (finger - shoulder) / np.linalg.norm(finger - shoulder)
     reach = np.linalg.norm(finger - shoulder)
     posture = rest.copy()
@@ -71,7 +71,7 @@ def pointing_posture(height: float, target: np.ndarray, rng) -> np.ndarray:
     return posture
 
 
-def trial_frames(height: float, target, rng, duration: float | None = None):
+def trial_frames(height: float, target, rng, duration: float | None = None, noise: float = 0.01):
     """(time (T,), positions (T, 21)) of one pointing movement with irregular time stamps."""
     duration = rng.uniform(1.2, 1.8) if duration is None else duration
     steps = rng.uniform(0.018, 0.026, int(duration / 0.018) + 2)
@@ -79,7 +79,7 @@ def trial_frames(height: float, target, rng, duration: float | None = None):
     time = time[time <= duration]
     tau = time / time[-1]
     profile = 10 * tau**3 - 15 * tau**4 + 6 * tau**5  # minimum jerk, rest to rest
-    start, end = body_at_rest(height), pointing_posture(height, np.asarray(target), rng)
+    start, end = body_at_rest(height), pointing_posture(height, np.asarray(target), rng, noise)
     positions = start.reshape(1, -1) + profile[:, None] * (end - start).reshape(1, -1)
     return time, positions
 
@@ -101,11 +101,14 @@ def write_capture(
     repetitions: int = 1,
     broken: bool = False,
     seed: int = 0,
+    finger_noise: float = 0.01,
 ) -> Path:
     """Write ``root/raw_data`` with one folder per participant; returns ``raw_data``.
 
     ``broken=True`` adds to the first participant four broken trials: a
     missing file, 5 frames, 12 s long, and a repeated time stamp.
+    ``finger_noise``: standard deviation (m) of the final finger position
+    around the headset-target ray.
     """
     rng = np.random.default_rng(seed)
     raw = Path(root) / "raw_data"
@@ -121,7 +124,8 @@ def write_capture(
         rows = []
         for cid, target in enumerate(order):
             rows.append([cid, *target])
-            write_trial(folder / f"collection_{cid}.csv", *trial_frames(height, target, rng), rng)
+            frames = trial_frames(height, target, rng, noise=finger_noise)
+            write_trial(folder / f"collection_{cid}.csv", *frames, rng)
         if broken and n == 0:
             cid = len(rows)
             target = np.asarray(targets)[0]

@@ -152,7 +152,8 @@ def test_compiled_and_numpy_posteriors_and_batch_agree():
     beta = LOOPS["backward"](log_b, log_d)
     for compiled, fallback in zip(
         LOOPS["segment_posteriors"](log_b, log_d, alpha, beta, alpha[-1, -1]),
-        NUMPY["segment_posteriors"](log_b, log_d, alpha, beta, alpha[-1, -1]), strict=False,
+        NUMPY["segment_posteriors"](log_b, log_d, alpha, beta, alpha[-1, -1]),
+        strict=False,
     ):
         np.testing.assert_allclose(compiled, fallback, atol=1e-12)
     survival = _kernels.log_survival(log_d)

@@ -58,12 +58,14 @@ def policies(kinematics, grasp_demos):
 def _dh(a, d, alpha, theta):
     """Craig's modified Denavit-Hartenberg transform."""
     ca, sa, ct, st = np.cos(alpha), np.sin(alpha), np.cos(theta), np.sin(theta)
-    return np.array([
-        [ct, -st, 0.0, a],
-        [st * ca, ct * ca, -sa, -d * sa],
-        [st * sa, ct * sa, ca, d * ca],
-        [0.0, 0.0, 0.0, 1.0],
-    ])
+    return np.array(
+        [
+            [ct, -st, 0.0, a],
+            [st * ca, ct * ca, -sa, -d * sa],
+            [st * sa, ct * sa, ca, d * ca],
+            [0.0, 0.0, 0.0, 1.0],
+        ]
+    )
 
 
 def _panda_grasp_point(q):
@@ -96,8 +98,7 @@ def test_end_effector_pose_matches_franka_dh_kinematics(kinematics):
         position, quaternion = kinematics.end_effector_pose()
         T = _panda_grasp_point(q)
         np.testing.assert_allclose(position, T[:3, 3], atol=1e-6)
-        np.testing.assert_allclose(Rotation.from_quat(quaternion).as_matrix(), T[:3, :3],
-                                   atol=1e-6)
+        np.testing.assert_allclose(Rotation.from_quat(quaternion).as_matrix(), T[:3, :3], atol=1e-6)
 
 
 def test_solve_ik_along_a_path_reaches_top_down_poses(kinematics):
@@ -172,13 +173,16 @@ def test_table_transform_is_a_rigid_rotation_with_an_inverse():
     np.testing.assert_allclose(transform.to_human(moved), points, atol=1e-12)
     np.testing.assert_allclose(
         np.linalg.norm(moved[:, None] - moved[None], axis=-1),
-        np.linalg.norm(points[:, None] - points[None], axis=-1), atol=1e-12,
+        np.linalg.norm(points[:, None] - points[None], axis=-1),
+        atol=1e-12,
     )
     # The person's forward (+y) points towards the robot (-x), their right (+x) to the robot's +y.
-    np.testing.assert_allclose(transform.to_robot([0.15, 0.35]) - transform.robot_centre,
-                               [-0.1, 0.0], atol=1e-12)
-    np.testing.assert_allclose(transform.to_robot([0.25, 0.25]) - transform.robot_centre,
-                               [0.0, 0.1], atol=1e-12)
+    np.testing.assert_allclose(
+        transform.to_robot([0.15, 0.35]) - transform.robot_centre, [-0.1, 0.0], atol=1e-12
+    )
+    np.testing.assert_allclose(
+        transform.to_robot([0.25, 0.25]) - transform.robot_centre, [0.0, 0.1], atol=1e-12
+    )
 
 
 def test_table_transform_rejects_a_malformed_raster():
@@ -217,8 +221,9 @@ def test_reach_error_for_pointing_is_the_distance_from_the_pointing_ray():
 def test_reach_error_for_grasping_is_measured_when_the_fingers_start_to_close():
     trajectory = np.zeros((5, 8))
     trajectory[:, 7] = [0.04, 0.08, 0.06, 0.03, 0.0]
-    positions = np.array([[0.0, 0.0, 0.3], [0.1, 0.0, 0.2], [0.5, 0.0, 0.02],
-                          [0.5, 0.01, 0.02], [0.5, 0.0, 0.1]])
+    positions = np.array(
+        [[0.0, 0.0, 0.3], [0.1, 0.0, 0.2], [0.5, 0.0, 0.02], [0.5, 0.01, 0.02], [0.5, 0.0, 0.1]]
+    )
     execution = R.Execution(positions, np.tile([0.0, 0.0, -1.0], (5, 1)), lifted=False)
     assert R.key_frame("grasp", trajectory, execution) == 3
     assert R.reach_error("grasp", trajectory, execution, (0.5, 0.0)) == pytest.approx(0.01)
@@ -243,8 +248,7 @@ def test_record_demonstrations_varies_between_repetitions(grasp_demos, kinematic
     assert len(first) != len(second) or not np.allclose(first, second)
     scatter = np.linalg.norm(grasp_demos.parameters - TRAIN_RASTER[grasp_demos.exemplar], axis=1)
     assert 0 < scatter.max() < 0.01
-    for sequence, target in zip(grasp_demos.sequences[:3], grasp_demos.parameters[:3],
-                                strict=True):
+    for sequence, target in zip(grasp_demos.sequences[:3], grasp_demos.parameters[:3], strict=True):
         positions, axes = kinematics.forward_kinematics(sequence[:, :7])
         execution = R.Execution(positions, axes, lifted=False)
         assert R.reach_error("grasp", sequence, execution, target) < 1e-3
@@ -264,8 +268,9 @@ def test_record_demonstrations_rejects_bad_input(kinematics):
 
 def test_blend_at_an_exemplar_is_the_mean_of_its_repetitions(grasp_demos):
     blend = R.ExemplarBlend(grasp_demos, n_samples=50)
-    members = [s for s, e in zip(grasp_demos.sequences, grasp_demos.exemplar, strict=True)
-               if e == 4]
+    members = [
+        s for s, e in zip(grasp_demos.sequences, grasp_demos.exemplar, strict=True) if e == 4
+    ]
     expected = np.mean([resample(s, 50) for s in members], axis=0)
     duration = np.mean([len(s) - 1 for s in members])
     result = blend.synthesize(TRAIN_RASTER[4])
@@ -273,17 +278,23 @@ def test_blend_at_an_exemplar_is_the_mean_of_its_repetitions(grasp_demos):
 
 
 def test_blend_needs_a_full_raster(grasp_demos):
-    partial = R.Demonstrations("grasp", grasp_demos.sequences[:6], grasp_demos.parameters[:6],
-                               np.array([0, 0, 0, 1, 1, 1]), TRAIN_RASTER[:2],
-                               grasp_demos.rate)
+    partial = R.Demonstrations(
+        "grasp",
+        grasp_demos.sequences[:6],
+        grasp_demos.parameters[:6],
+        np.array([0, 0, 0, 1, 1, 1]),
+        TRAIN_RASTER[:2],
+        grasp_demos.rate,
+    )
     with pytest.raises(ValueError, match="full rectilinear raster of at least 2x2"):
         R.ExemplarBlend(partial)
 
 
 @pytest.mark.parametrize("name", ["phmm", "phmm_hand"])
 def test_synthesized_trajectories_stay_within_joint_limits(policies, kinematics, name):
-    test_raster = np.array([(x, y) for x in np.linspace(0.35, 0.65, 5)
-                            for y in np.linspace(-0.4, 0.4, 7)])
+    test_raster = np.array(
+        [(x, y) for x in np.linspace(0.35, 0.65, 5) for y in np.linspace(-0.4, 0.4, 7)]
+    )
     # Every position for the joint-space model; the slower hand projection on every fourth.
     for p in test_raster if name == "phmm" else test_raster[::4]:
         trajectory = policies[name].trajectory(p)
@@ -291,8 +302,9 @@ def test_synthesized_trajectories_stay_within_joint_limits(policies, kinematics,
         assert R.limit_violation(kinematics, trajectory) == 0.0
 
 
-def test_synthesis_at_an_exemplar_reaches_within_2_cm_and_lifts_the_cube(policies, world,
-                                                                           grasp_demos):
+def test_synthesis_at_an_exemplar_reaches_within_2_cm_and_lifts_the_cube(
+    policies, world, grasp_demos
+):
     target = grasp_demos.parameters[grasp_demos.exemplar == 1].mean(axis=0)
     trajectory = policies["phmm"].trajectory(target)
     world.remove_objects()
@@ -308,8 +320,9 @@ def test_hand_space_projection_fixes_the_joint_space_miss_between_exemplars(poli
     for name, policy in policies.items():
         trajectory = policy.trajectory(target)
         positions, axes = kinematics.forward_kinematics(trajectory[:, :7])
-        errors[name] = R.reach_error("grasp", trajectory, R.Execution(positions, axes, False),
-                                     target)
+        errors[name] = R.reach_error(
+            "grasp", trajectory, R.Execution(positions, axes, False), target
+        )
     assert errors["phmm"] > 0.02  # joint angles are not linear in the table position
     assert errors["phmm_hand"] < 0.002
 
@@ -336,8 +349,9 @@ def test_place_objects_keeps_them_apart_inside_the_region():
 
 def test_run_session_needs_a_box(kinematics):
     with pytest.raises(ValueError, match="needs a world with a box"):
-        R.run_session(kinematics, kinematics, None, None, R.TableTransform((0.0, 0.0)),
-                      [[0.0, 0.2]])
+        R.run_session(
+            kinematics, kinematics, None, None, R.TableTransform((0.0, 0.0)), [[0.0, 0.2]]
+        )
 
 
 @pytest.fixture(scope="module")
@@ -356,8 +370,16 @@ def test_interaction_loop_picks_the_right_objects_with_2_cm_tracker_noise(
     transform = R.TableTransform.from_raster(table_raster(3, 3))
     # An equilateral triangle of side 18 cm (the demo's spacing), one corner in the far row.
     objects = np.array([[0.0, 0.2], [0.18, 0.2], [0.09, 0.2 + 0.09 * np.sqrt(3)]])
-    session = R.run_session(world, kinematics, streaming, policies["phmm_hand"].trajectory,
-                            transform, objects, noise=0.02, seed=1)
+    session = R.run_session(
+        world,
+        kinematics,
+        streaming,
+        policies["phmm_hand"].trajectory,
+        transform,
+        objects,
+        noise=0.02,
+        seed=1,
+    )
     assert sorted(p.target for p in session.picks) == [0, 1, 2]
     assert all(p.label == "point" for p in session.picks)
     assert all(p.correct for p in session.picks)

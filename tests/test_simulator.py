@@ -62,9 +62,7 @@ def test_movements_last_one_and_a_half_to_three_seconds(exact):
 
 def test_segments_are_rigid_in_every_frame_and_as_long_as_winter_says(exact):
     for a, b in [("sternum", "shoulder"), *WINTER, ("wrist", "index_knuckle")]:
-        lengths = np.concatenate(
-            [np.linalg.norm(point(X, a) - point(X, b), axis=1) for X in exact]
-        )
+        lengths = np.concatenate([np.linalg.norm(point(X, a) - point(X, b), axis=1) for X in exact])
         assert np.ptp(lengths) < 0.001, (a, b)
         if (a, b) in WINTER:
             assert lengths.mean() == pytest.approx(WINTER[(a, b)] * H, abs=1e-9)
@@ -138,14 +136,20 @@ def test_point_and_grasp_share_start_pose_and_timing_but_not_hand_orientation(ex
     normals = {}
     for kind in KINDS:
         chosen = test.select(label=kind)
-        peaks[kind] = [np.argmax(np.linalg.norm(np.diff(point(X, "wrist"), axis=0), axis=1))
-                       / len(X) for X in chosen]
+        peaks[kind] = [
+            np.argmax(np.linalg.norm(np.diff(point(X, "wrist"), axis=0), axis=1)) / len(X)
+            for X in chosen
+        ]
         hold = [len(X) // 2 for X in chosen]
-        normals[kind] = np.array([
-            np.cross(point(X, "index_knuckle")[h] - point(X, "wrist")[h],
-                     point(X, "thumb_tip")[h] - point(X, "wrist")[h])
-            for X, h in zip(chosen, hold, strict=True)
-        ])
+        normals[kind] = np.array(
+            [
+                np.cross(
+                    point(X, "index_knuckle")[h] - point(X, "wrist")[h],
+                    point(X, "thumb_tip")[h] - point(X, "wrist")[h],
+                )
+                for X, h in zip(chosen, hold, strict=True)
+            ]
+        )
         normals[kind] /= np.linalg.norm(normals[kind], axis=1, keepdims=True)
     assert np.mean(peaks["point"]) == pytest.approx(np.mean(peaks["grasp"]), abs=0.05)
     angle = np.degrees(np.arccos(np.clip(np.sum(normals["point"] * normals["grasp"], 1), -1, 1)))

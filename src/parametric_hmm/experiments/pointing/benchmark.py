@@ -1,0 +1,242 @@
+"""One pointing benchmark run: load, fold, fit and predict every method, synthesize, write.
+
+:func:`run_pointing_benchmark` is what ``phmm benchmark pointing`` calls. It
+writes ``results.json``, ``predictions.csv``, ``report.md`` and three
+figures into ``out`` and returns the results.
+"""
+
+from __future__ import annotations
+
+import contextlib
+import time
+from collections.abc import Iterable, Sequence
+from pathlib import Path
+
+import numpy as np
+
+from .figures import plot_early, plot_error_per_target, plot_synthesis_example
+from .protocols import (
+    EARLY_FRACTIONS,
+    Fold,
+    PointingData,
+    leave_one_participant_out,
+    participant_split,
+    run_fold,
+    thesis_folds,
+)
+from .registry import MethodSpec, default_specs
+from .report import THESIS, markdown_report, method_summary, write_predictions, write_results
+from .synthesis import SynthesisFold, run_synthesis_fold
+
+__all__ = ["PROTOCOLS", "QUICK_PHMM", "run_pointing_benchmark", "summarize_synthesis"]
+
+PROTOCOLS = {
+    "lopo": "leave-one-participant-out (across people)",
+    "thesis": "5 folds stratified by target, people mixed (like the thesis)",
+    "split": "one split by participant",
+}
+"""Protocol name -> what it means."""
+
+QUICK_PHMM = {"n_states": 8, "min_duration": 2, "max_duration": 6, "n_samples": 40, "n_iter": 10}
+"""PHMM options of a ``quick`` run (a smoke test, not a measurement)."""
+
+PHMM_METHODS = ("phmm_pipeline", "phmm_defaults")
+"""Method names whose early predictions are the run's ``early`` (the first present)."""
+
+
+def run_pointing_benchmark(
+    data_dir,
+    *,
+    protocol: str = "lopo",
+    train: Iterable | None = None,
+    test: Iterable | None = None,
+    out=None,
+    quick: bool = False,
+    specs: Sequence[MethodSpec] | None = None,
+    synthesis: bool = True,
+    progress: bool = True,
+) -> dict:
+    """Run the pointing benchmark on a capture in the ``modelling-human-pointing`` layout.
+
+    Parameters
+    ----------
+    data_dir : str or path-like
+        The folder holding ``raw_data/`` (or ``raw_data/`` itself).
+    protocol : {"lopo", "thesis"}
+        Leave-one-participant-out over the participants found, or 5
+        stratified folds over all trials. Giving ``train`` and ``test``
+        makes it one split by participant (``"split"``).
+    train, test : iterable of participant ids, optional
+        One split: train on these participants, test on those.
+    out : path-like, optional
+        Folder for the files (created); ``None`` writes nothing.
+    quick : bool
+        A smoke run: at most 2 folds, small PHMMs (:data:`QUICK_PHMM`).
+    specs : sequence of MethodSpec, optional
+        Methods to run. Default: every registered method.
+    synthesis : bool
+        Also run the synthesis experiment (participant protocols only).
+    progress : bool
+        Show a progress bar.
+
+    Returns
+    -------
+    dict
+        What ``results.json`` holds: ``methods.<name>`` scores (see
+        :func:`~parametric_hmm.experiments.pointing.report.method_summary`),
+        ``early`` (the PHMM's early predictions), ``synthesis.<model>``,
+        ``trials`` (counts used and dropped), ``reference.thesis``,
+        ``folds``, ``protocol``, ``seconds``.
+    """
+    started = time.perf_counter()
+    if (train is None) != (test is None):
+        raise ValueError("give both --train and --test (participant ids), or neither")
+    if train is not None:
+        protocol = "split"
+    if protocol not in PROTOCOLS:
+        raise ValueError(f"protocol must be one of {', '.join(PROTOCOLS)} (got {protocol!r})")
+    data = PointingData.load(data_dir)
+    folds = _folds(data, protocol, train, test)
+    if quick:
+        folds = folds[:2]
+    specs = list(default_specs() if specs is None else specs)
+    if quick:
+        specs = [_quick(spec) for spec in specs]
+    fractions = () if protocol == "thesis" else EARLY_FRACTIONS
+    synthesize = synthesis and protocol != "thesis"
+    n_tasks = len(specs) * len(folds) + (len(folds) if synthesize else 0)
+    fold_results: dict[str, list] = {spec.name: [] for spec in specs}
+    synthesis_folds: list[SynthesisFold] = []
+    from tqdm import tqdm
+
+    with (
+        _single_threaded_blas(),
+        tqdm(total=n_tasks, desc="pointing", unit="fold", disable=not progress) as bar,
+    ):
+        for spec in specs:
+            for fold in folds:
+                bar.set_postfix_str(f"{spec.name}, {fold.name}")
+                fold_results[spec.name].append(
+                    run_fold(spec, fold.train, fold.test, data, fold=fold.name, fractions=fractions)
+                )
+                bar.update()
+        if synthesize:
+            phmm_options = QUICK_PHMM if quick else None
+            for fold in folds:
+                bar.set_postfix_str(f"synthesis, {fold.name}")
+                synthesis_folds.append(
+                    run_synthesis_fold(fold.train, fold.test, data, phmm_options=phmm_options)
+                )
+                bar.update()
+    methods = {name: method_summary(results, data) for name, results in fold_results.items()}
+    results = {
+        "protocol": protocol,
+        "protocol_title": PROTOCOLS[protocol],
+        "data": str(Path(data_dir)),
+        "quick": quick,
+        "folds": [fold.name for fold in folds],
+        "trials": _counts(data, folds),
+        "methods": methods,
+        "early": _early(methods),
+        "synthesis": summarize_synthesis(synthesis_folds) if synthesis_folds else {},
+        "reference": {"thesis": THESIS},
+        "options": {spec.name: {"kind": spec.kind, **dict(spec.options or {})} for spec in specs},
+    }
+    results["seconds"] = time.perf_counter() - started
+    if out is not None:
+        _write(results, fold_results, synthesis_folds, data, Path(out))
+    return results
+
+
+def _folds(data: PointingData, protocol: str, train, test) -> list[Fold]:
+    if protocol == "split":
+        return participant_split(data, train, test)
+    if protocol == "thesis":
+        return thesis_folds(data)
+    return leave_one_participant_out(data)
+
+
+def _quick(spec: MethodSpec) -> MethodSpec:
+    if spec.kind in ("phmm_defaults",):
+        return MethodSpec(spec.name, spec.kind, {**QUICK_PHMM, **dict(spec.options or {})})
+    return spec
+
+
+@contextlib.contextmanager
+def _single_threaded_blas():
+    """One BLAS thread while the benchmark runs (the small solves only lose to threading)."""
+    try:
+        from threadpoolctl import threadpool_limits
+    except ImportError:  # without it the run is slower on a busy machine, not wrong
+        yield
+        return
+    with threadpool_limits(limits=1, user_api="blas"):
+        yield
+
+
+def _counts(data: PointingData, folds: list[Fold]) -> dict:
+    used = np.unique(np.concatenate([np.concatenate([f.train, f.test]) for f in folds]))
+    reasons: dict[str, int] = {}
+    for item in data.dropped:
+        reasons[item["reason"]] = reasons.get(item["reason"], 0) + 1
+    return {
+        "used": len(used),
+        "loaded": len(data.movements),
+        "dropped": len(data.dropped),
+        "dropped_reasons": reasons,
+        "dropped_trials": data.dropped,
+        "participants": data.participants,
+        "tested": int(sum(len(f.test) for f in folds)),
+    }
+
+
+def _early(methods: dict) -> dict:
+    for name in PHMM_METHODS:
+        if name in methods and "early" in methods[name]:
+            return {"method": name, **methods[name]["early"]}
+    return {}
+
+
+def summarize_synthesis(folds: Sequence[SynthesisFold]) -> dict:
+    """Mean eq. 3 errors (cm) per model and method over test people and targets."""
+    summary = {}
+    for model in folds[0].errors:
+        tables = {
+            key: np.concatenate([f.errors[model][key] for f in folds])
+            for key in folds[0].errors[model]
+        }
+        targets = folds[0].targets[model]
+        summary[model] = {
+            "n_targets": len(targets),
+            "n_references": int(np.sum(np.isfinite(tables["phmm"]))),
+            **{f"{key}_cm": float(100 * np.nanmean(table)) for key, table in tables.items()},
+            "per_target_phmm_cm": [
+                {"target": [float(v) for v in t], "error_cm": float(100 * np.nanmean(column))}
+                for t, column in zip(targets, tables["phmm"].T, strict=True)
+            ],
+        }
+    return summary
+
+
+def _write(results, fold_results, synthesis_folds, data, out: Path) -> None:
+    out.mkdir(parents=True, exist_ok=True)
+    write_results(results, out / "results.json")
+    write_predictions(fold_results, data, out / "predictions.csv")
+    methods = results["methods"]
+    shown = next((name for name in PHMM_METHODS[:1] if name in methods), None)
+    shown = shown or max(methods, key=lambda name: methods[name]["accuracy"])
+    plot_error_per_target(
+        methods[shown]["per_target"],
+        out / "error_per_target.png",
+        f"{shown}: mean error and accuracy per target ({results['protocol']})",
+    )
+    early = {name: s["early"] for name, s in methods.items() if "early" in s}
+    if early:
+        plot_early(early, out / "early.png")
+    if synthesis_folds:
+        plot_synthesis_example(
+            synthesis_folds[0].examples["2x2x2"],
+            out / "synthesis_example.png",
+            "2x2x2 model (corners only)",
+        )
+    (out / "report.md").write_text(markdown_report(results))

@@ -1,0 +1,60 @@
+"""Methods of the pointing benchmark by name, and the specs a fold task carries.
+
+A :class:`MethodSpec` is plain data (a name, a registered kind, options), so
+a fold can be shipped to another process and the method built there. A new
+method is one line: ``register_method("mine", MyMethod)`` with ``MyMethod``
+following :class:`~parametric_hmm.experiments.pointing.methods.PointingMethod`.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable, Mapping
+from typing import NamedTuple
+
+from .methods import DefaultPHMM, FinalFrameSVM, HeadFingerRay, NearestPosture, PointingMethod
+from .promp import ProMPTarget
+
+__all__ = ["METHODS", "MethodSpec", "default_specs", "make_method", "register_method"]
+
+METHODS: dict[str, Callable[..., PointingMethod]] = {
+    "head_finger_ray": HeadFingerRay,
+    "nearest_posture": NearestPosture,
+    "svm_final_frame": FinalFrameSVM,
+    "promp": ProMPTarget,
+    "phmm_defaults": DefaultPHMM,
+}
+"""Registered method kinds: name -> factory taking the spec's options as keywords."""
+
+
+class MethodSpec(NamedTuple):
+    """One method of a run: its name in the results, its kind, its options."""
+
+    name: str
+    kind: str
+    options: Mapping | None = None
+    """Keyword arguments of the kind's factory (``None``: its defaults)."""
+
+
+def register_method(kind: str, factory: Callable[..., PointingMethod]) -> None:
+    """Make ``factory`` available as ``MethodSpec(name, kind, options)``."""
+    if not callable(factory):
+        raise TypeError(f"factory must be callable (got {type(factory).__name__})")
+    METHODS[kind] = factory
+
+
+def make_method(spec: MethodSpec) -> PointingMethod:
+    """A fresh, unfitted method for a spec.
+
+    Raises
+    ------
+    ValueError
+        If the kind is not registered.
+    """
+    if spec.kind not in METHODS:
+        raise ValueError(f"unknown pointing method {spec.kind!r}; registered: {', '.join(METHODS)}")
+    return METHODS[spec.kind](**dict(spec.options or {}))
+
+
+def default_specs() -> list[MethodSpec]:
+    """The methods of a full benchmark run, baselines first."""
+    return [MethodSpec(kind, kind) for kind in METHODS]
