@@ -595,19 +595,30 @@ def plot_movements(movement_set, *, points=("index_tip",), labels=None, table=Tr
             for m, X in enumerate(chosen):
                 path = 100.0 * X[:, cols]
                 ax.plot(
-                    *path.T, color=f"C{n % 10}", linewidth=0.7, alpha=0.7,
+                    *path.T,
+                    color=f"C{n % 10}",
+                    linewidth=0.7,
+                    alpha=0.7,
                     label=point if m == 0 else None,
                 )
         if table and chosen.parameters.shape[1] == 2:
             x_min, x_max, y_min, y_max = (100.0 * v for v in TABLE_REGION)
             ax.plot(
-                [x_min, x_max, x_max, x_min, x_min], [y_min, y_min, y_max, y_max, y_min],
-                [0.0] * 5, color="0.4", linewidth=1.0, label="table region",
+                [x_min, x_max, x_max, x_min, x_min],
+                [y_min, y_min, y_max, y_max, y_min],
+                [0.0] * 5,
+                color="0.4",
+                linewidth=1.0,
+                label="table region",
             )
             settings = 100.0 * np.unique(chosen.parameters, axis=0)
             ax.scatter(
-                settings[:, 0], settings[:, 1], np.zeros(len(settings)),
-                color="black", s=8, label="settings",
+                settings[:, 0],
+                settings[:, 1],
+                np.zeros(len(settings)),
+                color="black",
+                s=8,
+                label="settings",
             )
         ax.set_xlabel("x (cm)")
         ax.set_ylabel("y (cm)")

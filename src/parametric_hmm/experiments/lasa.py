@@ -207,12 +207,17 @@ def dmp(train_sequences, train_starts, new_start, n_frames, dt):
     durations = [(len(sequence) - 1) * dt for sequence in train_sequences]
     weights = []
     for sequence, duration in zip(train_sequences, durations, strict=True):
-        single = DMP(n_dims=n_dims, execution_time=duration, dt=dt,
-                     n_weights_per_dim=N_WEIGHTS_PER_DIM)
+        single = DMP(
+            n_dims=n_dims, execution_time=duration, dt=dt, n_weights_per_dim=N_WEIGHTS_PER_DIM
+        )
         single.imitate(np.linspace(0.0, duration, len(sequence)), np.asarray(sequence, float))
         weights.append(single.get_weights())
-    model = DMP(n_dims=n_dims, execution_time=float(np.mean(durations)), dt=dt,
-                n_weights_per_dim=N_WEIGHTS_PER_DIM)
+    model = DMP(
+        n_dims=n_dims,
+        execution_time=float(np.mean(durations)),
+        dt=dt,
+        n_weights_per_dim=N_WEIGHTS_PER_DIM,
+    )
     model.set_weights(np.mean(weights, axis=0))
     goal = np.mean([sequence[-1] for sequence in train_sequences], axis=0)
     model.configure(start_y=np.asarray(new_start, dtype=float), goal_y=goal)
@@ -339,12 +344,23 @@ def run_synthesis(
                 outputs = {}
                 for name, method in methods.items():
                     synthesis = np.asarray(
-                        method(train_sequences, starts[train], starts[held_out],
-                               len(reference), float(np.mean(periods[train])))
+                        method(
+                            train_sequences,
+                            starts[train],
+                            starts[held_out],
+                            len(reference),
+                            float(np.mean(periods[train])),
+                        )
                     )
-                    scores.append(FoldScore(label, held_out, name,
-                                            trajectory_rmse(synthesis, reference),
-                                            dtw_error(synthesis, reference)))
+                    scores.append(
+                        FoldScore(
+                            label,
+                            held_out,
+                            name,
+                            trajectory_rmse(synthesis, reference),
+                            dtw_error(synthesis, reference),
+                        )
+                    )
                     outputs[name] = synthesis
                 if keep is not None and keep(label, held_out):
                     syntheses[(label, held_out)] = outputs
@@ -416,8 +432,9 @@ def run_classification(
     starts = np.asarray(movement_set.parameters, dtype=float)
     n_folds = sum(len(indices) for indices in groups.values())
     labels, phmm_labels, start_errors = [], [], []
-    with tqdm(total=len(groups) + n_folds, desc="LASA recognition", unit="model",
-              disable=not progress) as bar:
+    with tqdm(
+        total=len(groups) + n_folds, desc="LASA recognition", unit="model", disable=not progress
+    ) as bar:
         full = {}
         for label, indices in groups.items():
             full[label] = fit_phmm([sequences[i] for i in indices], starts[indices])
@@ -427,14 +444,20 @@ def run_classification(
             for held_out, train in leave_one_out(len(indices)):
                 index = int(indices[held_out])
                 models = dict(full)
-                models[label] = fit_phmm([sequences[indices[i]] for i in train],
-                                         starts[indices[train]])
+                models[label] = fit_phmm(
+                    [sequences[indices[i]] for i in train], starts[indices[train]]
+                )
                 recognizer = MovementRecognizer(models, observation_noise=observation_noise)
                 recognition = recognizer.recognize(sequences[index])
                 labels.append(label)
                 phmm_labels.append(str(recognition.label))
-                start_errors.append(float(np.linalg.norm(
-                    np.asarray(recognition.parameter, dtype=float) - starts[index])))
+                start_errors.append(
+                    float(
+                        np.linalg.norm(
+                            np.asarray(recognition.parameter, dtype=float) - starts[index]
+                        )
+                    )
+                )
                 order.append(index)
                 bar.update()
     all_labels = np.asarray(movement_set.labels)
@@ -609,7 +632,7 @@ def _plot_examples(movement_set, syntheses, path: Path) -> None:
         ax.set_aspect("equal", adjustable="datalim")
         ax.set_xlabel("x [mm]")
         ax.set_ylabel("y [mm]")
-    for ax in list(axes.flat)[len(keys):]:
+    for ax in list(axes.flat)[len(keys) :]:
         ax.set_visible(False)
     axes.flat[0].legend(fontsize="small")
     figure.tight_layout()
@@ -662,7 +685,9 @@ def run_lasa_benchmark(
     labels = list(_groups(movement_set))
     examples = [shape for shape in EXAMPLE_SHAPES if shape in labels] or labels[:4]
     scores, syntheses = run_synthesis(
-        movement_set, chosen, keep=lambda label, held_out: label in examples and held_out == 0,
+        movement_set,
+        chosen,
+        keep=lambda label, held_out: label in examples and held_out == 0,
         progress=progress,
     )
     summary = summarize(scores)
@@ -710,4 +735,3 @@ def _as_trajectory(x, name: str) -> np.ndarray:
     if not np.all(np.isfinite(array)):
         raise ValueError(f"{name} contains NaN or infinite values")
     return array
-

@@ -263,14 +263,18 @@ def _grasp_plan(start, target_xy, rate, rng, variability, straight) -> _HandPlan
     down = np.tile(TOP_DOWN, (1, 1))
     if straight:
         tau1, tau2 = _tau(1.1 * jitter("duration"), rate), _tau(0.5 * jitter("duration"), rate)
-        reach = np.concatenate([
-            start + minimum_jerk(tau1)[:, None] * (above - start),
-            above + minimum_jerk(tau2)[:, None] * (grasp - above),
-        ])
-        opening = np.concatenate([
-            0.5 * GRIPPER_OPEN + 0.5 * GRIPPER_OPEN * minimum_jerk(tau1 / 0.6),
-            _constant(GRIPPER_OPEN, len(tau2)),
-        ])
+        reach = np.concatenate(
+            [
+                start + minimum_jerk(tau1)[:, None] * (above - start),
+                above + minimum_jerk(tau2)[:, None] * (grasp - above),
+            ]
+        )
+        opening = np.concatenate(
+            [
+                0.5 * GRIPPER_OPEN + 0.5 * GRIPPER_OPEN * minimum_jerk(tau1 / 0.6),
+                _constant(GRIPPER_OPEN, len(tau2)),
+            ]
+        )
     else:
         tau = _tau(1.6 * jitter("duration"), rate)
         bulge = jitter("bulge") * _sideways(start, grasp) + [0.0, 0.0, 0.5 * jitter("bulge")]
@@ -289,8 +293,9 @@ def _grasp_plan(start, target_xy, rate, rng, variability, straight) -> _HandPlan
         (lift, _constant(TOP_DOWN, len(lift)), _constant(_CLOSED, len(lift))),
         (_constant(lift[-1], n_hold), _constant(TOP_DOWN, n_hold), _constant(_CLOSED, n_hold)),
     ]
-    return _join([(np.asarray(a, float), np.asarray(b, float), np.asarray(c, float))
-                  for a, b, c in phases])
+    return _join(
+        [(np.asarray(a, float), np.asarray(b, float), np.asarray(c, float)) for a, b, c in phases]
+    )
 
 
 def pointing_pose(target_xy) -> tuple[np.ndarray, np.ndarray]:
@@ -348,8 +353,9 @@ def _point_plan(start, target_xy, rate, rng, variability, straight) -> _HandPlan
         (_constant(apex, n_hold), _constant(aim, n_hold), _constant(_CLOSED, n_hold)),
         (back, slerp(1 - s_back).as_quat(), _constant(_CLOSED, len(back))),
     ]
-    return _join([(np.asarray(a, float), np.asarray(b, float), np.asarray(c, float))
-                  for a, b, c in phases])
+    return _join(
+        [(np.asarray(a, float), np.asarray(b, float), np.asarray(c, float)) for a, b, c in phases]
+    )
 
 
 def _jitter(rng, variability: Variability | None) -> Callable[[str], float]:
@@ -547,8 +553,11 @@ class ExemplarBlend:
         self.means_ = np.zeros((len(self.xs_), len(self.ys_), n_samples, n_dims))
         self.durations_ = np.zeros((len(self.xs_), len(self.ys_)))
         for e, (x, y) in enumerate(raster):
-            members = [s for s, k in zip(demonstrations.sequences, demonstrations.exemplar,
-                                         strict=True) if k == e]
+            members = [
+                s
+                for s, k in zip(demonstrations.sequences, demonstrations.exemplar, strict=True)
+                if k == e
+            ]
             i, j = np.searchsorted(self.xs_, x), np.searchsorted(self.ys_, y)
             self.means_[i, j] = np.mean([resample(s, n_samples) for s in members], axis=0)
             self.durations_[i, j] = np.mean([(len(s) - 1) / self.rate for s in members])
@@ -560,8 +569,12 @@ class ExemplarBlend:
         j = int(np.clip(np.searchsorted(self.ys_, p[1]) - 1, 0, len(self.ys_) - 2))
         u = (p[0] - self.xs_[i]) / (self.xs_[i + 1] - self.xs_[i])
         v = (p[1] - self.ys_[j]) / (self.ys_[j + 1] - self.ys_[j])
-        weights = {(0, 0): (1 - u) * (1 - v), (1, 0): u * (1 - v), (0, 1): (1 - u) * v,
-                   (1, 1): u * v}
+        weights = {
+            (0, 0): (1 - u) * (1 - v),
+            (1, 0): u * (1 - v),
+            (0, 1): (1 - u) * v,
+            (1, 1): u * v,
+        }
         mean = sum(w * self.means_[i + a, j + b] for (a, b), w in weights.items())
         duration = sum(w * self.durations_[i + a, j + b] for (a, b), w in weights.items())
         return resample(mean, round(duration * self.rate) + 1)
@@ -796,13 +809,17 @@ def evaluate_methods(
         world.remove_objects()
         cube = world.add_cube(target)
         execution = execute(world, trajectory, rate=rate, cube=cube)
-        trials.append(ReachTrial(
-            method=name, kind=kind, target=(float(target[0]), float(target[1])),
-            reach_error=reach_error(kind, trajectory, execution, target),
-            lifted=bool(execution.lifted and kind == "grasp"),
-            limit_violation=limit_violation(world, trajectory),
-            peak_jerk=peak_jerk(trajectory, rate),
-        ))
+        trials.append(
+            ReachTrial(
+                method=name,
+                kind=kind,
+                target=(float(target[0]), float(target[1])),
+                reach_error=reach_error(kind, trajectory, execution, target),
+                lifted=bool(execution.lifted and kind == "grasp"),
+                limit_violation=limit_violation(world, trajectory),
+                peak_jerk=peak_jerk(trajectory, rate),
+            )
+        )
     world.remove_objects()
     return trials
 
@@ -841,7 +858,10 @@ def summarize_trials(trials: list[ReachTrial]) -> dict[str, dict[str, dict[str, 
 
 
 _PHMM_DEFAULTS = {
-    "n_states": 20, "min_duration": 4, "max_duration": 6, "n_samples": 100,
+    "n_states": 20,
+    "min_duration": 4,
+    "max_duration": 6,
+    "n_samples": 100,
     "covariance_type": "full",
 }
 
@@ -879,8 +899,15 @@ class PHMMPolicy:
     model_ : ParametricHMM
     """
 
-    def __init__(self, kinematics: PandaWorld, demonstrations: Demonstrations, *,
-                 hand_space: bool = False, progress: bool = False, **options):
+    def __init__(
+        self,
+        kinematics: PandaWorld,
+        demonstrations: Demonstrations,
+        *,
+        hand_space: bool = False,
+        progress: bool = False,
+        **options,
+    ):
         from parametric_hmm.parametric import ParametricHMM
 
         self.kinematics = kinematics
@@ -891,8 +918,11 @@ class PHMMPolicy:
                 np.column_stack([s, *kinematics.forward_kinematics(s[:, :7])]) for s in sequences
             ]
         self.model_ = ParametricHMM(**{**_PHMM_DEFAULTS, **options}).fit(
-            sequences, demonstrations.parameters, groups=demonstrations.exemplar,
-            rate=demonstrations.rate, progress=progress,
+            sequences,
+            demonstrations.parameters,
+            groups=demonstrations.exemplar,
+            rate=demonstrations.rate,
+            progress=progress,
         )
 
     def trajectory(self, p) -> np.ndarray:
@@ -925,8 +955,9 @@ def _project_onto_hand(kinematics: PandaWorld, synthesized: np.ndarray) -> np.nd
     ):
         kinematics.reset(q)
         own = Rotation.from_quat(kinematics.end_effector_pose()[1])
-        turn, _ = Rotation.align_vectors([axis / np.linalg.norm(axis)],
-                                         [own.apply([0.0, 0.0, 1.0])])
+        turn, _ = Rotation.align_vectors(
+            [axis / np.linalg.norm(axis)], [own.apply([0.0, 0.0, 1.0])]
+        )
         out[k] = kinematics.solve_ik(position, (turn * own).as_quat(), seed=q, iterations=3)
     return np.column_stack([out, synthesized[:, 7]])
 
@@ -960,17 +991,21 @@ def transport_trajectory(kinematics: PandaWorld, start_joints, box_xy, *, rate: 
     over = np.array([box_xy[0], box_xy[1], 0.25])
     tau_carry, tau_back = _tau(1.5, rate), _tau(1.5, rate)
     n_open = len(_tau(0.4, rate))
-    positions = np.concatenate([
-        start[None],
-        start + minimum_jerk(tau_carry)[:, None] * (over - start),
-        _constant(over, n_open),
-        over + minimum_jerk(tau_back)[:, None] * (home - over),
-    ])
-    gripper = np.concatenate([
-        np.zeros(1 + len(tau_carry)),
-        GRIPPER_OPEN * minimum_jerk(np.arange(1, n_open + 1) / n_open),
-        _constant(GRIPPER_OPEN, len(tau_back)),
-    ])
+    positions = np.concatenate(
+        [
+            start[None],
+            start + minimum_jerk(tau_carry)[:, None] * (over - start),
+            _constant(over, n_open),
+            over + minimum_jerk(tau_back)[:, None] * (home - over),
+        ]
+    )
+    gripper = np.concatenate(
+        [
+            np.zeros(1 + len(tau_carry)),
+            GRIPPER_OPEN * minimum_jerk(np.arange(1, n_open + 1) / n_open),
+            _constant(GRIPPER_OPEN, len(tau_back)),
+        ]
+    )
     joints = np.empty((len(positions), 7))
     q = start_joints
     for k, position in enumerate(positions):
@@ -1048,8 +1083,9 @@ class Session:
         return float(np.mean([p.success for p in self.picks]))
 
 
-def place_objects(n_objects: int, region, *, seed: int = 0, separation: float = 0.18,
-                  margin: float = 0.03) -> np.ndarray:
+def place_objects(
+    n_objects: int, region, *, seed: int = 0, separation: float = 0.18, margin: float = 0.03
+) -> np.ndarray:
     """Random object positions inside a table region, at least ``separation`` apart.
 
     Parameters
@@ -1093,8 +1129,12 @@ def place_objects(n_objects: int, region, *, seed: int = 0, separation: float = 
 
 
 _OBJECT_COLOURS = (
-    (0.85, 0.2, 0.15, 1.0), (0.2, 0.65, 0.25, 1.0), (0.95, 0.75, 0.1, 1.0),
-    (0.55, 0.3, 0.75, 1.0), (0.1, 0.65, 0.75, 1.0), (0.95, 0.5, 0.1, 1.0),
+    (0.85, 0.2, 0.15, 1.0),
+    (0.2, 0.65, 0.25, 1.0),
+    (0.95, 0.75, 0.1, 1.0),
+    (0.55, 0.3, 0.75, 1.0),
+    (0.1, 0.65, 0.75, 1.0),
+    (0.95, 0.5, 0.1, 1.0),
 )
 
 
@@ -1176,8 +1216,10 @@ def run_session(
     rng = np.random.default_rng(seed)
     world.remove_objects()
     robot_xy = transform.to_robot(objects)
-    cubes = [world.add_cube(xy, _OBJECT_COLOURS[i % len(_OBJECT_COLOURS)])
-             for i, xy in enumerate(robot_xy)]
+    cubes = [
+        world.add_cube(xy, _OBJECT_COLOURS[i % len(_OBJECT_COLOURS)])
+        for i, xy in enumerate(robot_xy)
+    ]
     world.reset()
     world.step(round(0.2 / world.time_step))
     cleared: set[int] = set()
@@ -1209,24 +1251,42 @@ def run_session(
         distances = np.linalg.norm(positions - transform.to_robot(recognized), axis=1)
         chosen = remaining[int(np.argmin(distances))]
         cube = cubes[chosen]
-        reach = execute(world, grasp(world.object_position(cube)[:2]), rate=rate, cube=cube,
-                        settle=0.3, on_frame=_phase_hook(on_frame, "reach"))
+        reach = execute(
+            world,
+            grasp(world.object_position(cube)[:2]),
+            rate=rate,
+            cube=cube,
+            settle=0.3,
+            on_frame=_phase_hook(on_frame, "reach"),
+        )
         lifted = reach.lifted
         in_box = False
         if lifted:
             drop = world.box_position + _DROP_SLOTS[len(cleared) % len(_DROP_SLOTS)]
             carry = transport_trajectory(kinematics, world.joint_positions(), drop, rate=rate)
-            execute(world, carry, rate=rate, settle=0.5, reset=False,
-                    on_frame=_phase_hook(on_frame, "carry"))
+            execute(
+                world,
+                carry,
+                rate=rate,
+                settle=0.5,
+                reset=False,
+                on_frame=_phase_hook(on_frame, "carry"),
+            )
             in_box = world.in_box(cube)
         if in_box:
             cleared.add(chosen)
         world.reset()
-        picks.append(PickReport(
-            int(target), "point", (float(recognized[0]), float(recognized[1])),
-            float(np.linalg.norm(recognized - objects[target])), int(chosen), bool(lifted),
-            bool(in_box),
-        ))
+        picks.append(
+            PickReport(
+                int(target),
+                "point",
+                (float(recognized[0]), float(recognized[1])),
+                float(np.linalg.norm(recognized - objects[target])),
+                int(chosen),
+                bool(lifted),
+                bool(in_box),
+            )
+        )
     return Session(objects.copy(), picks, float(noise))
 
 
@@ -1297,15 +1357,21 @@ class FrameRecorder:
 
     def key_frames(self) -> list[tuple[str, np.ndarray]]:
         """Six captioned moments of the first object: pointing, reach, grasp, lift, carry, drop."""
-        picks = [("the person points", "person", 0.6), ("the robot reaches", "reach", 0.35),
-                 ("grasps", "reach", 0.62), ("lifts", "reach", 1.0),
-                 ("carries", "carry", 0.35), ("drops it in the box", "carry", 0.6)]
+        picks = [
+            ("the person points", "person", 0.6),
+            ("the robot reaches", "reach", 0.35),
+            ("grasps", "reach", 0.62),
+            ("lifts", "reach", 1.0),
+            ("carries", "carry", 0.35),
+            ("drops it in the box", "carry", 0.6),
+        ]
         out = []
         for caption, phase, where in picks:
             index = [i for i, p in enumerate(self.phases) if p == phase]
             if index:
-                out.append((caption, self.frames[index[min(len(index) - 1,
-                                                            int(where * len(index)))]]))
+                out.append(
+                    (caption, self.frames[index[min(len(index) - 1, int(where * len(index)))]])
+                )
         return out
 
 
@@ -1337,14 +1403,22 @@ def save_gif(frames: list[np.ndarray], path, *, fps: float = 10.0) -> None:
 
     if not frames:
         raise ValueError("save_gif needs at least one frame")
-    images = [Image.fromarray(f).quantize(colors=128, method=Image.Quantize.MEDIANCUT)
-              for f in frames]
-    images[0].save(path, save_all=True, append_images=images[1:],
-                   duration=round(1000 / fps), loop=0, optimize=True)
+    images = [
+        Image.fromarray(f).quantize(colors=128, method=Image.Quantize.MEDIANCUT) for f in frames
+    ]
+    images[0].save(
+        path,
+        save_all=True,
+        append_images=images[1:],
+        duration=round(1000 / fps),
+        loop=0,
+        optimize=True,
+    )
 
 
-def plot_joint_trajectories(trajectories: dict, path, *, rate: float = RATE,
-                            title: str = "") -> None:
+def plot_joint_trajectories(
+    trajectories: dict, path, *, rate: float = RATE, title: str = ""
+) -> None:
     """The seven joint angles and the finger opening of several trajectories over time.
 
     Parameters
@@ -1487,9 +1561,14 @@ def run_robot_demo(
     with PandaWorld(box_position=None) as kinematics, PandaWorld() as world:
         trials, policies, plotted = [], {}, {}
         for i, kind in enumerate(KINDS):
-            demos = record_demonstrations(kinematics, kind, train_raster,
-                                          repetitions=repetitions, seed=seed + i,
-                                          progress=progress)
+            demos = record_demonstrations(
+                kinematics,
+                kind,
+                train_raster,
+                repetitions=repetitions,
+                seed=seed + i,
+                progress=progress,
+            )
             lap(f"demonstrate_{kind}")
             policies[kind] = {
                 "phmm": PHMMPolicy(kinematics, demos).trajectory,
@@ -1498,11 +1577,11 @@ def run_robot_demo(
                 "ik": lambda p, kind=kind: ik_trajectory(kinematics, kind, p),
             }
             lap(f"train_{kind}")
-            trials += evaluate_methods(world, policies[kind], kind, test_raster,
-                                       progress=progress)
+            trials += evaluate_methods(world, policies[kind], kind, test_raster, progress=progress)
             lap(f"execute_{kind}")
-        between = test_raster[np.argmin(np.linalg.norm(
-            test_raster - (train_raster[0] + train_raster[4]) / 2, axis=1))]
+        between = test_raster[
+            np.argmin(np.linalg.norm(test_raster - (train_raster[0] + train_raster[4]) / 2, axis=1))
+        ]
         plotted = {METHODS[name]: policies["grasp"][name](between) for name in METHODS}
 
         protocol = paper_protocol(seed)
@@ -1510,8 +1589,17 @@ def run_robot_demo(
         lap("train_person_models")
         objects = place_objects(n_objects, TABLE_REGION, seed=seed)
         recorder = FrameRecorder(world)
-        session = run_session(world, kinematics, streaming, policies["grasp"]["phmm_hand"],
-                              transform, objects, noise=noise, seed=seed, on_frame=recorder)
+        session = run_session(
+            world,
+            kinematics,
+            streaming,
+            policies["grasp"]["phmm_hand"],
+            transform,
+            objects,
+            noise=noise,
+            seed=seed,
+            on_frame=recorder,
+        )
         final = world.render()
         lap("session")
 
@@ -1520,7 +1608,8 @@ def run_robot_demo(
     save_strip(strip, out / "robot_strip.png")
     save_gif(recorder.frames, out / "robot_session.gif")
     plot_joint_trajectories(
-        plotted, out / "robot_joints.png",
+        plotted,
+        out / "robot_joints.png",
         title=f"grasp at ({between[0]:.3f}, {between[1]:.3f}) m, between four exemplars",
     )
     lap("pictures")
@@ -1533,15 +1622,24 @@ def run_robot_demo(
             "success_rate": session.success_rate,
             "noise": session.noise,
             "objects": session.objects.tolist(),
-            "picks": [{**p.__dict__, "correct": p.correct, "success": p.success}
-                      for p in session.picks],
+            "picks": [
+                {**p.__dict__, "correct": p.correct, "success": p.success} for p in session.picks
+            ],
         },
         "timings": timings,
-        "settings": {"seed": seed, "n_objects": n_objects, "noise": noise,
-                     "repetitions": repetitions, "rate": RATE,
-                     "transform": transform.__dict__},
-        "versions": {"parametric_hmm": parametric_hmm.__version__,
-                     "pybullet": str(pybullet.getAPIVersion()), "numpy": np.__version__},
+        "settings": {
+            "seed": seed,
+            "n_objects": n_objects,
+            "noise": noise,
+            "repetitions": repetitions,
+            "rate": RATE,
+            "transform": transform.__dict__,
+        },
+        "versions": {
+            "parametric_hmm": parametric_hmm.__version__,
+            "pybullet": str(pybullet.getAPIVersion()),
+            "numpy": np.__version__,
+        },
     }
     (out / "results.json").write_text(json.dumps(results, indent=2, allow_nan=True))
     (out / "report.md").write_text(format_report(results))
@@ -1550,9 +1648,11 @@ def run_robot_demo(
 
 def format_report(results: dict) -> str:
     """The robot demo's results as Markdown tables (what ``phmm robot-demo`` prints)."""
-    lines = ["| movement | method | reach error, mean / max (cm) | grasp success "
-             "| within joint limits | peak jerk, median (rad/s³) |",
-             "|---|---|---|---|---|---|"]
+    lines = [
+        "| movement | method | reach error, mean / max (cm) | grasp success "
+        "| within joint limits | peak jerk, median (rad/s³) |",
+        "|---|---|---|---|---|---|",
+    ]
     for kind, methods in results["summary"].items():
         for name, entry in methods.items():
             success = f"{entry['grasp_success']:.0%}" if "grasp_success" in entry else "-"
@@ -1562,10 +1662,14 @@ def format_report(results: dict) -> str:
                 f"{success} | {entry['within_limits']:.0%} | {entry['peak_jerk_median']:.0f} |"
             )
     session = results["session"]
-    lines += ["", f"Interaction session: {len(session['picks'])} objects, tracker noise "
-              f"{100 * session['noise']:.0f} cm per coordinate.", "",
-              "| object | recognized as | position error (cm) | picked | lifted | in box |",
-              "|---|---|---|---|---|---|"]
+    lines += [
+        "",
+        f"Interaction session: {len(session['picks'])} objects, tracker noise "
+        f"{100 * session['noise']:.0f} cm per coordinate.",
+        "",
+        "| object | recognized as | position error (cm) | picked | lifted | in box |",
+        "|---|---|---|---|---|---|",
+    ]
     for pick in session["picks"]:
         error = pick["position_error"]
         lines.append(

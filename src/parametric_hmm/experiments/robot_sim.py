@@ -169,7 +169,8 @@ class PandaWorld:
         self._static_box([hx + wall, hy + wall, wall / 2], [cx, cy, wall / 2], colour)
         for sign in (-1.0, 1.0):
             self._static_box(
-                [wall / 2, hy + wall, height / 2], [cx + sign * (hx + wall / 2), cy, height / 2],
+                [wall / 2, hy + wall, height / 2],
+                [cx + sign * (hx + wall / 2), cy, height / 2],
                 colour,
             )
             self._static_box(
@@ -279,12 +280,18 @@ class PandaWorld:
         joints = self._check_joints(joints)
         c = self.client
         c.setJointMotorControlArray(
-            self.robot, ARM_JOINTS, c.POSITION_CONTROL, targetPositions=list(joints),
+            self.robot,
+            ARM_JOINTS,
+            c.POSITION_CONTROL,
+            targetPositions=list(joints),
             forces=_ARM_FORCES,
         )
         finger = float(np.clip(gripper, 0.0, GRIPPER_OPEN)) / 2
         c.setJointMotorControlArray(
-            self.robot, FINGER_JOINTS, c.POSITION_CONTROL, targetPositions=[finger, finger],
+            self.robot,
+            FINGER_JOINTS,
+            c.POSITION_CONTROL,
+            targetPositions=[finger, finger],
             forces=[_FINGER_FORCE, _FINGER_FORCE],
         )
 
@@ -424,8 +431,7 @@ class PandaWorld:
 
     # ---------------------------------------------------------------- picture
 
-    def show_points(self, points, radius: float = 0.016,
-                    rgba=(0.95, 0.85, 0.7, 1.0)) -> None:
+    def show_points(self, points, radius: float = 0.016, rgba=(0.95, 0.85, 0.7, 1.0)) -> None:
         """Draw (or move) small visual-only spheres, e.g. a tracked person's points.
 
         The first call creates one sphere per point; later calls move them
@@ -455,7 +461,6 @@ class PandaWorld:
             )
         for body, point in zip(self._markers, points, strict=True):
             c.resetBasePositionAndOrientation(body, list(point), [0.0, 0.0, 0.0, 1.0])
-
 
     def render(self, camera: Camera | None = None) -> np.ndarray:
         """A camera frame from pybullet's software renderer (TinyRenderer).

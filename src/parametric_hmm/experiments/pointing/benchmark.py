@@ -121,11 +121,11 @@ def run_pointing_benchmark(
                 )
                 bar.update()
         if synthesize:
-            phmm_options = QUICK_PHMM if quick else None
+            quick_options = {"phmm_options": QUICK_PHMM, "n_states_reference": 10} if quick else {}
             for fold in folds:
                 bar.set_postfix_str(f"synthesis, {fold.name}")
                 synthesis_folds.append(
-                    run_synthesis_fold(fold.train, fold.test, data, phmm_options=phmm_options)
+                    run_synthesis_fold(fold.train, fold.test, data, **quick_options)
                 )
                 bar.update()
     methods = {name: method_summary(results, data) for name, results in fold_results.items()}

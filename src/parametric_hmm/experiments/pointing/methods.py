@@ -15,7 +15,6 @@ vector machine on the final frame, as the thesis did), :class:`DefaultPHMM`
 
 from __future__ import annotations
 
-import inspect
 from collections.abc import Mapping
 
 import numpy as np
@@ -196,23 +195,19 @@ class DefaultPHMM(PointingMethod):
 
     What a new user gets without any pointing-specific preprocessing; the
     estimate of the setting is the predicted position. Options are passed to
-    :class:`ParametricHMM`. Early prediction uses
-    ``estimate(X, complete=False)`` where the installed library has it.
+    :class:`ParametricHMM`. Early prediction is ``estimate(X, complete=False)``
+    (the prefix likelihood of an unfinished movement).
     """
+
+    predicts_early = True
 
     def __init__(self, **options):
         self.options = options
 
-    @property
-    def predicts_early(self) -> bool:
-        return getattr(self, "early_", False)
-
     def fit(self, train, people):
         self.model_ = ParametricHMM(**self.options).fit(train)
-        self.early_ = "complete" in inspect.signature(self.model_.estimate).parameters
         return self
 
     def predict(self, X, person, *, complete=True):
-        if complete:
-            return np.asarray(self.model_.estimate(X).parameter, dtype=float)
-        return np.asarray(self.model_.estimate(X, complete=False).parameter, dtype=float)
+        estimate = self.model_.estimate(X, complete=complete)
+        return np.asarray(estimate.parameter, dtype=float)

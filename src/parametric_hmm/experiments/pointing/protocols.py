@@ -26,6 +26,7 @@ from typing import NamedTuple
 
 import numpy as np
 
+from parametric_hmm import ConvergenceWarning
 from parametric_hmm.datasets import (
     DroppedTrialsWarning,
     MovementSet,
@@ -123,6 +124,8 @@ class FoldResult(NamedTuple):
     fit_seconds: float
     predict_ms: float
     """Median wall time of one complete-trial prediction, milliseconds."""
+    not_converged: int = 0
+    """ConvergenceWarnings raised while fitting (counted, not raised)."""
 
 
 # ----------------------------------------------------------------- protocols
@@ -250,8 +253,14 @@ def run_fold(
     method = make_method(spec)
     people: Mapping[str, VRPointingParticipant] = data.people
     started = time.perf_counter()
-    method.fit(data.movements[train], people)
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always", ConvergenceWarning)
+        method.fit(data.movements[train], people)
     fit_seconds = time.perf_counter() - started
+    for item in caught:  # anything but non-convergence (counted below) is passed on
+        if not issubclass(item.category, ConvergenceWarning):
+            warnings.warn_explicit(item.message, item.category, item.filename, item.lineno)
+    not_converged = sum(issubclass(item.category, ConvergenceWarning) for item in caught)
     subjects = data.subjects
     sequences = data.movements.sequences
     predictions = np.empty((len(test), 3))
@@ -275,5 +284,12 @@ def run_fold(
                 ]
             )
     return FoldResult(
-        spec.name, fold, test, predictions, early, fit_seconds, 1e3 * float(np.median(durations))
+        spec.name,
+        fold,
+        test,
+        predictions,
+        early,
+        fit_seconds,
+        1e3 * float(np.median(durations)),
+        not_converged,
     )

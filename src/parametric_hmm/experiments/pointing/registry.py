@@ -14,7 +14,14 @@ from typing import NamedTuple
 from .methods import DefaultPHMM, FinalFrameSVM, HeadFingerRay, NearestPosture, PointingMethod
 from .promp import ProMPTarget
 
-__all__ = ["METHODS", "MethodSpec", "default_specs", "make_method", "register_method"]
+__all__ = [
+    "METHODS",
+    "MethodSpec",
+    "default_specs",
+    "make_method",
+    "register_method",
+    "specs_named",
+]
 
 METHODS: dict[str, Callable[..., PointingMethod]] = {
     "head_finger_ray": HeadFingerRay,
@@ -58,3 +65,22 @@ def make_method(spec: MethodSpec) -> PointingMethod:
 def default_specs() -> list[MethodSpec]:
     """The methods of a full benchmark run, baselines first."""
     return [MethodSpec(kind, kind) for kind in METHODS]
+
+
+def specs_named(kinds) -> list[MethodSpec]:
+    """Specs of registered kinds by name, each with its defaults.
+
+    Raises
+    ------
+    ValueError
+        If a name is not registered or none is given.
+    """
+    names = [name.strip() for name in kinds if name.strip()]
+    if not names:
+        raise ValueError(f"name at least one method; registered: {', '.join(METHODS)}")
+    unknown = [name for name in names if name not in METHODS]
+    if unknown:
+        raise ValueError(
+            f"unknown pointing method {', '.join(unknown)}; registered: {', '.join(METHODS)}"
+        )
+    return [MethodSpec(name, name) for name in names]

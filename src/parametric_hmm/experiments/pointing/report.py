@@ -96,7 +96,8 @@ def method_summary(results: Sequence[FoldResult], data: PointingData) -> dict:
         ``per_participant`` (accuracy and mean error per test participant),
         ``early`` (fraction -> scores, if the method predicts early),
         ``predict_ms`` (median over folds of the per-fold median time of one
-        prediction) and ``fit_seconds`` (mean per fold).
+        prediction), ``fit_seconds`` (mean per fold) and ``not_converged``
+        (ConvergenceWarnings while fitting, all folds).
     """
     test = np.concatenate([r.test for r in results])
     predictions = np.concatenate([r.predictions for r in results])
@@ -122,6 +123,7 @@ def method_summary(results: Sequence[FoldResult], data: PointingData) -> dict:
         }
     summary["predict_ms"] = float(np.median([r.predict_ms for r in results]))
     summary["fit_seconds"] = float(np.mean([r.fit_seconds for r in results]))
+    summary["not_converged"] = int(sum(r.not_converged for r in results))
     return summary
 
 
