@@ -28,7 +28,13 @@ from .registry import MethodSpec, default_specs
 from .report import THESIS, markdown_report, method_summary, write_predictions, write_results
 from .synthesis import SynthesisFold, run_synthesis_fold
 
-__all__ = ["PROTOCOLS", "QUICK_PHMM", "run_pointing_benchmark", "summarize_synthesis"]
+__all__ = [
+    "PROTOCOLS",
+    "QUICK_PHMM",
+    "SYNTHESIS_FOLDS",
+    "run_pointing_benchmark",
+    "summarize_synthesis",
+]
 
 PROTOCOLS = {
     "lopo": "leave-one-participant-out (across people)",
@@ -39,6 +45,9 @@ PROTOCOLS = {
 
 QUICK_PHMM = {"n_states": 8, "min_duration": 2, "max_duration": 6, "n_samples": 40, "n_iter": 10}
 """PHMM options of a ``quick`` run (a smoke test, not a measurement)."""
+
+SYNTHESIS_FOLDS = 4
+"""Folds the synthesis experiment runs on by default (evenly spread)."""
 
 PHMM_METHODS = ("phmm_pipeline", "phmm_defaults")
 """Method names whose early predictions are the run's ``early`` (the first present)."""
@@ -54,6 +63,7 @@ def run_pointing_benchmark(
     quick: bool = False,
     specs: Sequence[MethodSpec] | None = None,
     synthesis: bool = True,
+    synthesis_folds: int | None = SYNTHESIS_FOLDS,
     progress: bool = True,
 ) -> dict:
     """Run the pointing benchmark on a capture in the ``modelling-human-pointing`` layout.
@@ -76,6 +86,10 @@ def run_pointing_benchmark(
         Methods to run. Default: every registered method.
     synthesis : bool
         Also run the synthesis experiment (participant protocols only).
+    synthesis_folds : int or None
+        Run it on at most this many of the folds, evenly spread (by default
+        4: of 8 participants, folds 1, 3, 6 and 8; a synthesis fold costs
+        two PHMM fits and a reference per person and target); ``None``: all.
     progress : bool
         Show a progress bar.
 
@@ -104,9 +118,10 @@ def run_pointing_benchmark(
         specs = [_quick(spec) for spec in specs]
     fractions = () if protocol == "thesis" else EARLY_FRACTIONS
     synthesize = synthesis and protocol != "thesis"
-    n_tasks = len(specs) * len(folds) + (len(folds) if synthesize else 0)
+    synthesis_on = _spread(folds, synthesis_folds) if synthesize else []
+    n_tasks = len(specs) * len(folds) + len(synthesis_on)
     fold_results: dict[str, list] = {spec.name: [] for spec in specs}
-    synthesis_folds: list[SynthesisFold] = []
+    synthesis_results: list[SynthesisFold] = []
     from tqdm import tqdm
 
     with (
@@ -122,9 +137,9 @@ def run_pointing_benchmark(
                 bar.update()
         if synthesize:
             quick_options = {"phmm_options": QUICK_PHMM, "n_states_reference": 10} if quick else {}
-            for fold in folds:
+            for fold in synthesis_on:
                 bar.set_postfix_str(f"synthesis, {fold.name}")
-                synthesis_folds.append(
+                synthesis_results.append(
                     run_synthesis_fold(fold.train, fold.test, data, **quick_options)
                 )
                 bar.update()
@@ -138,13 +153,14 @@ def run_pointing_benchmark(
         "trials": _counts(data, folds),
         "methods": methods,
         "early": _early(methods),
-        "synthesis": summarize_synthesis(synthesis_folds) if synthesis_folds else {},
+        "synthesis": summarize_synthesis(synthesis_results) if synthesis_results else {},
+        "synthesis_folds": [fold.name for fold in synthesis_on],
         "reference": {"thesis": THESIS},
         "options": {spec.name: {"kind": spec.kind, **dict(spec.options or {})} for spec in specs},
     }
     results["seconds"] = time.perf_counter() - started
     if out is not None:
-        _write(results, fold_results, synthesis_folds, data, Path(out))
+        _write(results, fold_results, synthesis_results, data, Path(out))
     return results
 
 
@@ -154,6 +170,14 @@ def _folds(data: PointingData, protocol: str, train, test) -> list[Fold]:
     if protocol == "thesis":
         return thesis_folds(data)
     return leave_one_participant_out(data)
+
+
+def _spread(folds: list[Fold], count: int | None) -> list[Fold]:
+    if count is None or count >= len(folds):
+        return list(folds)
+    if count < 1:
+        raise ValueError(f"synthesis_folds must be at least 1 or None (got {count!r})")
+    return [folds[int(k)] for k in np.unique(np.linspace(0, len(folds) - 1, count).round())]
 
 
 def _quick(spec: MethodSpec) -> MethodSpec:

@@ -100,7 +100,7 @@ def run_synthesis_fold(
     data: PointingData,
     *,
     phmm_options=None,
-    n_states_reference: int = 80,
+    n_states_reference: int = 40,
 ) -> SynthesisFold:
     """Train the 3x3x3 and 2x2x2 models on ``train``, score them on ``test``'s people.
 
@@ -113,7 +113,9 @@ def run_synthesis_fold(
     phmm_options : mapping, optional
         Options of both :class:`ParametricHMM` (default: the library's).
     n_states_reference : int
-        States of the reference average movement (the paper's 80).
+        States of the reference average movement. The paper's 80 states
+        span 160 resampled frames; the trials here have about 80 frames at
+        50 Hz, so 40 states keep the paper's two frames per state.
 
     Returns
     -------
