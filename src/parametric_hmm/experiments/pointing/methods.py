@@ -28,6 +28,7 @@ __all__ = [
     "HeadFingerRay",
     "NearestPosture",
     "PointingMethod",
+    "PointingPipeline",
     "distinct_targets",
     "nearest_target",
     "nearest_target_to_ray",
@@ -211,3 +212,25 @@ class DefaultPHMM(PointingMethod):
     def predict(self, X, person, *, complete=True):
         estimate = self.model_.estimate(X, complete=complete)
         return np.asarray(estimate.parameter, dtype=float)
+
+
+class PointingPipeline(PointingMethod):
+    """The library's pointing pipeline, :class:`parametric_hmm.pointing.PointingRecognizer`.
+
+    A PHMM over the target grid on features that carry across people (see
+    :mod:`parametric_hmm.pointing`); options are passed to the recognizer.
+    """
+
+    predicts_early = True
+
+    def __init__(self, **options):
+        self.options = options
+
+    def fit(self, train, people):
+        from parametric_hmm.pointing import PointingRecognizer
+
+        self.recognizer_ = PointingRecognizer(**self.options).fit(train)
+        return self
+
+    def predict(self, X, person, *, complete=True):
+        return np.asarray(self.recognizer_.predict(X, complete=complete), dtype=float)

@@ -8,10 +8,18 @@ following :class:`~parametric_hmm.experiments.pointing.methods.PointingMethod`.
 
 from __future__ import annotations
 
+import importlib.util
 from collections.abc import Callable, Mapping
 from typing import NamedTuple
 
-from .methods import DefaultPHMM, FinalFrameSVM, HeadFingerRay, NearestPosture, PointingMethod
+from .methods import (
+    DefaultPHMM,
+    FinalFrameSVM,
+    HeadFingerRay,
+    NearestPosture,
+    PointingMethod,
+    PointingPipeline,
+)
 from .promp import ProMPTarget
 
 __all__ = [
@@ -31,6 +39,9 @@ METHODS: dict[str, Callable[..., PointingMethod]] = {
     "phmm_defaults": DefaultPHMM,
 }
 """Registered method kinds: name -> factory taking the spec's options as keywords."""
+
+if importlib.util.find_spec("parametric_hmm.pointing") is not None:
+    METHODS["phmm_pipeline"] = PointingPipeline
 
 
 class MethodSpec(NamedTuple):

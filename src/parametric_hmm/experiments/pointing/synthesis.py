@@ -133,7 +133,9 @@ def run_synthesis_fold(
         keep = np.isin(_target_index(body.parameters, targets), _target_index(exemplars, targets))
         subset = body[keep]
         with warnings.catch_warnings():
-            warnings.simplefilter("ignore", ConvergenceWarning)  # counted by the PHMM tests
+            # EM of the defaults may stop at n_iter (counted in methods.*.not_converged for
+            # the recognition run); the synthesis is scored either way
+            warnings.simplefilter("ignore", ConvergenceWarning)
             model = ParametricHMM(**dict(phmm_options or {})).fit(subset)
         means = _exemplar_means(subset, exemplars)
         grid = RectilinearGrid(exemplars, extrapolation=0.0)
