@@ -33,7 +33,7 @@ from __future__ import annotations
 import numpy as np
 
 from .datasets import resample
-from .hmm import check_sequence
+from .arrays import check_frames
 from .parametric import ParametricHMM
 
 __all__ = [
@@ -200,7 +200,7 @@ class PointingFeatures:
         return slice(3 * k, 3 * k + 3)
 
     def _check(self, X):
-        return check_sequence(X, 3 * len(self.point_names))
+        return check_frames(X, n_dims=3 * len(self.point_names))
 
     def fit(self, sequences, targets):
         """Learn the reference eye (and R) from training movements.
