@@ -32,8 +32,8 @@ from __future__ import annotations
 
 import numpy as np
 
-from .datasets import resample
 from .arrays import check_frames
+from .datasets import resample
 from .parametric import ParametricHMM
 
 __all__ = [
