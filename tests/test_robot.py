@@ -16,13 +16,16 @@ from scipy.spatial.transform import Rotation
 
 from parametric_hmm.datasets import resample
 from parametric_hmm.experiments import robot as R
-from parametric_hmm.experiments.robot_sim import (
+from parametric_hmm.experiments.robot.world import (
     ARM_JOINTS,
     FINGER_JOINTS,
     HOME_POSE,
     PandaWorld,
     require_pybullet,
 )
+
+# Demonstrations, physics and trained joint-space PHMMs: the whole module is slow.
+pytestmark = pytest.mark.slow
 
 TRAIN_RASTER = np.array([(x, y) for x in (0.35, 0.5, 0.65) for y in (-0.4, 0.0, 0.4)])
 
@@ -355,11 +358,13 @@ def test_run_session_needs_a_box(kinematics):
 
 
 @pytest.fixture(scope="module")
-def streaming():
-    from parametric_hmm.datasets import paper_protocol
+def streaming(paper_models):
+    import parametric_hmm as ph
 
-    # The paper's training design (3x3 raster, 10 repetitions), as in the demo.
-    return R.train_human_recognizer(paper_protocol(0)["train"], noise=0.02)
+    # The paper's training design (3x3 raster, 10 repetitions), as in the demo
+    # (train_human_recognizer fits the same models: fit_per_type with the defaults).
+    recognizer = ph.MovementRecognizer(paper_models, observation_noise=0.02)
+    return ph.StreamingRecognizer(recognizer, R.RATE)
 
 
 def test_interaction_loop_picks_the_right_objects_with_2_cm_tracker_noise(
@@ -395,7 +400,9 @@ def test_pictures_are_written(tmp_path, world):
     frame = world.render()
     R.save_strip([("a", frame), ("b", frame)], tmp_path / "strip.png")
     R.save_gif([frame, frame[::-1].copy()], tmp_path / "anim.gif")
-    R.plot_joint_trajectories({"x": np.zeros((10, 8))}, tmp_path / "joints.png")
+    figure = R.plot_joint_trajectories({"x": np.zeros((10, 8))}, title="joints")
+    assert len(figure.axes) == 8 and len(figure.axes[0].lines) == 1
+    figure.savefig(tmp_path / "joints.png")
     from PIL import Image
 
     with Image.open(tmp_path / "strip.png") as strip:

@@ -9,7 +9,7 @@ from parametric_hmm.datasets import (
     OBJECT_HEIGHT,
     POINT_NAMES,
     TABLE_REGION,
-    Variability,
+    HumanVariability,
     paper_protocol,
     rest_pose,
     simulate_table_top,
@@ -190,6 +190,7 @@ def test_joints_stay_in_their_range_of_motion(exact):
     assert np.median(wrist_bends) < 40.0
 
 
+@pytest.mark.slow
 def test_same_seed_same_data_other_seed_other_data():
     a = simulate_table_top("point", table_raster(2, 2), 2, seed=4)
     b = simulate_table_top("point", table_raster(2, 2), 2, seed=4)
@@ -224,7 +225,7 @@ def test_marker_noise_is_1_mm_gaussian_on_top_of_the_kinematics():
 
 def test_without_variability_repetitions_are_identical_and_with_it_they_vary():
     fixed = simulate_table_top(
-        "point", [[0.2, 0.25]], 3, marker_noise=0.0, variability=Variability.none()
+        "point", [[0.2, 0.25]], 3, marker_noise=0.0, variability=HumanVariability.none()
     )
     for X in fixed[1:]:
         np.testing.assert_array_equal(X, fixed[0])
@@ -257,7 +258,7 @@ def test_table_raster_spans_the_region_row_by_row():
         ({"marker_noise": -0.001}, ValueError, "marker_noise must be >= 0"),
         ({"marker_noise": 1.0}, ValueError, "at most 0.1"),
         ({"height": 175}, ValueError, "height must be a body height in metres"),
-        ({"variability": {"duration": 0.1}}, TypeError, "variability must be a Variability"),
+        ({"variability": {"duration": 0.1}}, TypeError, "variability must be a HumanVariability"),
         ({"subject": 3}, TypeError, "subject must be a str"),
     ],
 )
@@ -268,9 +269,9 @@ def test_bad_simulator_input_is_refused(arguments, error, message):
 
 
 def test_bad_variability_is_refused():
-    with pytest.raises(ValueError, match=r"Variability\.hold must be a finite number >= 0"):
-        Variability(hold=-0.1)
+    with pytest.raises(ValueError, match=r"HumanVariability\.hold must be a finite number >= 0"):
+        HumanVariability(hold=-0.1)
     with pytest.raises(ValueError, match="at most the mean rest time"):
-        Variability(rest=0.5)
+        HumanVariability(rest=0.5)
     with pytest.raises(TypeError, match="seed must be an int"):
         paper_protocol(seed=1.5)

@@ -116,8 +116,14 @@ def skeleton_image(driver):
     )
 
 
-def test_the_page_loads_without_console_errors_and_shows_the_first_model(page, models):
+def test_the_page_loads_without_console_errors_and_shows_the_first_model(page, models, server):
     assert console_errors(page) == []
+    # Everything it loaded came from the viewer's own server (no CDN, no internet).
+    loaded = page.execute_script(
+        'return performance.getEntriesByType("resource").map((entry) => entry.name)'
+    )
+    assert any(name.endswith("/static/viewer.js") for name in loaded)
+    assert all(name.startswith(server.url) for name in loaded), loaded
     assert page.title == "phmm view"
     options = Select(page.find_element(By.CSS_SELECTOR, '[data-testid="model-select"]')).options
     assert [option.text for option in options] == list(models)
@@ -165,7 +171,7 @@ def test_dragging_synthesizes_along_the_way_and_ends_where_released(page):
         actions.move_to_element_with_offset(
             plane, x0 + round(k * (x1 - x0) / steps), y0 + round(k * (y1 - y0) / steps)
         )
-        actions.pause(0.05)
+        actions.pause(0.1)
     actions.release().perform()
     wait_until(
         lambda: np.allclose(shown_setting(page)[1], (0.45, 0.15), atol=1.5 * per_pixel.max()),
@@ -197,6 +203,8 @@ def test_play_pause_and_the_time_slider_choose_the_frame_shown(page):
 def test_a_recording_is_recognized_with_probabilities_and_its_likelihood_surface(
     page, models, recordings
 ):
+    surface = page.find_element(By.CSS_SELECTOR, '[data-testid="likelihood-surface"]')
+    assert not surface.is_displayed()  # nothing recognized yet
     Select(page.find_element(By.CSS_SELECTOR, '[data-testid="recording-select"]')).select_by_value(
         "1"
     )
@@ -216,7 +224,6 @@ def test_a_recording_is_recognized_with_probabilities_and_its_likelihood_surface
     select = Select(page.find_element(By.CSS_SELECTOR, '[data-testid="model-select"]'))
     assert select.first_selected_option.text == "grasp"
     wait_until(lambda: shown_setting(page)[0] == setting_text, what="the estimate's synthesis")
-    surface = page.find_element(By.CSS_SELECTOR, '[data-testid="likelihood-surface"]')
     assert surface.is_displayed()
     assert console_errors(page) == []
 
@@ -243,3 +250,16 @@ def test_a_third_setting_coordinate_has_its_own_slider(browser):
         expected = api_synthesis(server3, "reach", movement["setting"])
         np.testing.assert_allclose(movement["frames"], expected["frames"], rtol=0, atol=1e-9)
         assert console_errors(browser) == []
+
+
+def test_a_click_beyond_the_models_range_uses_the_nearest_allowed_setting(page, models):
+    model = viewer_state(page, "model")
+    corner = model["plane"]["upper"]  # 10 % beyond the exemplars; the grid allows 5 %
+    plane, dx, dy, _ = canvas_pixel(page, model, corner)
+    ActionChains(page).move_to_element_with_offset(plane, dx, dy).click().perform()
+    wait_until(
+        lambda: shown_setting(page)[0].endswith("(nearest allowed)"), what="the clipped setting"
+    )
+    allowed = models["point"].interpolation(corner, clip=True).setting
+    np.testing.assert_allclose(shown_setting(page)[1], allowed, atol=5e-3)
+    assert console_errors(page) == []  # the page asked with clip=1: no failed request

@@ -1,16 +1,29 @@
 """Figures. matplotlib is imported inside the functions, never at import time.
 
-Every function builds a :class:`matplotlib.figure.Figure` directly (no
-pyplot, so no global state and no display needed: it renders with the Agg
-canvas) and returns it; save it with ``figure.savefig(path)`` or show it in a
-notebook by leaving it as the cell's value.
+Every function draws into the ``ax=`` (one-panel figures) or the empty
+``fig=`` it is given, or else builds a :class:`matplotlib.figure.Figure`
+directly (no pyplot, so no global state, no backend switched and no display
+needed), and returns the Figure it drew on; save it with
+``figure.savefig(path)`` or show it in a notebook by leaving it as the
+cell's value.
 """
 
 from __future__ import annotations
 
+from collections.abc import Mapping, Sequence
+from typing import TYPE_CHECKING
+
 import numpy as np
+from numpy.typing import ArrayLike
 
 from . import gaussian
+
+if TYPE_CHECKING:  # annotations only: matplotlib is imported where a figure is drawn
+    from matplotlib.axes import Axes
+    from matplotlib.figure import Figure
+
+    from .datasets import MovementSet
+    from .parametric import ParametricHMM
 
 __all__ = [
     "plot_loglik_surface",
@@ -20,12 +33,29 @@ __all__ = [
     "plot_state_gaussians",
     "plot_synthesis",
     "plot_synthesized_vs_recorded",
+    "plot_trajectory_distribution",
 ]
 
 
 # --------------------------------------------------------------------------
 # Helpers
 # --------------------------------------------------------------------------
+
+
+def _new_figure(fig, figsize):
+    """``fig`` if given (it must be empty), else a new constrained-layout Figure of no window."""
+    if fig is None:
+        from matplotlib.figure import Figure
+
+        return Figure(figsize=figsize, layout="constrained")
+    if fig.axes:
+        raise ValueError("fig must be an empty matplotlib Figure (it already has axes)")
+    return fig
+
+
+def _new_axes(ax, figsize):
+    """``ax`` if given, else the axes of a new Figure (see :func:`_new_figure`)."""
+    return _new_figure(None, figsize).add_subplot() if ax is None else ax
 
 
 def _point_columns(phmm, point):
@@ -89,7 +119,15 @@ def _nearest_sequences(movement_set, setting):
 # --------------------------------------------------------------------------
 
 
-def plot_state_gaussians(phmm, movement_set=None, point="index_tip", setting=None, *, n_std=2.0):
+def plot_state_gaussians(
+    phmm: ParametricHMM,
+    movement_set: MovementSet | None = None,
+    point: str | int = "index_tip",
+    setting: ArrayLike | None = None,
+    *,
+    n_std: float = 2.0,
+    ax: Axes | None = None,
+) -> Figure:
     """State Gaussians of the global and exemplar models over the hand paths (paper Fig. 2).
 
     Every state is drawn as the ``n_std``-sigma ellipse (default 2 sigma) of
@@ -114,19 +152,20 @@ def plot_state_gaussians(phmm, movement_set=None, point="index_tip", setting=Non
     n_std : float
         Ellipse size in standard deviations.
 
+    ax : matplotlib.axes.Axes, optional
+        Draw here; default: the one axes of a new figure.
+
     Returns
     -------
     matplotlib.figure.Figure
         One axes; ``n_states`` ellipses per model drawn.
     """
-    from matplotlib.figure import Figure
-
     columns, _ = _point_columns(phmm, point)
     exemplars = (
         range(len(phmm.exemplar_models_)) if setting is None else [_nearest_exemplar(phmm, setting)]
     )
-    figure = Figure(figsize=(7.0, 5.0), layout="constrained")
-    ax = figure.add_subplot()
+    ax = _new_axes(ax, (7.0, 5.0))
+    figure = ax.figure
     if movement_set is not None:
         rows = (
             range(len(movement_set))
@@ -178,7 +217,15 @@ def plot_state_gaussians(phmm, movement_set=None, point="index_tip", setting=Non
     return figure
 
 
-def plot_synthesis(phmm, p, movement_set=None, point="index_tip", *, clip=False):
+def plot_synthesis(
+    phmm: ParametricHMM,
+    p: ArrayLike,
+    movement_set: MovementSet | None = None,
+    point: str | int = "index_tip",
+    *,
+    clip: bool = False,
+    fig: Figure | None = None,
+) -> Figure:
     """A synthesized movement beside the real ones recorded nearest to its setting.
 
     Left: the path of ``point`` in the plane of its first two coordinates
@@ -200,14 +247,15 @@ def plot_synthesis(phmm, p, movement_set=None, point="index_tip", *, clip=False)
     clip : bool
         As for :meth:`ParametricHMM.synthesize`.
 
+    fig : matplotlib.figure.Figure, optional
+        An empty figure to draw into; default: a new one.
+
     Returns
     -------
     matplotlib.figure.Figure
         Two axes: the plane, and the last coordinate over time (seconds when
         the training frame rate is known, else frames).
     """
-    from matplotlib.figure import Figure
-
     columns, n_axes = _point_columns(phmm, point)
     trajectory, std = phmm.synthesize(p, return_std=True, clip=clip)
     path, band = trajectory[:, columns], std[:, columns]
@@ -217,7 +265,7 @@ def plot_synthesis(phmm, p, movement_set=None, point="index_tip", *, clip=False)
     def times(n_frames, frame_rate):
         return np.arange(n_frames) / frame_rate if frame_rate else np.arange(n_frames)
 
-    figure = Figure(figsize=(11.0, 4.5), layout="constrained")
+    figure = _new_figure(fig, (11.0, 4.5))
     plane, height = figure.subplots(1, 2)
     title = f"synthesis at {np.array2string(np.atleast_1d(np.asarray(p, float)), precision=3)}"
     if movement_set is not None:
@@ -262,6 +310,76 @@ def plot_synthesis(phmm, p, movement_set=None, point="index_tip", *, clip=False)
     return figure
 
 
+def plot_trajectory_distribution(
+    phmm, p, *, start=None, point="index_tip", n_samples=5, random_state=0, clip=False
+):
+    """The trajectory distribution at p: mean, ±2 sigma band and samples of one point.
+
+    One row without conditioning and, with ``start``, a second row
+    conditioned on it (:meth:`ParametricHMM.synthesize`,
+    :meth:`ParametricHMM.sample_trajectories`); one column per coordinate of
+    ``point`` over time.
+
+    Parameters
+    ----------
+    phmm : ParametricHMM
+    p : array of shape (d,)
+    start : array of shape (n_dims,), optional
+        First frame to condition on (NaN where free).
+    point : str or int
+    n_samples : int
+    random_state : int, optional
+    clip : bool
+
+    Returns
+    -------
+    matplotlib.figure.Figure
+    """
+    from matplotlib.figure import Figure
+
+    columns, n_axes = _point_columns(phmm, point)
+    rows = [("free", None)] + ([("conditioned on the start", start)] if start is not None else [])
+    figure = Figure(figsize=(4.0 * n_axes, 3.2 * len(rows)), layout="constrained")
+    axes = np.atleast_2d(figure.subplots(len(rows), n_axes, sharex=True))
+    axis_names = "xyz" if n_axes == 3 else [f"axis {k}" for k in range(n_axes)]
+    for row, (title, first) in zip(axes, rows, strict=True):
+        mean, std = phmm.synthesize(p, start=first, return_std=True, clip=clip)
+        draws = phmm.sample_trajectories(
+            p, n_samples, start=first, random_state=random_state, clip=clip
+        )
+        t = np.arange(len(mean)) / phmm.rate_ if phmm.rate_ else np.arange(len(mean))
+        for k, (ax, column) in enumerate(zip(row, range(columns.start, columns.stop), strict=True)):
+            centre, band = 100.0 * mean[:, column], 200.0 * std[:, column]
+            ax.fill_between(
+                t,
+                centre - band,
+                centre + band,
+                color="C0",
+                alpha=0.2,
+                linewidth=0,
+                label="±2 sigma",
+            )
+            for n, draw in enumerate(draws):
+                ax.plot(
+                    t,
+                    100.0 * draw[:, column],
+                    color="C1",
+                    linewidth=0.7,
+                    label="samples" if n == 0 else None,
+                )
+            ax.plot(t, centre, color="black", linewidth=1.8, label="mean")
+            if first is not None and np.isfinite(first[column]):
+                ax.plot(t[0], 100.0 * first[column], "o", color="C3", label="start")
+            ax.set_title(f"{title}: {axis_names[k]}", fontsize="medium")
+            ax.set_ylabel("cm")
+        row[0].legend(fontsize="small", loc="best")
+    for ax in axes[-1]:
+        ax.set_xlabel("time (s)" if phmm.rate_ else "frame")
+    name = point if isinstance(point, str) else f"point {point}"
+    figure.suptitle(f"{name} at {np.array2string(np.asarray(p, float), precision=3)}")
+    return figure
+
+
 # --------------------------------------------------------------------------
 # Evaluation figures (the paper's Fig. 4 and 5, noise curves)
 # --------------------------------------------------------------------------
@@ -276,7 +394,16 @@ def _cell_edges(centres):
     return np.concatenate([[2 * centres[0] - middle[0]], middle, [2 * centres[-1] - middle[-1]]])
 
 
-def plot_raster_maps(maps, xs, ys, *, inner=None, title="", unit="cm"):
+def plot_raster_maps(
+    maps: Mapping[str, Mapping[str, ArrayLike]],
+    xs: ArrayLike,
+    ys: ArrayLike,
+    *,
+    inner: ArrayLike | None = None,
+    title: str = "",
+    unit: str = "cm",
+    fig: Figure | None = None,
+) -> Figure:
     """Heat maps of one value per raster position, side by side (paper Fig. 4 and 5 right).
 
     Parameters
@@ -295,13 +422,15 @@ def plot_raster_maps(maps, xs, ys, *, inner=None, title="", unit="cm"):
     unit : str
         Unit of the values, for the colour bar.
 
+    fig : matplotlib.figure.Figure, optional
+        An empty figure to draw into; default: a new one.
+
     Returns
     -------
     matplotlib.figure.Figure
         One axes per panel with its value written in every cell, one shared
         colour scale from 0 to the largest value.
     """
-    from matplotlib.figure import Figure
     from matplotlib.patches import Rectangle
 
     rows = list(maps)
@@ -317,7 +446,7 @@ def plot_raster_maps(maps, xs, ys, *, inner=None, title="", unit="cm"):
             )
     finite = np.concatenate([a[np.isfinite(a)] for a in arrays])
     top = float(finite.max()) if finite.size and finite.max() > 0 else 1.0
-    figure = Figure(figsize=(4.6 * len(columns) + 1.0, 2.6 * len(rows) + 0.8), layout="constrained")
+    figure = _new_figure(fig, (4.6 * len(columns) + 1.0, 2.6 * len(rows) + 0.8))
     axes = figure.subplots(len(rows), len(columns), squeeze=False)
     image = None
     for i, row in enumerate(rows):
@@ -365,7 +494,16 @@ def plot_raster_maps(maps, xs, ys, *, inner=None, title="", unit="cm"):
     return figure
 
 
-def plot_loglik_surface(xs, ys, loglik, *, estimate=None, truth=None, title=""):
+def plot_loglik_surface(
+    xs: ArrayLike,
+    ys: ArrayLike,
+    loglik: ArrayLike,
+    *,
+    estimate: ArrayLike | None = None,
+    truth: ArrayLike | None = None,
+    title: str = "",
+    ax: Axes | None = None,
+) -> Figure:
     """The log-likelihood of one movement over the table, with the estimate (paper Fig. 5 left).
 
     Parameters
@@ -381,14 +519,15 @@ def plot_loglik_surface(xs, ys, loglik, *, estimate=None, truth=None, title=""):
         The estimated and the true setting, metres, marked x and o.
     title : str
 
+    ax : matplotlib.axes.Axes, optional
+        Draw here; default: the one axes of a new figure.
+
     Returns
     -------
     matplotlib.figure.Figure
         One axes: the log-likelihood relative to its maximum as colours (the
         lowest 5 % of values share the darkest colour) with contour lines.
     """
-    from matplotlib.figure import Figure
-
     loglik = np.asarray(loglik, float)
     xs_cm, ys_cm = 100.0 * np.asarray(xs, float), 100.0 * np.asarray(ys, float)
     if loglik.shape != (len(ys_cm), len(xs_cm)):
@@ -400,8 +539,8 @@ def plot_loglik_surface(xs, ys, loglik, *, estimate=None, truth=None, title=""):
         raise ValueError("loglik has no finite value: every setting was out of range.")
     relative = loglik - np.nanmax(loglik)
     low = float(np.nanpercentile(relative, 5))
-    figure = Figure(figsize=(8.0, 4.5), layout="constrained")
-    ax = figure.add_subplot()
+    ax = _new_axes(ax, (8.0, 4.5))
+    figure = ax.figure
     image = ax.pcolormesh(
         xs_cm, ys_cm, relative, vmin=low, vmax=0.0, cmap="magma", shading="nearest"
     )
@@ -434,7 +573,14 @@ def plot_loglik_surface(xs, ys, loglik, *, estimate=None, truth=None, title=""):
     return figure
 
 
-def plot_noise_curves(sigma_cm, classification_rate, position_error_cm, *, paper_limit_cm=15.0):
+def plot_noise_curves(
+    sigma_cm: ArrayLike,
+    classification_rate: ArrayLike,
+    position_error_cm: ArrayLike,
+    *,
+    paper_limit_cm: float = 15.0,
+    fig: Figure | None = None,
+) -> Figure:
     """Classification rate and position error against tracker noise.
 
     Parameters
@@ -447,13 +593,14 @@ def plot_noise_curves(sigma_cm, classification_rate, position_error_cm, *, paper
     paper_limit_cm : float or None
         Noise below which the paper saw no significant effect, drawn dashed.
 
+    fig : matplotlib.figure.Figure, optional
+        An empty figure to draw into; default: a new one.
+
     Returns
     -------
     matplotlib.figure.Figure
         Two axes: classification rate (%) and position error (cm) over sigma.
     """
-    from matplotlib.figure import Figure
-
     sigma_cm = np.asarray(sigma_cm, float)
     series = [np.asarray(classification_rate, float), np.asarray(position_error_cm, float)]
     for name, values in zip(("classification_rate", "position_error_cm"), series, strict=True):
@@ -461,7 +608,7 @@ def plot_noise_curves(sigma_cm, classification_rate, position_error_cm, *, paper
             raise ValueError(
                 f"{name} must have the shape of sigma_cm {sigma_cm.shape}, got {values.shape}."
             )
-    figure = Figure(figsize=(10.0, 3.8), layout="constrained")
+    figure = _new_figure(fig, (10.0, 3.8))
     rate_ax, error_ax = figure.subplots(1, 2)
     rate_ax.plot(sigma_cm, 100.0 * series[0], "o-", color="C0")
     rate_ax.set_ylabel("classification rate (%)")
@@ -484,7 +631,15 @@ def plot_noise_curves(sigma_cm, classification_rate, position_error_cm, *, paper
     return figure
 
 
-def plot_synthesized_vs_recorded(synthesized, recorded, point_names, *, points=None, titles=None):
+def plot_synthesized_vs_recorded(
+    synthesized: Sequence[ArrayLike],
+    recorded: Sequence[Sequence[ArrayLike]],
+    point_names: Sequence[str],
+    *,
+    points: Sequence[str] | None = None,
+    titles: Sequence[str] | None = None,
+    fig: Figure | None = None,
+) -> Figure:
     """Synthesized movements (bold) in 3-D beside recorded ones (thin) at the same settings.
 
     Parameters
@@ -500,13 +655,14 @@ def plot_synthesized_vs_recorded(synthesized, recorded, point_names, *, points=N
     titles : list of str, optional
         One per panel.
 
+    fig : matplotlib.figure.Figure, optional
+        An empty figure to draw into; default: a new one.
+
     Returns
     -------
     matplotlib.figure.Figure
         One 3-D axes per panel (two columns), one colour per point.
     """
-    from matplotlib.figure import Figure
-
     names = list(point_names)
     points = names if points is None else list(points)
     missing = [p for p in points if p not in names]
@@ -520,7 +676,7 @@ def plot_synthesized_vs_recorded(synthesized, recorded, point_names, *, points=N
     n_panels = len(synthesized)
     n_cols = min(2, max(n_panels, 1))
     n_rows = -(-n_panels // n_cols)
-    figure = Figure(figsize=(5.5 * n_cols, 4.5 * n_rows), layout="constrained")
+    figure = _new_figure(fig, (5.5 * n_cols, 4.5 * n_rows))
     for k in range(n_panels):
         ax = figure.add_subplot(n_rows, n_cols, k + 1, projection="3d")
         for n, point in enumerate(points):
@@ -552,7 +708,14 @@ def plot_synthesized_vs_recorded(synthesized, recorded, point_names, *, points=N
 # --------------------------------------------------------------------------
 
 
-def plot_movements(movement_set, *, points=("index_tip",), labels=None, table=True):
+def plot_movements(
+    movement_set: MovementSet,
+    *,
+    points: str | Sequence[str] = ("index_tip",),
+    labels: Sequence[str] | None = None,
+    table: bool = True,
+    fig: Figure | None = None,
+) -> Figure:
     """The 3-D paths of chosen points, one panel per movement type.
 
     Parameters
@@ -569,13 +732,14 @@ def plot_movements(movement_set, *, points=("index_tip",), labels=None, table=Tr
         settings of the sequences on the table plane (z = 0), when the
         settings are table-top (x, y).
 
+    fig : matplotlib.figure.Figure, optional
+        An empty figure to draw into; default: a new one.
+
     Returns
     -------
     matplotlib.figure.Figure
         One 3-D axes per label, in centimetres.
     """
-    from matplotlib.figure import Figure
-
     from .datasets import TABLE_REGION
 
     if movement_set.n_axes != 3:
@@ -587,7 +751,7 @@ def plot_movements(movement_set, *, points=("index_tip",), labels=None, table=Tr
     absent = [label for label in labels if label not in present]
     if absent or not labels:
         raise ValueError(f"no movements labelled {absent}; the labels are {present}")
-    figure = Figure(figsize=(5.5 * len(labels), 4.8), layout="constrained")
+    figure = _new_figure(fig, (5.5 * len(labels), 4.8))
     for k, label in enumerate(labels):
         chosen = movement_set.select(label=label)
         ax = figure.add_subplot(1, len(labels), k + 1, projection="3d")

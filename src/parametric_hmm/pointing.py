@@ -14,13 +14,15 @@ reference eye:
 ``u_t = unit(e_t + R * unit(f_t - e_t) - e_ref)``
 
 with ``e_t``, ``f_t`` the eye and fingertip at frame t, ``e_ref`` the mean
-eye of the training people and ``R`` the typical distance from the eye to the
-targets. For a target at distance R from the eye, u is exactly the direction
-from ``e_ref`` to the target whoever points at it and wherever they stand;
-for a target at distance D it is off by about ``|e - e_ref| * |1/R - 1/D|``
-radians (a third of the uncorrected error for the study's targets 1.75 to
-3.75 m away). The feature does not depend on the length of the arm or on
-where along the ray the finger is held.
+eye of the training people and ``R`` a distance from the eye to the targets
+(by default that of the nearest target). For a target at distance R from the
+eye, u is exactly the direction from ``e_ref`` to the target whoever points
+at it and wherever they stand; for a target at distance D it is off by about
+``|e - e_ref| * |1/R - 1/D|`` radians against ``|e - e_ref| / D`` without
+re-anchoring: smaller for every D below 2R, and largest gain on the near
+targets, where one metre of depth turns the ray most. The feature does not
+depend on the length of the arm or on where along the ray the finger is
+held.
 
 :class:`PointingFeatures` computes these features; :class:`PointingRecognizer`
 trains a ParametricHMM over the target positions on them and predicts the
@@ -33,7 +35,6 @@ from __future__ import annotations
 import numpy as np
 
 from .arrays import check_frames
-from .datasets import resample
 from .parametric import ParametricHMM
 
 __all__ = [
@@ -262,10 +263,11 @@ class PointingRecognizer:
     Parameters
     ----------
     eye, finger, directions, distance
-        As for :class:`PointingFeatures`. The default ``directions`` (the
-        forearm) names a point of the VR pointing capture
-        (:func:`parametric_hmm.datasets.load_vr_pointing`); pass ``()`` for
-        the sighting ray alone.
+        As for :class:`PointingFeatures`; the default names are those of
+        :func:`parametric_hmm.datasets.load_vr_pointing`. By default the
+        features are the sighting ray alone: adding the forearm direction
+        helped when the test people were also in the training set but cost
+        accuracy on new people (the README's pointing section).
     n_states, n_samples, min_duration, max_duration, covariance_shrinkage
         As for :class:`~parametric_hmm.ParametricHMM`. The defaults were
         chosen by leave-one-participant-out on a real capture (the README's
@@ -274,6 +276,15 @@ class PointingRecognizer:
         (``covariance_shrinkage=1``), so that a held-out person's offsets
         do not pull the estimate toward targets whose exemplars happen to
         be more variable.
+    target_spread : float or None
+        Metres. The estimate is the most probable setting under a prior
+        that the target is one of the training targets, known up to this
+        standard deviation: the best-scoring target, moved by at most this
+        much per axis toward higher likelihood. ``None``: the plain
+        maximum-likelihood setting, anywhere on the grid. Across people
+        the plain estimate slides along the line of sight, where the ray
+        carries little information, and names the target about 8 points
+        less often (README).
 
     Attributes
     ----------
@@ -288,14 +299,14 @@ class PointingRecognizer:
         *,
         eye="headset",
         finger="index_finger",
-        directions=(("forearm", "index_finger"),),
+        directions=(),
         distance=None,
         n_states=10,
         n_samples=50,
         min_duration=3,
         max_duration=7,
         covariance_shrinkage=1.0,
-        target_spread=0.1,
+        target_spread=0.05,
     ):
         self.eye = eye
         self.finger = finger
@@ -391,7 +402,9 @@ class PointingRecognizer:
         X : array of shape (n_frames, 3 * n_points), metres
         complete : bool
             ``False``: X is the start of a movement (its first frames, at
-            the training frame rate); its prefix likelihood is maximised.
+            the training frame rate), time-normalised by the factor of a
+            movement of the exemplars' mean length; its prefix likelihood
+            is maximised.
 
         Returns
         -------
@@ -401,24 +414,8 @@ class PointingRecognizer:
         self._check_fitted()
         features = self.features_.transform(X)
         if self.target_spread is None:
-            if not complete:
-                raise ValueError(
-                    "the start of a movement needs target_spread (the prior over the "
-                    "targets); the plain setting search takes complete movements."
-                )
-            return self.model_.estimate(features).parameter
+            return self.model_.estimate(features, complete=complete).parameter
         return self._estimate_with_targets(features, complete)
-
-    def _time_normalise(self, features, complete):
-        """Resample like the training movements; a prefix by the mean length's factor."""
-        model = self.model_
-        if model.n_samples is None:
-            return features
-        if complete:
-            return resample(features, model.n_samples)
-        n_frames = round(len(features) * model.n_samples / float(np.mean(model.exemplar_lengths_)))
-        longest = model.global_model_.length_range[1]
-        return resample(features, int(np.clip(n_frames, 2, longest)))
 
     def _estimate_with_targets(self, features, complete):
         """MAP setting under a prior of targets at the exemplar settings.
@@ -433,7 +430,7 @@ class PointingRecognizer:
         +-s/4 around it (:func:`newton_step`).
         """
         model, targets, spread = self.model_, self.targets_, self.target_spread
-        X = self._time_normalise(features, complete)
+        X = model.time_normalise(features, complete=complete)
 
         def score(hmm):
             return hmm.score(X) if complete else hmm.score_prefix(X)
