@@ -1,6 +1,6 @@
 """LeftRightHMM against hmmlearn's GaussianHMM on the paper setting, in one run.
 
-Paper setting (DESIGN.md §1.1): 20 states, durations 4..6 frames, 21
+Paper setting (docs/design.md §1.1): 20 states, durations 4..6 frames, 21
 dimensions, full covariances, sequences of 100 frames, 90 training sequences.
 The model is made realistic by fitting it (5 Baum-Welch iterations) to 90
 sequences sampled from a random smooth model. hmmlearn holds the *same*

@@ -2,7 +2,7 @@
 
 Used by ``tests/test_hmm_hmmlearn.py`` and ``benchmarks/bench_hmm.py``.
 
-The expansion (DESIGN.md §1.1)
+The expansion (docs/design.md §1.1)
 ------------------------------
 State ``i`` of ``N`` becomes ``Dmax`` pseudo-states ``(i, j)``, ``j = 1..Dmax``
 ("has been in state i for j frames"), all sharing state i's Gaussian, at

@@ -51,7 +51,7 @@ def test_reproduce_quick_json_holds_finite_numbers_for_the_whole_summary(quick_r
     assert results["mode"] == "quick"
     assert results["grids"] == {"full": "3x3", "corners": "2x2"}
     summary = results["summary"]
-    # every number of DESIGN.md §1.6 has a row: 4 inner + 4 overall synthesis errors,
+    # every number of docs/design.md §1.6 has a row: 4 inner + 4 overall synthesis errors,
     # classification and position error for both models, four noise rows
     assert len(summary) == 16
     for row in summary:

@@ -9,7 +9,7 @@ or model objects:
     array of shape (n_states, max_duration): ``log P(state i lasts d frames)``
     at column ``d - 1``; ``-inf`` where a duration is impossible.
 
-The chain is the explicit-duration (segment) form of DESIGN.md §1.1: a
+The chain is the explicit-duration (segment) form of docs/design.md §1.1: a
 sequence starts in state 0, visits every state in order for ``d_i`` frames
 and ends exactly when state ``n_states - 1`` ends. This is equivalent to the
 pseudo-state chain (each state expanded to ``max_duration`` pseudo-states

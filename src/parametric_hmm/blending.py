@@ -1,7 +1,7 @@
 """Blending exemplar parameters: pure functions on stacked exemplar arrays.
 
 The model at a setting blends the exemplar models with the layout's
-weights (DESIGN.md §1.3): means and covariances linearly, durations in the
+weights (docs/design.md §1.3): means and covariances linearly, durations in the
 log domain. Stacks hold one row per exemplar: means (E, N, D), covariances
 (E, N, ...), duration distributions (E, N, max_duration).
 """

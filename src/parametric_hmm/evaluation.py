@@ -1,4 +1,4 @@
-"""Metrics of the paper's evaluation protocol (DESIGN.md §1.6).
+"""Metrics of the paper's evaluation protocol (docs/design.md §1.6).
 
 Dynamic time warping (:func:`dtw`), the synthesis error of the paper's eq. 3
 (:func:`synthesis_error`) and the reference it is measured against, the
@@ -420,7 +420,7 @@ def average_movement(
 ) -> np.ndarray:
     """Average of repetitions as the state-mean curve of a left-right HMM.
 
-    The paper's reference for the synthesis error (DESIGN.md §1.6): the
+    The paper's reference for the synthesis error (docs/design.md §1.6): the
     repetitions are resampled to ``2 * n_states`` frames, a left-right HMM
     with ``n_states`` diagonal-covariance states and durations of 1 to 4
     frames (mean 2, so each state may run twice as fast or slow) is trained

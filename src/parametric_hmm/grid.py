@@ -8,7 +8,7 @@ of the weights with respect to ``p`` for gradient-based recognition.
     Exemplars on a (possibly distorted) grid, n_1 x ... x n_d nodes, d = 1..3.
     Weights are multilinear in the cell coordinates ``u`` in [0, 1]^d, and
     ``u`` is found by inverting the cell's multilinear map with Newton's
-    method, so measured positions need not be exactly regular (DESIGN.md §1.3).
+    method, so measured positions need not be exactly regular (docs/design.md §1.3).
     Grid coordinates ``g = cell index + u`` run from 0 to n_k - 1 per axis.
 :class:`ScatteredLayout`
     Settings that form no grid: Delaunay simplices with barycentric weights

@@ -1,6 +1,6 @@
 """LeftRightHMM: a left-right Gaussian HMM with bounded state durations.
 
-The model of DESIGN.md §1.1. A sequence starts in state 0, occupies every
+The model of docs/design.md §1.1. A sequence starts in state 0, occupies every
 state in order for between ``min_duration`` and ``max_duration`` frames and
 ends exactly when the last state ends, so it accepts lengths from
 ``sum(min_duration)`` to ``sum(max_duration)``. The duration distribution of

@@ -1,6 +1,6 @@
 """ParametricHMM: synchronized exemplar models interpolated over a setting space.
 
-DESIGN.md §1.2-1.4. Training builds one *global* LeftRightHMM on every
+docs/design.md §1.2-1.4. Training builds one *global* LeftRightHMM on every
 sequence of a movement type, then one *local* model per exemplar setting
 (the repetitions recorded at one setting): one EM iteration started from the
 global model, whose E-step therefore assigns state i of every exemplar to the
@@ -265,7 +265,7 @@ class ParametricHMM(ParamsMixin):
         return self
 
     def _synchronized_exemplars(self, global_model, datasets, progress, n_jobs=None):
-        """One local model per exemplar's (time-normalised) sequences, DESIGN.md §1.2."""
+        """One local model per exemplar's (time-normalised) sequences, docs/design.md §1.2."""
         # Step 1, per exemplar: one EM step from the global model, whose
         # E-step aligns state i of every exemplar to the same phase.
         # The exemplars are independent and EM is kernel time (the kernels
@@ -531,7 +531,7 @@ class ParametricHMM(ParamsMixin):
         return value, interp.jacobian.T @ gradient
 
     def model_at(self, p, *, clip: bool = False, layout: str = "full") -> LeftRightHMM:
-        """The LeftRightHMM interpolated at setting p (DESIGN.md §1.3).
+        """The LeftRightHMM interpolated at setting p (docs/design.md §1.3).
 
         Parameters
         ----------
@@ -561,7 +561,7 @@ class ParametricHMM(ParamsMixin):
         observation_noise: float = 0.0,
         complete: bool = True,
     ) -> ParameterEstimate:
-        """The setting at which X is most likely (DESIGN.md §1.5).
+        """The setting at which X is most likely (docs/design.md §1.5).
 
         Maximises ``log P(X | model_at(p))`` with its exact gradient
         (:func:`parametric_hmm.search.estimate_setting`).

@@ -1,4 +1,4 @@
-"""Classification over movement types with the setting of each (DESIGN.md §1.5).
+"""Classification over movement types with the setting of each (docs/design.md §1.5).
 
 :class:`MovementRecognizer` holds one model per movement type. For a
 :class:`~parametric_hmm.ParametricHMM` it maximises the likelihood over the

@@ -1,7 +1,7 @@
 """Table-top capture simulator: pointing and grasping by a seated person.
 
 The built-in data set of the library, standing in for the paper's Vicon
-sessions (DESIGN.md §1.6): the seven tracked points of a person who sits at
+sessions (docs/design.md §1.6): the seven tracked points of a person who sits at
 a table and, starting and ending with the right arm hanging down, either
 points at a position on the table top or grasps a small object there.
 

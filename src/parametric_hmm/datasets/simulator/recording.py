@@ -172,7 +172,7 @@ def paper_protocol(
     height: float = 1.75,
     variability: HumanVariability | None = None,
 ) -> dict[str, MovementSet]:
-    """The paper's recording design on simulated data (DESIGN.md §1.6).
+    """The paper's recording design on simulated data (docs/design.md §1.6).
 
     Training: a 3x3 raster over the table region, 10 repetitions per
     position and type. Testing: a 5x7 raster (5 rows across the 30 cm depth,

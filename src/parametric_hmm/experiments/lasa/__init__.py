@@ -14,7 +14,7 @@ other six and synthesizes the held-out one from its own start position:
 - ``nearest_demo``: the demonstration whose start is nearest to the new one.
 
 Each synthesis is scored against the held-out demonstration by the RMSE after
-resampling both to 1000 samples and by the DTW-aligned error of DESIGN.md
+resampling both to 1000 samples and by the DTW-aligned error of docs/design.md
 section 1.6 (one 2-D point). The same folds serve a 30-class recognition
 test: :class:`~parametric_hmm.MovementRecognizer` over one PHMM per shape
 (the held-out shape's PHMM trained without the held-out demonstration),

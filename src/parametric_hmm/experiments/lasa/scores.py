@@ -63,7 +63,7 @@ def trajectory_rmse(
 
 
 def dtw_error(synthesis: np.ndarray, reference: np.ndarray) -> float:
-    """DTW-aligned synthesis error of DESIGN.md section 1.6 for one point."""
+    """DTW-aligned synthesis error of docs/design.md section 1.6 for one point."""
     return synthesis_error(synthesis, reference, n_points=1, trim=0.1).rms
 
 

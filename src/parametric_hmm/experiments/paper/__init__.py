@@ -1,4 +1,4 @@
-"""The paper's evaluation (DESIGN.md §1.6) on the built-in data: ``phmm reproduce``.
+"""The paper's evaluation (docs/design.md §1.6) on the built-in data: ``phmm reproduce``.
 
 Herzog, Krüger & Grest (BMVC 2008) train pointing and grasping PHMMs on a
 3x3 raster of table-top positions and measure, on a denser 5x7 test raster,

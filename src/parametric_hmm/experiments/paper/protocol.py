@@ -18,7 +18,7 @@ PAPER = {
     "classification": {"corners": 0.94, "full": 0.93},
     "noise_free_below_cm": 15.0,
 }
-"""The paper's reported numbers (DESIGN.md §1.6)."""
+"""The paper's reported numbers (docs/design.md §1.6)."""
 
 
 @dataclass(frozen=True)

@@ -54,7 +54,7 @@ def _noise_effect(rows, below_cm):
 
 
 def summary_rows(results: Mapping) -> list[SummaryRow]:
-    """The paper's numbers (DESIGN.md §1.6) beside ours, from a results dict.
+    """The paper's numbers (docs/design.md §1.6) beside ours, from a results dict.
 
     Parameters
     ----------

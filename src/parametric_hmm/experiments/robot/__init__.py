@@ -1,6 +1,6 @@
 """The robot demo: learned movements drive a simulated Franka Panda (issue 8).
 
-Two demonstrations from the paper's last section (DESIGN.md §1.6), brought to
+Two demonstrations from the paper's last section (docs/design.md §1.6), brought to
 a physics simulator:
 
 1. **Synthesis for a robot.** Reach-and-grasp and pointing movements are
