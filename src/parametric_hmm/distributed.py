@@ -4,9 +4,12 @@ Needs the extra ``pip install "parametric-hmm[dask]"`` (``dask[distributed]``),
 imported only when a client is given. The library does not schedule anything
 itself: :func:`map_chunks_on_cluster` hands Dask
 
-* the shared object (the models) **once per call**, scattered to every
-  worker (``client.scatter(..., broadcast=True)``), so a task carries only a
-  reference to it;
+* the shared object (the models) **once per call**, as the result of one
+  task of its own that every chunk depends on, so a task carries only a
+  reference to it and each worker fetches it once. It is a task, not
+  scattered data, because Dask can recompute a task whose result was lost
+  with its worker but not scattered data: with ``client.scatter`` a worker
+  killed at the wrong moment took the only copy and failed the whole call;
 * one task per chunk of items, the chunks sized for the cluster
   (:data:`TASKS_PER_THREAD` per worker thread, at most
   :data:`MAX_TASK_BYTES` of arrays each); arrays travel inside their task,
@@ -107,7 +110,7 @@ def map_chunks_on_cluster(
         raise ValueError(f"chunk_size must be a positive number of items, got {chunk_size!r}.")
     starts = range(0, len(items), chunk_size)
     name = f"{description or 'phmm'}-{uuid.uuid4().hex[:12]}"
-    shared_future = client.scatter(shared, broadcast=True, hash=False)
+    shared_future = client.submit(_the_shared_object, shared, key=f"{name}-shared", pure=False)
     futures = [
         client.submit(
             run_chunk,
@@ -131,6 +134,11 @@ def map_chunks_on_cluster(
     finally:
         client.cancel([*futures, shared_future])
     return [r for chunk in results for r in chunk]
+
+
+def _the_shared_object(shared: Any) -> Any:
+    """The task whose result is the shared object (recomputed by Dask if its worker is lost)."""
+    return shared
 
 
 @contextlib.contextmanager
