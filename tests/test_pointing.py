@@ -5,6 +5,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+from scipy.spatial.transform import Rotation
 
 import parametric_hmm as ph
 from parametric_hmm.pointing import (
@@ -12,6 +13,7 @@ from parametric_hmm.pointing import (
     PointingRecognizer,
     nearest_target,
     newton_step,
+    ray_rotation,
     reanchored_rays,
 )
 
@@ -114,16 +116,17 @@ def test_nearest_target():
 # --------------------------------------------------------------------------
 
 
-def person_pointing(target, eye_height, arm, rng, n_frames=60):
+def person_pointing(target, eye_height, arm, rng, n_frames=60, bias=None):
     """Frames of finger, head and shoulder: rest at the chest, then along the eye ray.
 
     The person stands at the origin facing +z; the finger rises from in
-    front of the chest onto the ray from the eye to the target, at ``arm``
-    metres from the eye, and holds there.
+    front of the chest onto the ray from the eye to the target (turned by
+    the rotation ``bias``: the person's habit), at ``arm`` metres from the
+    eye, and holds there.
     """
     head = np.array([0.0, eye_height, -0.25]) + rng.normal(scale=0.01, size=3)
     shoulder = head + [0.18, -0.25, -0.05]
-    direction = unit(target - head)
+    direction = unit(target - head) if bias is None else bias @ unit(target - head)
     rest = head + [-0.1, -0.5, 0.1]
     end = head + arm * direction
     phase = np.clip(np.linspace(-0.3, 1.4, n_frames), 0, 1)
@@ -133,14 +136,15 @@ def person_pointing(target, eye_height, arm, rng, n_frames=60):
     return frames
 
 
-def synthetic_people(heights, rng, repetitions=3, targets=GRID):
+def synthetic_people(heights, rng, repetitions=3, targets=GRID, biases=None):
     sequences, settings, subjects = [], [], []
     for k, height in enumerate(heights):
         arm = 0.55 + 0.2 * (height - 1.5)
+        bias = None if biases is None else biases[k]
         for target in targets:
             for _ in range(repetitions):
                 n_frames = int(rng.integers(50, 70))
-                sequences.append(person_pointing(target, height, arm, rng, n_frames))
+                sequences.append(person_pointing(target, height, arm, rng, n_frames, bias))
                 settings.append(target)
                 subjects.append(str(k))
     return ph.MovementSet(
@@ -239,6 +243,95 @@ def test_recognizer_errors():
     flat = ph.MovementSet([np.ones((5, 9))], ["point"], [[0.0, 1.0]], rate=50.0, point_names=NAMES)
     with pytest.raises(ValueError, match=r"3-D target positions"):
         PointingRecognizer(eye="head", finger="finger", directions=()).fit(flat)
+
+
+# --------------------------------------------------------------------------
+# Personal calibration
+# --------------------------------------------------------------------------
+
+
+def test_ray_rotation_recovers_a_known_rotation_despite_an_outlier():
+    rng = np.random.default_rng(11)
+    bias = Rotation.from_rotvec([0.02, -0.07, 0.04]).as_matrix()
+    targets = unit(rng.normal(size=(12, 3)))
+    pointing = targets @ bias.T
+    pointing[3] = unit(pointing[3] + [0.5, 0.0, 0.0])  # pointed elsewhere
+    np.testing.assert_allclose(ray_rotation(pointing, targets), bias.T, atol=1e-12)
+    assert np.linalg.det(ray_rotation(pointing[:2], targets[:2])) == pytest.approx(1.0)
+
+
+def test_ray_rotation_errors():
+    with pytest.raises(ValueError, match="at least two pointing trials"):
+        ray_rotation(np.ones((1, 3)), np.ones((1, 3)))
+    with pytest.raises(ValueError, match="all lie along one line"):
+        ray_rotation(np.tile([0.0, 0.0, 1.0], (4, 1)), np.tile([0.0, 1.0, 0.0], (4, 1)))
+    with pytest.raises(ValueError, match=r"shape \(n, 3\)"):
+        ray_rotation(np.ones((4, 3)), np.ones((4, 2)))
+
+
+BIASES = [Rotation.from_rotvec(v).as_matrix() for v in ([0, 0.06, 0], [0.05, -0.03, 0], [0, 0, 0])]
+
+
+def test_calibration_turns_every_person_into_the_average_person():
+    rng = np.random.default_rng(12)
+    train = synthetic_people([1.6, 1.7, 1.8], rng, repetitions=1, biases=BIASES)
+    recognizer = PointingRecognizer(eye="head", finger="finger").fit(train)
+    assert sorted(recognizer.corrections_) == ["0", "1", "2"]
+    # C_s B_s is the same rotation for everybody (P^T). The finger's jitter
+    # (3 mm at 0.6 m: ~0.005 rad per trial and axis, 27 trials each) leaves
+    # up to ~0.005 rad, most of it a roll about the line of sight, which
+    # targets all in front fix least; the biases differ by 0.06-0.07 rad.
+    turned = [recognizer.corrections_[str(k)] @ bias for k, bias in enumerate(BIASES)]
+    population = recognizer.population_rotation_.T
+    for rotation in turned:
+        assert Rotation.from_matrix(rotation @ population.T).magnitude() < 0.01
+    assert Rotation.from_matrix(BIASES[0] @ BIASES[1].T).magnitude() > 0.06
+
+
+def test_a_calibrated_new_person_with_a_strong_habit_is_recognised():
+    rng = np.random.default_rng(13)
+    train = synthetic_people([1.6, 1.75], rng, repetitions=2, biases=[np.eye(3)] * 2)
+    recognizer = PointingRecognizer(eye="head", finger="finger").fit(train)
+    habit = [Rotation.from_rotvec([0.06, 0.08, 0.0]).as_matrix()]
+    new = synthetic_people([1.68], rng, repetitions=1, biases=habit)
+    truth = nearest_target(np.asarray(new.parameters), recognizer.targets_)
+    plain = [recognizer.predict_target(X) for X in new]
+    few = [0, 8, 18, 26]  # four corners of the grid
+    recognizer.calibrate("new", [new.sequences[i] for i in few], new.parameters[few])
+    calibrated = [recognizer.predict_target(X, subject="new") for X in new]
+    assert np.mean(np.array(plain) == truth) < 0.8
+    assert np.mean(np.array(calibrated) == truth) > 0.95
+
+
+def test_without_a_calibrated_subject_predictions_are_unchanged():
+    rng = np.random.default_rng(14)
+    train = synthetic_people([1.6, 1.8], rng, repetitions=1, biases=BIASES[:2])
+    anonymous = ph.MovementSet(
+        train.sequences, train.labels, train.parameters, rate=50.0, point_names=NAMES
+    )
+    named = PointingRecognizer(eye="head", finger="finger").fit(train)
+    plain = PointingRecognizer(eye="head", finger="finger").fit(anonymous)
+    assert plain.corrections_ == {}
+    X = train.sequences[5]
+    reference = plain.predict(X)
+    for subject in (None, "somebody else"):
+        np.testing.assert_array_equal(named.predict(X, subject=subject), reference)
+    assert not np.allclose(named.predict(X, subject="0"), reference, atol=1e-6)
+
+
+def test_calibration_errors():
+    with pytest.raises(ValueError, match="not trained yet"):
+        PointingRecognizer().calibrate("a", [np.zeros((5, 21))], np.zeros((1, 3)))
+    rng = np.random.default_rng(15)
+    train = synthetic_people([1.7], rng, repetitions=1)
+    recognizer = PointingRecognizer(eye="head", finger="finger").fit(train)
+    trials = train.sequences[:3]
+    with pytest.raises(ValueError, match=r"targets must have shape \(3, 3\)"):
+        recognizer.calibrate("a", trials, train.parameters[:2])
+    with pytest.raises(TypeError, match="non-empty string"):
+        recognizer.calibrate(7, trials, train.parameters[:3])
+    with pytest.raises(ValueError, match="at least two pointing trials"):
+        recognizer.calibrate("a", trials[:1], train.parameters[:1])
 
 
 # --------------------------------------------------------------------------

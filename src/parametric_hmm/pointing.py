@@ -42,6 +42,7 @@ __all__ = [
     "PointingRecognizer",
     "nearest_target",
     "newton_step",
+    "ray_rotation",
     "reanchored_rays",
 ]
 
@@ -58,18 +59,21 @@ def _unit(vectors, name):
     return vectors / norms
 
 
-def reanchored_rays(eye, finger, reference_eye, distance):
+def reanchored_rays(eye, finger, reference_eye, distance, rotation=None):
     """Directions of the eye-fingertip rays seen from a reference eye.
 
-    Each ray from ``eye`` through ``finger`` is followed for ``distance``
-    metres; the result is the unit direction from ``reference_eye`` to that
-    point.
+    Each ray from ``eye`` through ``finger`` (turned by ``rotation`` first,
+    if given) is followed for ``distance`` metres; the result is the unit
+    direction from ``reference_eye`` to that point.
 
     Parameters
     ----------
     eye, finger : arrays of shape (n_frames, 3), metres
     reference_eye : array of shape (3,), metres
     distance : float, metres (> 0)
+    rotation : array of shape (3, 3) or None
+        A rotation applied to the eye-fingertip direction (a person's
+        calibration, :func:`ray_rotation`).
 
     Returns
     -------
@@ -85,8 +89,65 @@ def reanchored_rays(eye, finger, reference_eye, distance):
         )
     if not distance > 0:
         raise ValueError(f"distance must be a positive length in metres, got {distance!r}.")
-    ahead = eye + distance * _unit(finger - eye, "the eye-fingertip ray")
+    direction = _unit(finger - eye, "the eye-fingertip ray")
+    if rotation is not None:
+        direction = direction @ np.asarray(rotation, dtype=float).T
+    ahead = eye + distance * direction
     return _unit(ahead - np.asarray(reference_eye, dtype=float), "the re-anchored ray")
+
+
+def ray_rotation(directions, target_directions, *, trim=3.0):
+    """The rotation that best turns pointing directions onto target directions.
+
+    Solves Wahba's problem: the rotation Q minimising
+    ``sum_i |Q d_i - t_i|^2`` is ``U diag(1, 1, det(U V^T)) V^T`` from the
+    singular value decomposition ``U S V^T`` of ``sum_i t_i d_i^T`` (the
+    determinant keeps it a proper rotation, never a reflection). For
+    robustness against trials where the person pointed elsewhere, it is
+    refitted once without the pairs whose angle after the first fit exceeds
+    ``trim`` times the median angle.
+
+    Parameters
+    ----------
+    directions, target_directions : arrays of shape (n, 3)
+        Unit vectors: where a person pointed (eye to fingertip) and where
+        the targets were (eye to target), n >= 2.
+    trim : float
+        Outlier threshold, in multiples of the median residual angle.
+
+    Returns
+    -------
+    array of shape (3, 3)
+    """
+    d = np.asarray(directions, dtype=float)
+    t = np.asarray(target_directions, dtype=float)
+    if d.shape != t.shape or d.ndim != 2 or d.shape[1] != 3:
+        raise ValueError(
+            "directions and target_directions must both have shape (n, 3), got "
+            f"{d.shape} and {t.shape}."
+        )
+    d, t = _unit(d, "a pointing direction"), _unit(t, "a target direction")
+
+    def solve(d, t):
+        u, singular, vt = np.linalg.svd(t.T @ d)
+        # A rotation needs two independent directions: the second singular
+        # value is ~0 when every direction is the same.
+        if singular[1] < 1e-6 * max(singular[0], 1e-300):
+            raise ValueError(
+                "a ray rotation needs pointing at two or more targets in different "
+                "directions; these all lie along one line."
+            )
+        flip = np.diag([1.0, 1.0, np.sign(np.linalg.det(u @ vt))])
+        return u @ flip @ vt
+
+    if len(d) < 2:
+        raise ValueError(f"a ray rotation needs at least two pointing trials, got {len(d)}.")
+    rotation = solve(d, t)
+    angles = np.arccos(np.clip(np.sum((d @ rotation.T) * t, axis=1), -1.0, 1.0))
+    keep = angles <= trim * np.median(angles)
+    if 2 <= keep.sum() < len(d):
+        rotation = solve(d[keep], t[keep])
+    return rotation
 
 
 def nearest_target(positions, targets):
@@ -224,12 +285,30 @@ class PointingFeatures:
             self.distance_ = float(self.distance)
         return self
 
-    def transform(self, X):
+    def final_rays(self, X):
+        """The eye and the unit eye-fingertip direction at the last frame.
+
+        Parameters
+        ----------
+        X : array of shape (n_frames, 3 * n_points), metres
+
+        Returns
+        -------
+        eye, direction : arrays of shape (3,)
+        """
+        last = self._check(X)[-1]
+        eye = last[self._columns(self.eye)]
+        return eye, _unit(last[self._columns(self.finger)] - eye, "the eye-fingertip ray")
+
+    def transform(self, X, rotation=None):
         """Features of one movement.
 
         Parameters
         ----------
         X : array of shape (n_frames, 3 * n_points), metres
+        rotation : array of shape (3, 3) or None
+            Turns the eye-fingertip direction before re-anchoring (a
+            person's calibration); the limb directions are left as they are.
 
         Returns
         -------
@@ -244,6 +323,7 @@ class PointingFeatures:
             X[:, self._columns(self.finger)],
             self.reference_eye_,
             self.distance_,
+            rotation,
         )
         limbs = [
             _unit(X[:, self._columns(end)] - X[:, self._columns(start)], f"{start}->{end}")
@@ -286,12 +366,35 @@ class PointingRecognizer:
         carries little information, and names the target about 8 points
         less often (README).
 
+    Personal calibration
+    --------------------
+    Each person sights along the eye-fingertip ray with a constant angular
+    bias of their own (a few degrees, larger than the angle between two
+    depths of a target seen from the eye). When labelled trials of a person
+    are available (their trials in the training set, or a few known
+    targets a new user points at first, :meth:`calibrate`), the recognizer
+    keeps a rotation per person that turns that person's rays into those of
+    the average training person: ``C_s = P^T Q_s``, where ``Q_s`` turns the
+    person's final-frame eye-fingertip directions onto the directions from
+    their eye to the true targets and ``P`` does the same for all training
+    trials pooled (:func:`ray_rotation`). ``predict(X, subject=s)`` applies
+    ``C_s`` to every frame's ray before the features are re-anchored; the
+    model itself is the same for everybody, so without a subject, or with
+    one that has no calibration, predictions are exactly those of the
+    uncalibrated recognizer.
+
     Attributes
     ----------
     features_ : PointingFeatures
     model_ : ParametricHMM
     targets_ : array of shape (n_exemplars, 3)
         The training targets (the exemplar settings).
+    population_rotation_ : array of shape (3, 3)
+        ``P`` above.
+    corrections_ : dict of str to array of shape (3, 3)
+        ``C_s`` for every calibrated person: those named in the training
+        set's ``subjects`` (with trials at two or more targets) and those
+        added by :meth:`calibrate`.
     """
 
     def __init__(
@@ -321,6 +424,8 @@ class PointingRecognizer:
         self.features_ = None
         self.model_ = None
         self.targets_ = None
+        self.population_rotation_ = None
+        self.corrections_ = {}
         self._stencils = None
 
     def fit(self, movements, *, progress=False):
@@ -330,7 +435,8 @@ class PointingRecognizer:
         ----------
         movements : MovementSet
             Its ``parameters`` are the targets (K, 3) in the coordinates of
-            the tracked points, its ``point_names`` name the points.
+            the tracked points, its ``point_names`` name the points; its
+            ``subjects``, where named, get a personal calibration each.
         progress : bool
 
         Returns
@@ -367,6 +473,50 @@ class PointingRecognizer:
         self.model_ = model
         self.targets_ = model.exemplar_settings_
         self._stencils = None
+        self.population_rotation_ = self._person_rotation(sequences, targets)
+        self.corrections_ = {}
+        subjects = np.array(getattr(movements, "subjects", [""] * len(sequences)))
+        for subject in sorted(set(subjects) - {""}):
+            mine = np.flatnonzero(subjects == subject)
+            if len(np.unique(targets[mine], axis=0)) >= 2:
+                self.calibrate(subject, [sequences[i] for i in mine], targets[mine])
+        return self
+
+    def _person_rotation(self, trials, targets):
+        """``Q``: turns the trials' final eye-fingertip directions onto their targets."""
+        eyes, directions = zip(*(self.features_.final_rays(X) for X in trials), strict=True)
+        return ray_rotation(np.array(directions), np.asarray(targets, dtype=float) - eyes)
+
+    def calibrate(self, subject, trials, targets):
+        """Add (or replace) the personal calibration of one person.
+
+        Parameters
+        ----------
+        subject : str
+            The name to pass as ``predict(..., subject=...)``.
+        trials : list of arrays of shape (n_frames_k, 3 * n_points), metres
+            Complete movements of that person, each ending while pointing
+            at its target; at least two targets in different directions
+            (a handful spread over the grid is enough: a rotation has three
+            unknowns).
+        targets : array of shape (len(trials), 3), metres
+            The target of each trial.
+
+        Returns
+        -------
+        self
+        """
+        self._check_fitted()
+        if not isinstance(subject, str) or not subject:
+            raise TypeError(f"subject must be a non-empty string, got {subject!r}.")
+        trials = list(trials)
+        targets = np.asarray(targets, dtype=float)
+        if targets.shape != (len(trials), 3):
+            raise ValueError(
+                f"targets must have shape ({len(trials)}, 3), one per trial, got {targets.shape}."
+            )
+        personal = self._person_rotation(trials, targets)
+        self.corrections_[subject] = self.population_rotation_.T @ personal
         return self
 
     def _stencil_blends(self, step):
@@ -394,7 +544,7 @@ class PointingRecognizer:
         if self.model_ is None:
             raise ValueError("this PointingRecognizer is not trained yet: call fit(movements).")
 
-    def predict(self, X, *, complete=True):
+    def predict(self, X, *, complete=True, subject=None):
         """The target position of one movement.
 
         Parameters
@@ -405,6 +555,10 @@ class PointingRecognizer:
             the training frame rate), time-normalised by the factor of a
             movement of the exemplars' mean length; its prefix likelihood
             is maximised.
+        subject : str or None
+            Who is pointing: a person in :attr:`corrections_` gets their
+            calibration applied (class docstring); ``None`` or a person
+            without one gets the uncalibrated estimate.
 
         Returns
         -------
@@ -412,7 +566,7 @@ class PointingRecognizer:
             The setting estimate, in the coordinates of the training targets.
         """
         self._check_fitted()
-        features = self.features_.transform(X)
+        features = self.features_.transform(X, self.corrections_.get(subject))
         if self.target_spread is None:
             return self.model_.estimate(features, complete=complete).parameter
         return self._estimate_with_targets(features, complete)
@@ -448,6 +602,7 @@ class PointingRecognizer:
                 values[axis, column] = score(model.blend(indices, weights))
         return targets[best] + newton_step(values, step, spread)
 
-    def predict_target(self, X, *, complete=True):
+    def predict_target(self, X, *, complete=True, subject=None):
         """Index into :attr:`targets_` of the target nearest to :meth:`predict`."""
-        return int(nearest_target(self.predict(X, complete=complete), self.targets_))
+        estimate = self.predict(X, complete=complete, subject=subject)
+        return int(nearest_target(estimate, self.targets_))
