@@ -224,13 +224,8 @@ def test_synthesize_passes_through_a_start_from_coordinates_or_a_csv_row(model_f
     np.testing.assert_allclose(read_csv(out)[1][0], start, atol=1e-9)
     # A CSV holding only the fingertip's columns: its last row is the goal of those three.
     tip = tmp_path / "tip.csv"
-    np.savetxt(
-        tip,
-        free[-2:, 12:15] + 0.01,
-        delimiter=",",
-        comments="",
-        header="index_tip_x,index_tip_y,index_tip_z",
-    )
+    np.savetxt(tip, free[-2:, 12:15] + 0.01, delimiter=",", comments="",
+               header="index_tip_x,index_tip_y,index_tip_z")
     assert main([*argv, "--goal", str(tip)]) == 0
     values = read_csv(out)[1]
     np.testing.assert_allclose(values[-1, 12:15], free[-1, 12:15] + 0.01, atol=1e-9)

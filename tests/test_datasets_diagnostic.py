@@ -47,20 +47,10 @@ def test_a_perfectly_separated_toy_set_is_classified_perfectly():
     def movement(end):
         return np.linspace([0.0, 0.0, 0.0], end, 5)
 
-    train = MovementSet(
-        [movement([1, 0, 0]), movement([0, 1, 0])],
-        ["a", "b"],
-        [[0], [0]],
-        10.0,
-        point_names=["tip"],
-    )
-    test = MovementSet(
-        [movement([0.9, 0.1, 0]), movement([0.1, 1.1, 0])],
-        ["a", "b"],
-        [[0], [0]],
-        10.0,
-        point_names=["tip"],
-    )
+    train = MovementSet([movement([1, 0, 0]), movement([0, 1, 0])], ["a", "b"], [[0], [0]], 10.0,
+                        point_names=["tip"])
+    test = MovementSet([movement([0.9, 0.1, 0]), movement([0.1, 1.1, 0])], ["a", "b"],
+                       [[0], [0]], 10.0, point_names=["tip"])
     assert diagnostic_baseline(train, test, point="tip").accuracy == 1.0
 
 

@@ -62,9 +62,8 @@ def test_one_dimensional_parameters_are_a_single_setting_and_none_is_allowed():
 
 
 def test_per_sequence_rates_are_kept():
-    movements = MovementSet(
-        [np.zeros((3, 2))] * 2, ["a", "a"], [[0], [1]], [50.0, 100.0], point_names=["pen"]
-    )
+    movements = MovementSet([np.zeros((3, 2))] * 2, ["a", "a"], [[0], [1]], [50.0, 100.0],
+                            point_names=["pen"])
     np.testing.assert_array_equal(movements.rate, [50.0, 100.0])
     np.testing.assert_array_equal(movements.rates, [50.0, 100.0])
     np.testing.assert_allclose(movements.durations, [2 / 50, 2 / 100])
@@ -103,11 +102,7 @@ def test_select_by_label_parameter_and_subject():
 def test_concatenation_keeps_order_and_agreeing_metadata():
     a = small_set()
     b = MovementSet(
-        [np.ones((3, 6))],
-        ["wave"],
-        [[0.0, 0.0]],
-        60.0,
-        point_names=["wrist", "tip"],
+        [np.ones((3, 6))], ["wave"], [[0.0, 0.0]], 60.0, point_names=["wrist", "tip"],
         metadata={"source": "other", "units": "m"},
     )
     both = a + b
@@ -216,10 +211,7 @@ def test_bad_construction_is_refused(arguments, error, message):
     } | arguments
     with pytest.raises(error, match=message):
         MovementSet(
-            call.pop("sequences"),
-            call.pop("labels"),
-            call.pop("parameters"),
-            call.pop("rate"),
+            call.pop("sequences"), call.pop("labels"), call.pop("parameters"), call.pop("rate"),
             **call,
         )
 
