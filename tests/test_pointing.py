@@ -13,6 +13,7 @@ from parametric_hmm.pointing import (
     PointingRecognizer,
     nearest_target,
     newton_step,
+    ray_map,
     ray_rotation,
     reanchored_rays,
 )
@@ -269,23 +270,50 @@ def test_ray_rotation_errors():
         ray_rotation(np.ones((4, 3)), np.ones((4, 2)))
 
 
+def test_ray_map_recovers_a_known_gain_and_turn_despite_an_outlier():
+    rng = np.random.default_rng(16)
+    habit = np.diag([1.15, 0.95, 1.0]) @ Rotation.from_rotvec([0.03, 0.05, 0]).as_matrix()
+    pointing = unit(rng.normal(size=(15, 3)))
+    targets = unit(pointing @ habit.T + rng.normal(scale=0.005, size=(15, 3)))
+
+    def normal_equations(d, t):  # the code uses an SVD solve
+        return (np.linalg.inv(d.T @ d) @ d.T @ t).T
+
+    np.testing.assert_allclose(
+        ray_map(pointing, targets), normal_equations(pointing, targets), atol=1e-10
+    )
+    # When trial 4 pointed elsewhere, the trimmed refit fits the others.
+    inliers = np.arange(15) != 4
+    clean = normal_equations(pointing[inliers], targets[inliers])
+    targets[4] = unit(targets[4] + [0.0, 0.6, 0.0])
+    np.testing.assert_allclose(ray_map(pointing, targets), clean, atol=1e-10)
+    with pytest.raises(ValueError, match="not all in one plane"):
+        flat = unit(np.c_[rng.normal(size=(6, 2)), np.zeros(6)])
+        ray_map(flat, flat)
+    with pytest.raises(ValueError, match="at least three pointing trials"):
+        ray_map(pointing[:2], targets[:2])
+
+
 BIASES = [Rotation.from_rotvec(v).as_matrix() for v in ([0, 0.06, 0], [0.05, -0.03, 0], [0, 0, 0])]
 
 
-def test_calibration_turns_every_person_into_the_average_person():
+@pytest.mark.parametrize("calibration", ["linear", "rotation"])
+def test_calibration_turns_every_person_into_the_average_person(calibration):
     rng = np.random.default_rng(12)
     train = synthetic_people([1.6, 1.7, 1.8], rng, repetitions=1, biases=BIASES)
-    recognizer = PointingRecognizer(eye="head", finger="finger").fit(train)
+    recognizer = PointingRecognizer(eye="head", finger="finger", calibration=calibration)
+    recognizer.fit(train)
     assert sorted(recognizer.corrections_) == ["0", "1", "2"]
-    # C_s B_s is the same rotation for everybody (P^T). The finger's jitter
-    # (3 mm at 0.6 m: ~0.005 rad per trial and axis, 27 trials each) leaves
-    # up to ~0.005 rad, most of it a roll about the line of sight, which
-    # targets all in front fix least; the biases differ by 0.06-0.07 rad.
+    # C_s B_s is the same map for everybody (P^-1), so every person's rays
+    # become the same. The finger's jitter (3 mm at 0.6 m: ~0.005 rad per
+    # trial and axis, 27 trials each) leaves up to ~0.005 rad, most of it a
+    # roll about the line of sight, which targets all in front fix least;
+    # the biases differ by 0.06-0.07 rad.
     turned = [recognizer.corrections_[str(k)] @ bias for k, bias in enumerate(BIASES)]
-    population = recognizer.population_rotation_.T
-    for rotation in turned:
-        assert Rotation.from_matrix(rotation @ population.T).magnitude() < 0.01
-    assert Rotation.from_matrix(BIASES[0] @ BIASES[1].T).magnitude() > 0.06
+    population = np.linalg.inv(recognizer.population_map_)
+    for mapped in turned:
+        assert np.abs(mapped - population).max() < 0.01
+    assert np.abs(BIASES[0] - BIASES[1]).max() > 0.06
 
 
 def test_a_calibrated_new_person_with_a_strong_habit_is_recognised():
@@ -296,6 +324,7 @@ def test_a_calibrated_new_person_with_a_strong_habit_is_recognised():
     new = synthetic_people([1.68], rng, repetitions=1, biases=habit)
     truth = nearest_target(np.asarray(new.parameters), recognizer.targets_)
     plain = [recognizer.predict_target(X) for X in new]
+    recognizer.calibration = "rotation"  # for a few trials
     few = [0, 8, 18, 26]  # four corners of the grid
     recognizer.calibrate("new", [new.sequences[i] for i in few], new.parameters[few])
     calibrated = [recognizer.predict_target(X, subject="new") for X in new]
@@ -330,8 +359,10 @@ def test_calibration_errors():
         recognizer.calibrate("a", trials, train.parameters[:2])
     with pytest.raises(TypeError, match="non-empty string"):
         recognizer.calibrate(7, trials, train.parameters[:3])
-    with pytest.raises(ValueError, match="at least two pointing trials"):
-        recognizer.calibrate("a", trials[:1], train.parameters[:1])
+    with pytest.raises(ValueError, match="at least three pointing trials"):
+        recognizer.calibrate("a", trials[:2], train.parameters[:2])
+    with pytest.raises(ValueError, match="calibration must be one of"):
+        PointingRecognizer(eye="head", finger="finger", calibration="affine").fit(train)
 
 
 # --------------------------------------------------------------------------

@@ -42,6 +42,7 @@ __all__ = [
     "PointingRecognizer",
     "nearest_target",
     "newton_step",
+    "ray_map",
     "ray_rotation",
     "reanchored_rays",
 ]
@@ -59,21 +60,22 @@ def _unit(vectors, name):
     return vectors / norms
 
 
-def reanchored_rays(eye, finger, reference_eye, distance, rotation=None):
+def reanchored_rays(eye, finger, reference_eye, distance, correction=None):
     """Directions of the eye-fingertip rays seen from a reference eye.
 
-    Each ray from ``eye`` through ``finger`` (turned by ``rotation`` first,
-    if given) is followed for ``distance`` metres; the result is the unit
-    direction from ``reference_eye`` to that point.
+    Each ray from ``eye`` through ``finger`` (its unit direction mapped by
+    ``correction`` and normalised again first, if given) is followed for
+    ``distance`` metres; the result is the unit direction from
+    ``reference_eye`` to that point.
 
     Parameters
     ----------
     eye, finger : arrays of shape (n_frames, 3), metres
     reference_eye : array of shape (3,), metres
     distance : float, metres (> 0)
-    rotation : array of shape (3, 3) or None
-        A rotation applied to the eye-fingertip direction (a person's
-        calibration, :func:`ray_rotation`).
+    correction : array of shape (3, 3) or None
+        A linear map applied to the eye-fingertip direction (a person's
+        calibration, :func:`ray_map` or :func:`ray_rotation`).
 
     Returns
     -------
@@ -90,10 +92,38 @@ def reanchored_rays(eye, finger, reference_eye, distance, rotation=None):
     if not distance > 0:
         raise ValueError(f"distance must be a positive length in metres, got {distance!r}.")
     direction = _unit(finger - eye, "the eye-fingertip ray")
-    if rotation is not None:
-        direction = direction @ np.asarray(rotation, dtype=float).T
+    if correction is not None:
+        direction = _unit(
+            direction @ np.asarray(correction, dtype=float).T, "the corrected eye-fingertip ray"
+        )
     ahead = eye + distance * direction
     return _unit(ahead - np.asarray(reference_eye, dtype=float), "the re-anchored ray")
+
+
+def _check_direction_pairs(directions, target_directions):
+    d = np.asarray(directions, dtype=float)
+    t = np.asarray(target_directions, dtype=float)
+    if d.shape != t.shape or d.ndim != 2 or d.shape[1] != 3:
+        raise ValueError(
+            "directions and target_directions must both have shape (n, 3), got "
+            f"{d.shape} and {t.shape}."
+        )
+    return _unit(d, "a pointing direction"), _unit(t, "a target direction")
+
+
+def _trimmed_fit(solve, d, t, trim):
+    """``solve(d, t)``, refitted once without the pairs beyond ``trim`` median angles."""
+    fitted = solve(d, t)
+    turned = d @ fitted.T
+    cosines = np.sum(turned * t, axis=1) / np.linalg.norm(turned, axis=1)
+    angles = np.arccos(np.clip(cosines, -1.0, 1.0))
+    keep = angles <= trim * np.median(angles)
+    if keep.sum() < len(d):
+        try:
+            return solve(d[keep], t[keep])
+        except ValueError:  # too few pairs left for the refit: keep the first fit
+            return fitted
+    return fitted
 
 
 def ray_rotation(directions, target_directions, *, trim=3.0):
@@ -119,16 +149,11 @@ def ray_rotation(directions, target_directions, *, trim=3.0):
     -------
     array of shape (3, 3)
     """
-    d = np.asarray(directions, dtype=float)
-    t = np.asarray(target_directions, dtype=float)
-    if d.shape != t.shape or d.ndim != 2 or d.shape[1] != 3:
-        raise ValueError(
-            "directions and target_directions must both have shape (n, 3), got "
-            f"{d.shape} and {t.shape}."
-        )
-    d, t = _unit(d, "a pointing direction"), _unit(t, "a target direction")
+    d, t = _check_direction_pairs(directions, target_directions)
 
     def solve(d, t):
+        if len(d) < 2:
+            raise ValueError(f"a ray rotation needs at least two pointing trials, got {len(d)}.")
         u, singular, vt = np.linalg.svd(t.T @ d)
         # A rotation needs two independent directions: the second singular
         # value is ~0 when every direction is the same.
@@ -140,14 +165,48 @@ def ray_rotation(directions, target_directions, *, trim=3.0):
         flip = np.diag([1.0, 1.0, np.sign(np.linalg.det(u @ vt))])
         return u @ flip @ vt
 
-    if len(d) < 2:
-        raise ValueError(f"a ray rotation needs at least two pointing trials, got {len(d)}.")
-    rotation = solve(d, t)
-    angles = np.arccos(np.clip(np.sum((d @ rotation.T) * t, axis=1), -1.0, 1.0))
-    keep = angles <= trim * np.median(angles)
-    if 2 <= keep.sum() < len(d):
-        rotation = solve(d[keep], t[keep])
-    return rotation
+    return _trimmed_fit(solve, d, t, trim)
+
+
+def ray_map(directions, target_directions, *, trim=3.0):
+    """The linear map that best takes pointing directions to target directions.
+
+    The least-squares M minimising ``sum_i |M d_i - t_i|^2`` (an SVD-based
+    solve, no normal equations), refitted once without outliers as in
+    :func:`ray_rotation`. Unlike a rotation it also captures a gain: a
+    person who over-rotates toward both sides (points 10 degrees too far
+    left on the left and 8 too far right on the right). Least squares on
+    unit vectors also fits their lengths, so a strong gain is recovered
+    slightly blurred (a 15 % gain: directions off by up to 1.6 degrees on
+    synthetic rays, against a few degrees of personal bias). Nine unknowns: it
+    needs three or more pointing directions not in one plane; with only a
+    few trials :func:`ray_rotation` (three unknowns) is the safer choice.
+
+    Parameters
+    ----------
+    directions, target_directions : arrays of shape (n, 3)
+        Unit vectors, n >= 3.
+    trim : float
+        Outlier threshold, in multiples of the median residual angle.
+
+    Returns
+    -------
+    array of shape (3, 3)
+    """
+    d, t = _check_direction_pairs(directions, target_directions)
+
+    def solve(d, t):
+        if len(d) < 3:
+            raise ValueError(f"a ray map needs at least three pointing trials, got {len(d)}.")
+        solution, _, rank, _ = np.linalg.lstsq(d, t, rcond=1e-6)
+        if rank < 3:
+            raise ValueError(
+                "a ray map needs pointing directions that are not all in one plane; use "
+                "calibration='rotation' for these trials."
+            )
+        return solution.T
+
+    return _trimmed_fit(solve, d, t, trim)
 
 
 def nearest_target(positions, targets):
@@ -300,14 +359,14 @@ class PointingFeatures:
         eye = last[self._columns(self.eye)]
         return eye, _unit(last[self._columns(self.finger)] - eye, "the eye-fingertip ray")
 
-    def transform(self, X, rotation=None):
+    def transform(self, X, correction=None):
         """Features of one movement.
 
         Parameters
         ----------
         X : array of shape (n_frames, 3 * n_points), metres
-        rotation : array of shape (3, 3) or None
-            Turns the eye-fingertip direction before re-anchoring (a
+        correction : array of shape (3, 3) or None
+            Maps the eye-fingertip direction before re-anchoring (a
             person's calibration); the limb directions are left as they are.
 
         Returns
@@ -323,7 +382,7 @@ class PointingFeatures:
             X[:, self._columns(self.finger)],
             self.reference_eye_,
             self.distance_,
-            rotation,
+            correction,
         )
         limbs = [
             _unit(X[:, self._columns(end)] - X[:, self._columns(start)], f"{start}->{end}")
@@ -335,6 +394,8 @@ class PointingFeatures:
 # --------------------------------------------------------------------------
 # Recognizer
 # --------------------------------------------------------------------------
+
+_CALIBRATIONS = {"linear": ray_map, "rotation": ray_rotation}
 
 
 class PointingRecognizer:
@@ -365,6 +426,12 @@ class PointingRecognizer:
         the plain estimate slides along the line of sight, where the ray
         carries little information, and names the target about 8 points
         less often (README).
+    calibration : {"linear", "rotation"}
+        The form of a person's correction (below): a general linear map of
+        the ray direction (:func:`ray_map`, nine unknowns; also corrects a
+        person who over-rotates to the sides; 90.1 % against 85.0 % for a
+        rotation on the people-mixed protocol of the README) or a rotation
+        (:func:`ray_rotation`, three unknowns: for a few trials only).
 
     Personal calibration
     --------------------
@@ -373,12 +440,14 @@ class PointingRecognizer:
     depths of a target seen from the eye). When labelled trials of a person
     are available (their trials in the training set, or a few known
     targets a new user points at first, :meth:`calibrate`), the recognizer
-    keeps a rotation per person that turns that person's rays into those of
-    the average training person: ``C_s = P^T Q_s``, where ``Q_s`` turns the
-    person's final-frame eye-fingertip directions onto the directions from
-    their eye to the true targets and ``P`` does the same for all training
-    trials pooled (:func:`ray_rotation`). ``predict(X, subject=s)`` applies
-    ``C_s`` to every frame's ray before the features are re-anchored; the
+    keeps a 3x3 map per person that turns that person's rays into those of
+    the average training person: ``C_s = P^-1 Q_s`` (a solve, not an
+    inverse), where ``Q_s`` takes the person's final-frame eye-fingertip
+    directions to the directions from their eye to the true targets and
+    ``P`` does the same for all training trials pooled (:func:`ray_map` or
+    :func:`ray_rotation`, see ``calibration``). ``predict(X, subject=s)``
+    applies ``C_s`` to every frame's ray before the features are
+    re-anchored; the
     model itself is the same for everybody, so without a subject, or with
     one that has no calibration, predictions are exactly those of the
     uncalibrated recognizer.
@@ -389,12 +458,14 @@ class PointingRecognizer:
     model_ : ParametricHMM
     targets_ : array of shape (n_exemplars, 3)
         The training targets (the exemplar settings).
-    population_rotation_ : array of shape (3, 3)
+    population_map_ : array of shape (3, 3)
         ``P`` above.
     corrections_ : dict of str to array of shape (3, 3)
         ``C_s`` for every calibrated person: those named in the training
-        set's ``subjects`` (with trials at two or more targets) and those
-        added by :meth:`calibrate`.
+        set's ``subjects`` whose trials determine a map (targets in three
+        or more directions not in one plane for ``"linear"``, two for
+        ``"rotation"``; others are left uncalibrated) and those added by
+        :meth:`calibrate`.
     """
 
     def __init__(
@@ -410,6 +481,7 @@ class PointingRecognizer:
         max_duration=7,
         covariance_shrinkage=1.0,
         target_spread=0.05,
+        calibration="linear",
     ):
         self.eye = eye
         self.finger = finger
@@ -421,10 +493,11 @@ class PointingRecognizer:
         self.max_duration = max_duration
         self.covariance_shrinkage = covariance_shrinkage
         self.target_spread = target_spread
+        self.calibration = calibration
         self.features_ = None
         self.model_ = None
         self.targets_ = None
-        self.population_rotation_ = None
+        self.population_map_ = None
         self.corrections_ = {}
         self._stencils = None
 
@@ -443,6 +516,10 @@ class PointingRecognizer:
         -------
         self
         """
+        if self.calibration not in _CALIBRATIONS:
+            raise ValueError(
+                f"calibration must be one of {sorted(_CALIBRATIONS)}, got {self.calibration!r}."
+            )
         if not (hasattr(movements, "point_names") and hasattr(movements, "parameters")):
             raise TypeError(
                 "fit needs a MovementSet with point_names and the targets as parameters, "
@@ -473,19 +550,22 @@ class PointingRecognizer:
         self.model_ = model
         self.targets_ = model.exemplar_settings_
         self._stencils = None
-        self.population_rotation_ = self._person_rotation(sequences, targets)
+        self.population_map_ = self._person_map(sequences, targets)
         self.corrections_ = {}
         subjects = np.array(getattr(movements, "subjects", [""] * len(sequences)))
         for subject in sorted(set(subjects) - {""}):
             mine = np.flatnonzero(subjects == subject)
-            if len(np.unique(targets[mine], axis=0)) >= 2:
+            try:
                 self.calibrate(subject, [sequences[i] for i in mine], targets[mine])
+            except ValueError:  # too few directions to determine this person's map
+                continue
         return self
 
-    def _person_rotation(self, trials, targets):
-        """``Q``: turns the trials' final eye-fingertip directions onto their targets."""
+    def _person_map(self, trials, targets):
+        """``Q``: takes the trials' final eye-fingertip directions to their targets."""
         eyes, directions = zip(*(self.features_.final_rays(X) for X in trials), strict=True)
-        return ray_rotation(np.array(directions), np.asarray(targets, dtype=float) - eyes)
+        to_targets = np.asarray(targets, dtype=float) - eyes
+        return _CALIBRATIONS[self.calibration](np.array(directions), to_targets)
 
     def calibrate(self, subject, trials, targets):
         """Add (or replace) the personal calibration of one person.
@@ -497,8 +577,9 @@ class PointingRecognizer:
         trials : list of arrays of shape (n_frames_k, 3 * n_points), metres
             Complete movements of that person, each ending while pointing
             at its target; at least two targets in different directions
-            (a handful spread over the grid is enough: a rotation has three
-            unknowns).
+            (a handful spread over the grid; ``calibration="rotation"``
+            for fewer than about ten: a rotation has three unknowns, a
+            linear map nine).
         targets : array of shape (len(trials), 3), metres
             The target of each trial.
 
@@ -515,8 +596,8 @@ class PointingRecognizer:
             raise ValueError(
                 f"targets must have shape ({len(trials)}, 3), one per trial, got {targets.shape}."
             )
-        personal = self._person_rotation(trials, targets)
-        self.corrections_[subject] = self.population_rotation_.T @ personal
+        personal = self._person_map(trials, targets)
+        self.corrections_[subject] = np.linalg.solve(self.population_map_, personal)
         return self
 
     def _stencil_blends(self, step):
