@@ -25,6 +25,8 @@ from .blending import (
 )
 from .datasets.preprocessing import resample
 from .estimator import ParamsMixin
+from .gaussian import add_variance
+from .gradient import blended_gradient, log_likelihood_gradient
 from .grid import OutOfRangeError, make_layout
 from .hmm import LeftRightHMM
 from .parallel import Each, map_chunks
@@ -137,6 +139,7 @@ class ParametricHMM(ParamsMixin):
         self.layout_ = None
         self.point_names_ = None
         self._means = self._covars = self._duration_probs = None
+        self._duration_support = self._log_duration_probs = None
         self._corner_layout = None
 
     # -------------------------------------------------------------- training
@@ -312,6 +315,8 @@ class ParametricHMM(ParamsMixin):
         self._means = np.stack([m.means_ for m in self.exemplar_models_])
         self._covars = np.stack([m.covars_ for m in self.exemplar_models_])
         self._duration_probs = np.stack([m.duration_probs_ for m in self.exemplar_models_])
+        self._duration_support = self._duration_probs > 0
+        self._log_duration_probs = np.log(np.where(self._duration_support, self._duration_probs, 1))
         self.layout_ = make_layout(
             self.exemplar_settings_, self.layout, extrapolation=self.extrapolation
         )
@@ -450,16 +455,45 @@ class ParametricHMM(ParamsMixin):
         log_likelihood : float
         gradient : array of shape (m,)
         """
-        model = self.blend(indices, weights).with_observation_noise(observation_noise)
-        gradient = model.score_gradient(X, complete=complete)
+        noise = float(observation_noise) ** 2
+        # The compiled path adds the noise before its definiteness check, the guard of
+        # blend_covariances acts before the noise: negative weights with noise go step by step.
+        if not noise or np.all(weights >= 0):
+            fast = blended_gradient(
+                X,
+                self._means,
+                self._covars,
+                self._log_duration_probs,
+                self._duration_support,
+                indices,
+                weights,
+                covariance_type=self.covariance_type,
+                noise_variance=noise,
+                complete=complete,
+            )
+            if fast is not None:
+                return fast
         m = len(indices)
-        chosen = self._duration_probs[indices]
-        possible = np.all(chosen > 0, axis=0)
-        log_probs = np.log(np.where(possible, chosen, 1.0))  # 0 where impossible
+        probs = blend_duration_probs(self._duration_probs, indices, weights)
+        # log P^c on the durations every blended exemplar allows, 0 elsewhere.
+        log_probs = np.where(
+            self._duration_support[indices].all(axis=0), self._log_duration_probs[indices], 0.0
+        ).reshape(m, -1)
+        covars = blend_covariances(
+            self._covars, indices, weights, self.covariance_type, self.min_covar
+        )
+        gradient = log_likelihood_gradient(
+            X,
+            blend_means(self._means, indices, weights),
+            add_variance(covars, noise) if noise else covars,
+            probs,
+            covariance_type=self.covariance_type,
+            complete=complete,
+        )
         return gradient.log_likelihood, (
             self._means[indices].reshape(m, -1) @ gradient.means.ravel()
             + self._covars[indices].reshape(m, -1) @ gradient.covars.ravel()
-            + log_probs.reshape(m, -1) @ gradient.log_durations.ravel()
+            + log_probs @ gradient.log_durations.ravel()
         )
 
     def log_likelihood_gradient(
@@ -642,6 +676,14 @@ class ParametricHMM(ParamsMixin):
             model.means_, covariances, expected, n_frames, durations=durations, prior=prior
         )
 
+    def _conditioned(self, p, start, goal, via, **options):
+        """The trajectory distribution at p and its conditioning on start, goal and via."""
+        distribution = self.trajectory_distribution(p, **options)
+        frames, dims, values = constraints(
+            *distribution.mean.shape, start=start, goal=goal, via=via
+        )
+        return distribution, condition(distribution, frames, dims, values)
+
     def synthesize(
         self,
         p,
@@ -681,12 +723,16 @@ class ParametricHMM(ParamsMixin):
         trajectory : array of shape (n_frames, n_dims)
         std : array of shape (n_frames, n_dims), only with ``return_std``
         """
-        distribution = self.trajectory_distribution(
-            p, n_frames=n_frames, rate=rate, durations=durations, clip=clip, prior=prior
-        )
-        conditioned = condition(
-            distribution,
-            *constraints(*distribution.mean.shape, start=start, goal=goal, via=via),
+        distribution, conditioned = self._conditioned(
+            p,
+            start,
+            goal,
+            via,
+            n_frames=n_frames,
+            rate=rate,
+            durations=durations,
+            clip=clip,
+            prior=prior,
         )
         if return_std:
             return conditioned.mean, marginal_std(distribution, conditioned)
@@ -718,12 +764,16 @@ class ParametricHMM(ParamsMixin):
         """
         if int(n_samples) != n_samples or n_samples < 1:
             raise ValueError(f"n_samples must be a positive integer, got {n_samples!r}.")
-        distribution = self.trajectory_distribution(
-            p, n_frames=n_frames, rate=rate, durations=durations, clip=clip, prior=prior
-        )
-        conditioned = condition(
-            distribution,
-            *constraints(*distribution.mean.shape, start=start, goal=goal, via=via),
+        distribution, conditioned = self._conditioned(
+            p,
+            start,
+            goal,
+            via,
+            n_frames=n_frames,
+            rate=rate,
+            durations=durations,
+            clip=clip,
+            prior=prior,
         )
         rng = np.random.default_rng(random_state)
         return sample(distribution, conditioned, int(n_samples), rng)
