@@ -179,8 +179,8 @@ def ray_map(directions, target_directions, *, trim=3.0):
     unit vectors also fits their lengths, so a strong gain is recovered
     slightly blurred (a 15 % gain: directions off by up to 1.6 degrees on
     synthetic rays, against a few degrees of personal bias). Nine unknowns: it
-    needs three or more pointing directions not in one plane; with only a
-    few trials :func:`ray_rotation` (three unknowns) is the safer choice.
+    needs three or more pointing directions not in one plane; with barely
+    more trials than that, :func:`ray_rotation` (three unknowns) is safer.
 
     Parameters
     ----------
@@ -577,9 +577,9 @@ class PointingRecognizer:
         trials : list of arrays of shape (n_frames_k, 3 * n_points), metres
             Complete movements of that person, each ending while pointing
             at its target; at least two targets in different directions
-            (a handful spread over the grid; ``calibration="rotation"``
-            for fewer than about ten: a rotation has three unknowns, a
-            linear map nine).
+            (a linear map needs three not in one plane, a rotation two;
+            on the real capture one trial at each of the 8 corners of the
+            target grid calibrated a new person well, README).
         targets : array of shape (len(trials), 3), metres
             The target of each trial.
 
