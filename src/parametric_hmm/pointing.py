@@ -111,8 +111,9 @@ def _check_direction_pairs(directions, target_directions):
     return _unit(d, "a pointing direction"), _unit(t, "a target direction")
 
 
-def _trimmed_fit(solve, d, t, trim):
+def _trimmed_fit(solve, directions, target_directions, trim):
     """``solve(d, t)``, refitted once without the pairs beyond ``trim`` median angles."""
+    d, t = _check_direction_pairs(directions, target_directions)
     fitted = solve(d, t)
     turned = d @ fitted.T
     cosines = np.sum(turned * t, axis=1) / np.linalg.norm(turned, axis=1)
@@ -149,7 +150,6 @@ def ray_rotation(directions, target_directions, *, trim=3.0):
     -------
     array of shape (3, 3)
     """
-    d, t = _check_direction_pairs(directions, target_directions)
 
     def solve(d, t):
         if len(d) < 2:
@@ -165,7 +165,7 @@ def ray_rotation(directions, target_directions, *, trim=3.0):
         flip = np.diag([1.0, 1.0, np.sign(np.linalg.det(u @ vt))])
         return u @ flip @ vt
 
-    return _trimmed_fit(solve, d, t, trim)
+    return _trimmed_fit(solve, directions, target_directions, trim)
 
 
 def ray_map(directions, target_directions, *, trim=3.0):
@@ -184,16 +184,13 @@ def ray_map(directions, target_directions, *, trim=3.0):
 
     Parameters
     ----------
-    directions, target_directions : arrays of shape (n, 3)
-        Unit vectors, n >= 3.
-    trim : float
-        Outlier threshold, in multiples of the median residual angle.
+    directions, target_directions, trim
+        As for :func:`ray_rotation`, with n >= 3.
 
     Returns
     -------
     array of shape (3, 3)
     """
-    d, t = _check_direction_pairs(directions, target_directions)
 
     def solve(d, t):
         if len(d) < 3:
@@ -206,7 +203,7 @@ def ray_map(directions, target_directions, *, trim=3.0):
             )
         return solution.T
 
-    return _trimmed_fit(solve, d, t, trim)
+    return _trimmed_fit(solve, directions, target_directions, trim)
 
 
 def nearest_target(positions, targets):
