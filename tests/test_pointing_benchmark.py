@@ -217,6 +217,23 @@ def test_final_posture_methods_on_repeated_identical_postures(tmp_path):
     assert svm.early == {} and set(nearest.early) == {0.25, 0.5, 0.75, 1.0}
 
 
+def test_personal_pipeline_calibrates_known_people_only(data):
+    train = thesis_folds(data, n_folds=2, seed=0)[0].train
+    plain = make_method(MethodSpec("phmm_pipeline", "phmm_pipeline")).fit(
+        data.movements[train], data.people
+    )
+    personal = make_method(MethodSpec("phmm_personal", "phmm_personal")).fit(
+        data.movements[train], data.people
+    )
+    X, person = data.movements.sequences[0], data.people[data.subjects[0]]
+    stranger = type(person)(**{**vars(person), "id": "not in the training set"})
+    np.testing.assert_array_equal(personal.predict(X, stranger), plain.predict(X, stranger))
+    expected = personal.recognizer_.predict(X, subject=person.id)
+    np.testing.assert_array_equal(personal.predict(X, person), expected)
+    assert not np.array_equal(expected, plain.predict(X, person))
+    assert person.id in personal.recognizer_.corrections_
+
+
 def test_unknown_method_and_bad_folds(data):
     with pytest.raises(ValueError, match="unknown pointing method 'nope'; registered: "):
         make_method(MethodSpec("x", "nope"))

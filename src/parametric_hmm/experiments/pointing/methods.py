@@ -27,6 +27,7 @@ __all__ = [
     "FinalFrameSVM",
     "HeadFingerRay",
     "NearestPosture",
+    "PersonalPointingPipeline",
     "PointingMethod",
     "PointingPipeline",
     "distinct_targets",
@@ -234,3 +235,18 @@ class PointingPipeline(PointingMethod):
 
     def predict(self, X, person, *, complete=True):
         return np.asarray(self.recognizer_.predict(X, complete=complete), dtype=float)
+
+
+class PersonalPointingPipeline(PointingPipeline):
+    """The pointing pipeline with each person's own calibration.
+
+    Tells the recognizer who performs each test trial: a person who has
+    labelled trials in the training set (the people-mixed protocol) gets
+    the ray correction learnt from them (``PointingRecognizer.predict(...,
+    subject=...)``); a new person (leave-one-participant-out) gets exactly
+    the plain pipeline's estimate.
+    """
+
+    def predict(self, X, person, *, complete=True):
+        estimate = self.recognizer_.predict(X, complete=complete, subject=person.id)
+        return np.asarray(estimate, dtype=float)

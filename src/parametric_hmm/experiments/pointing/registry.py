@@ -17,6 +17,7 @@ from .methods import (
     FinalFrameSVM,
     HeadFingerRay,
     NearestPosture,
+    PersonalPointingPipeline,
     PointingMethod,
     PointingPipeline,
 )
@@ -42,6 +43,7 @@ METHODS: dict[str, Callable[..., PointingMethod]] = {
 
 if importlib.util.find_spec("parametric_hmm.pointing") is not None:
     METHODS["phmm_pipeline"] = PointingPipeline
+    METHODS["phmm_personal"] = PersonalPointingPipeline
 
 
 class MethodSpec(NamedTuple):
