@@ -42,6 +42,8 @@ __all__ = [
     "PointingRecognizer",
     "nearest_target",
     "newton_step",
+    "ray_map",
+    "ray_rotation",
     "reanchored_rays",
 ]
 
@@ -58,18 +60,22 @@ def _unit(vectors, name):
     return vectors / norms
 
 
-def reanchored_rays(eye, finger, reference_eye, distance):
+def reanchored_rays(eye, finger, reference_eye, distance, correction=None):
     """Directions of the eye-fingertip rays seen from a reference eye.
 
-    Each ray from ``eye`` through ``finger`` is followed for ``distance``
-    metres; the result is the unit direction from ``reference_eye`` to that
-    point.
+    Each ray from ``eye`` through ``finger`` (its unit direction mapped by
+    ``correction`` and normalised again first, if given) is followed for
+    ``distance`` metres; the result is the unit direction from
+    ``reference_eye`` to that point.
 
     Parameters
     ----------
     eye, finger : arrays of shape (n_frames, 3), metres
     reference_eye : array of shape (3,), metres
     distance : float, metres (> 0)
+    correction : array of shape (3, 3) or None
+        A linear map applied to the eye-fingertip direction (a person's
+        calibration, :func:`ray_map` or :func:`ray_rotation`).
 
     Returns
     -------
@@ -85,8 +91,119 @@ def reanchored_rays(eye, finger, reference_eye, distance):
         )
     if not distance > 0:
         raise ValueError(f"distance must be a positive length in metres, got {distance!r}.")
-    ahead = eye + distance * _unit(finger - eye, "the eye-fingertip ray")
+    direction = _unit(finger - eye, "the eye-fingertip ray")
+    if correction is not None:
+        direction = _unit(
+            direction @ np.asarray(correction, dtype=float).T, "the corrected eye-fingertip ray"
+        )
+    ahead = eye + distance * direction
     return _unit(ahead - np.asarray(reference_eye, dtype=float), "the re-anchored ray")
+
+
+def _check_direction_pairs(directions, target_directions):
+    d = np.asarray(directions, dtype=float)
+    t = np.asarray(target_directions, dtype=float)
+    if d.shape != t.shape or d.ndim != 2 or d.shape[1] != 3:
+        raise ValueError(
+            "directions and target_directions must both have shape (n, 3), got "
+            f"{d.shape} and {t.shape}."
+        )
+    return _unit(d, "a pointing direction"), _unit(t, "a target direction")
+
+
+def _trimmed_fit(solve, directions, target_directions, trim):
+    """``solve(d, t)``, refitted once without the pairs beyond ``trim`` median angles."""
+    d, t = _check_direction_pairs(directions, target_directions)
+    fitted = solve(d, t)
+    turned = d @ fitted.T
+    cosines = np.sum(turned * t, axis=1) / np.linalg.norm(turned, axis=1)
+    angles = np.arccos(np.clip(cosines, -1.0, 1.0))
+    keep = angles <= trim * np.median(angles)
+    if keep.sum() < len(d):
+        try:
+            return solve(d[keep], t[keep])
+        except ValueError:  # too few pairs left for the refit: keep the first fit
+            return fitted
+    return fitted
+
+
+def ray_rotation(directions, target_directions, *, trim=3.0):
+    """The rotation that best turns pointing directions onto target directions.
+
+    Solves Wahba's problem: the rotation Q minimising
+    ``sum_i |Q d_i - t_i|^2`` is ``U diag(1, 1, det(U V^T)) V^T`` from the
+    singular value decomposition ``U S V^T`` of ``sum_i t_i d_i^T`` (the
+    determinant keeps it a proper rotation, never a reflection). For
+    robustness against trials where the person pointed elsewhere, it is
+    refitted once without the pairs whose angle after the first fit exceeds
+    ``trim`` times the median angle.
+
+    Parameters
+    ----------
+    directions, target_directions : arrays of shape (n, 3)
+        Unit vectors: where a person pointed (eye to fingertip) and where
+        the targets were (eye to target), n >= 2.
+    trim : float
+        Outlier threshold, in multiples of the median residual angle.
+
+    Returns
+    -------
+    array of shape (3, 3)
+    """
+
+    def solve(d, t):
+        if len(d) < 2:
+            raise ValueError(f"a ray rotation needs at least two pointing trials, got {len(d)}.")
+        u, singular, vt = np.linalg.svd(t.T @ d)
+        # A rotation needs two independent directions: the second singular
+        # value is ~0 when every direction is the same.
+        if singular[1] < 1e-6 * max(singular[0], 1e-300):
+            raise ValueError(
+                "a ray rotation needs pointing at two or more targets in different "
+                "directions; these all lie along one line."
+            )
+        flip = np.diag([1.0, 1.0, np.sign(np.linalg.det(u @ vt))])
+        return u @ flip @ vt
+
+    return _trimmed_fit(solve, directions, target_directions, trim)
+
+
+def ray_map(directions, target_directions, *, trim=3.0):
+    """The linear map that best takes pointing directions to target directions.
+
+    The least-squares M minimising ``sum_i |M d_i - t_i|^2`` (an SVD-based
+    solve, no normal equations), refitted once without outliers as in
+    :func:`ray_rotation`. Unlike a rotation it also captures a gain: a
+    person who over-rotates toward both sides (points 10 degrees too far
+    left on the left and 8 too far right on the right). Least squares on
+    unit vectors also fits their lengths, so a strong gain is recovered
+    slightly blurred (a 15 % gain: directions off by up to 1.6 degrees on
+    synthetic rays, against a few degrees of personal bias). Nine unknowns: it
+    needs three or more pointing directions not in one plane; with barely
+    more trials than that, :func:`ray_rotation` (three unknowns) is safer.
+
+    Parameters
+    ----------
+    directions, target_directions, trim
+        As for :func:`ray_rotation`, with n >= 3.
+
+    Returns
+    -------
+    array of shape (3, 3)
+    """
+
+    def solve(d, t):
+        if len(d) < 3:
+            raise ValueError(f"a ray map needs at least three pointing trials, got {len(d)}.")
+        solution, _, rank, _ = np.linalg.lstsq(d, t, rcond=1e-6)
+        if rank < 3:
+            raise ValueError(
+                "a ray map needs pointing directions that are not all in one plane; use "
+                "calibration='rotation' for these trials."
+            )
+        return solution.T
+
+    return _trimmed_fit(solve, directions, target_directions, trim)
 
 
 def nearest_target(positions, targets):
@@ -224,12 +341,30 @@ class PointingFeatures:
             self.distance_ = float(self.distance)
         return self
 
-    def transform(self, X):
+    def final_rays(self, X):
+        """The eye and the unit eye-fingertip direction at the last frame.
+
+        Parameters
+        ----------
+        X : array of shape (n_frames, 3 * n_points), metres
+
+        Returns
+        -------
+        eye, direction : arrays of shape (3,)
+        """
+        last = self._check(X)[-1]
+        eye = last[self._columns(self.eye)]
+        return eye, _unit(last[self._columns(self.finger)] - eye, "the eye-fingertip ray")
+
+    def transform(self, X, correction=None):
         """Features of one movement.
 
         Parameters
         ----------
         X : array of shape (n_frames, 3 * n_points), metres
+        correction : array of shape (3, 3) or None
+            Maps the eye-fingertip direction before re-anchoring (a
+            person's calibration); the limb directions are left as they are.
 
         Returns
         -------
@@ -244,6 +379,7 @@ class PointingFeatures:
             X[:, self._columns(self.finger)],
             self.reference_eye_,
             self.distance_,
+            correction,
         )
         limbs = [
             _unit(X[:, self._columns(end)] - X[:, self._columns(start)], f"{start}->{end}")
@@ -255,6 +391,8 @@ class PointingFeatures:
 # --------------------------------------------------------------------------
 # Recognizer
 # --------------------------------------------------------------------------
+
+_CALIBRATIONS = {"linear": ray_map, "rotation": ray_rotation}
 
 
 class PointingRecognizer:
@@ -285,6 +423,31 @@ class PointingRecognizer:
         the plain estimate slides along the line of sight, where the ray
         carries little information, and names the target about 8 points
         less often (README).
+    calibration : {"linear", "rotation"}
+        The form of a person's correction (below): a general linear map of
+        the ray direction (:func:`ray_map`, nine unknowns; also corrects a
+        person who over-rotates to the sides; 90.1 % against 85.0 % for a
+        rotation on the people-mixed protocol of the README) or a rotation
+        (:func:`ray_rotation`, three unknowns: for a few trials only).
+
+    Personal calibration
+    --------------------
+    Each person sights along the eye-fingertip ray with a constant angular
+    bias of their own (a few degrees, larger than the angle between two
+    depths of a target seen from the eye). When labelled trials of a person
+    are available (their trials in the training set, or a few known
+    targets a new user points at first, :meth:`calibrate`), the recognizer
+    keeps a 3x3 map per person that turns that person's rays into those of
+    the average training person: ``C_s = P^-1 Q_s`` (a solve, not an
+    inverse), where ``Q_s`` takes the person's final-frame eye-fingertip
+    directions to the directions from their eye to the true targets and
+    ``P`` does the same for all training trials pooled (:func:`ray_map` or
+    :func:`ray_rotation`, see ``calibration``). ``predict(X, subject=s)``
+    applies ``C_s`` to every frame's ray before the features are
+    re-anchored; the
+    model itself is the same for everybody, so without a subject, or with
+    one that has no calibration, predictions are exactly those of the
+    uncalibrated recognizer.
 
     Attributes
     ----------
@@ -292,6 +455,14 @@ class PointingRecognizer:
     model_ : ParametricHMM
     targets_ : array of shape (n_exemplars, 3)
         The training targets (the exemplar settings).
+    population_map_ : array of shape (3, 3)
+        ``P`` above.
+    corrections_ : dict of str to array of shape (3, 3)
+        ``C_s`` for every calibrated person: those named in the training
+        set's ``subjects`` whose trials determine a map (targets in three
+        or more directions not in one plane for ``"linear"``, two for
+        ``"rotation"``; others are left uncalibrated) and those added by
+        :meth:`calibrate`.
     """
 
     def __init__(
@@ -307,6 +478,7 @@ class PointingRecognizer:
         max_duration=7,
         covariance_shrinkage=1.0,
         target_spread=0.05,
+        calibration="linear",
     ):
         self.eye = eye
         self.finger = finger
@@ -318,9 +490,12 @@ class PointingRecognizer:
         self.max_duration = max_duration
         self.covariance_shrinkage = covariance_shrinkage
         self.target_spread = target_spread
+        self.calibration = calibration
         self.features_ = None
         self.model_ = None
         self.targets_ = None
+        self.population_map_ = None
+        self.corrections_ = {}
         self._stencils = None
 
     def fit(self, movements, *, progress=False):
@@ -330,13 +505,18 @@ class PointingRecognizer:
         ----------
         movements : MovementSet
             Its ``parameters`` are the targets (K, 3) in the coordinates of
-            the tracked points, its ``point_names`` name the points.
+            the tracked points, its ``point_names`` name the points; its
+            ``subjects``, where named, get a personal calibration each.
         progress : bool
 
         Returns
         -------
         self
         """
+        if self.calibration not in _CALIBRATIONS:
+            raise ValueError(
+                f"calibration must be one of {sorted(_CALIBRATIONS)}, got {self.calibration!r}."
+            )
         if not (hasattr(movements, "point_names") and hasattr(movements, "parameters")):
             raise TypeError(
                 "fit needs a MovementSet with point_names and the targets as parameters, "
@@ -367,6 +547,54 @@ class PointingRecognizer:
         self.model_ = model
         self.targets_ = model.exemplar_settings_
         self._stencils = None
+        self.population_map_ = self._person_map(sequences, targets)
+        self.corrections_ = {}
+        subjects = np.array(getattr(movements, "subjects", [""] * len(sequences)))
+        for subject in sorted(set(subjects) - {""}):
+            mine = np.flatnonzero(subjects == subject)
+            try:
+                self.calibrate(subject, [sequences[i] for i in mine], targets[mine])
+            except ValueError:  # too few directions to determine this person's map
+                continue
+        return self
+
+    def _person_map(self, trials, targets):
+        """``Q``: takes the trials' final eye-fingertip directions to their targets."""
+        eyes, directions = zip(*(self.features_.final_rays(X) for X in trials), strict=True)
+        to_targets = np.asarray(targets, dtype=float) - eyes
+        return _CALIBRATIONS[self.calibration](np.array(directions), to_targets)
+
+    def calibrate(self, subject, trials, targets):
+        """Add (or replace) the personal calibration of one person.
+
+        Parameters
+        ----------
+        subject : str
+            The name to pass as ``predict(..., subject=...)``.
+        trials : list of arrays of shape (n_frames_k, 3 * n_points), metres
+            Complete movements of that person, each ending while pointing
+            at its target; at least two targets in different directions
+            (a linear map needs three not in one plane, a rotation two;
+            on the real capture one trial at each of the 8 corners of the
+            target grid calibrated a new person well, README).
+        targets : array of shape (len(trials), 3), metres
+            The target of each trial.
+
+        Returns
+        -------
+        self
+        """
+        self._check_fitted()
+        if not isinstance(subject, str) or not subject:
+            raise TypeError(f"subject must be a non-empty string, got {subject!r}.")
+        trials = list(trials)
+        targets = np.asarray(targets, dtype=float)
+        if targets.shape != (len(trials), 3):
+            raise ValueError(
+                f"targets must have shape ({len(trials)}, 3), one per trial, got {targets.shape}."
+            )
+        personal = self._person_map(trials, targets)
+        self.corrections_[subject] = np.linalg.solve(self.population_map_, personal)
         return self
 
     def _stencil_blends(self, step):
@@ -394,7 +622,7 @@ class PointingRecognizer:
         if self.model_ is None:
             raise ValueError("this PointingRecognizer is not trained yet: call fit(movements).")
 
-    def predict(self, X, *, complete=True):
+    def predict(self, X, *, complete=True, subject=None):
         """The target position of one movement.
 
         Parameters
@@ -405,6 +633,10 @@ class PointingRecognizer:
             the training frame rate), time-normalised by the factor of a
             movement of the exemplars' mean length; its prefix likelihood
             is maximised.
+        subject : str or None
+            Who is pointing: a person in :attr:`corrections_` gets their
+            calibration applied (class docstring); ``None`` or a person
+            without one gets the uncalibrated estimate.
 
         Returns
         -------
@@ -412,7 +644,7 @@ class PointingRecognizer:
             The setting estimate, in the coordinates of the training targets.
         """
         self._check_fitted()
-        features = self.features_.transform(X)
+        features = self.features_.transform(X, self.corrections_.get(subject))
         if self.target_spread is None:
             return self.model_.estimate(features, complete=complete).parameter
         return self._estimate_with_targets(features, complete)
@@ -448,6 +680,7 @@ class PointingRecognizer:
                 values[axis, column] = score(model.blend(indices, weights))
         return targets[best] + newton_step(values, step, spread)
 
-    def predict_target(self, X, *, complete=True):
+    def predict_target(self, X, *, complete=True, subject=None):
         """Index into :attr:`targets_` of the target nearest to :meth:`predict`."""
-        return int(nearest_target(self.predict(X, complete=complete), self.targets_))
+        estimate = self.predict(X, complete=complete, subject=subject)
+        return int(nearest_target(estimate, self.targets_))
