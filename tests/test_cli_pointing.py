@@ -169,3 +169,22 @@ def test_cli_on_the_real_capture(tmp_path):
     assert results["trials"]["tested"] == 134  # participant 1: 135 trials, 1 too long
     assert 0.2 < results["methods"]["head_finger_ray"]["accuracy"] < 0.9
     assert results["synthesis"]["2x2x2"]["phmm_cm"] < 40.0
+
+
+def _without_timings(value):
+    """The results with every wall-clock figure removed (they differ run to run)."""
+    if isinstance(value, dict):
+        return {
+            key: _without_timings(item)
+            for key, item in value.items()
+            if key not in ("seconds", "predict_ms", "fit_seconds")
+        }
+    if isinstance(value, list):
+        return [_without_timings(item) for item in value]
+    return value
+
+
+def test_folds_in_worker_processes_give_the_serial_results(capture, quick_run):
+    serial, _ = quick_run
+    parallel = run_pointing_benchmark(capture, quick=True, progress=False, n_jobs=2)
+    assert _without_timings(parallel) == _without_timings(serial)

@@ -222,3 +222,19 @@ def test_lasa_folds_as_tasks_give_the_serial_benchmark(lasa_folds, client, where
         lasa.run_classification(demos, observation_noise=1.0, progress=False, **options),
     )
     _same_lasa_runs(runs, reference)
+
+
+def test_pointing_benchmark_folds_as_tasks_equal_the_local_run(client, tmp_path):
+    from _vr_pointing_fixture import write_capture
+    from parametric_hmm.experiments.pointing.benchmark import run_pointing_benchmark
+
+    write_capture(tmp_path, participants=(1, 2), repetitions=2, seed=5)
+    run = {"quick": True, "progress": False, "synthesis": False}
+    local = run_pointing_benchmark(tmp_path, **run)
+    remote = run_pointing_benchmark(tmp_path, client=client, **run)
+    for results in (local, remote):
+        results.pop("seconds")
+        for scores in results["methods"].values():
+            scores.pop("predict_ms")
+            scores.pop("fit_seconds", None)
+    assert remote == local

@@ -38,6 +38,7 @@ def register(kinds) -> None:
     options.add_output_folder(pointing, "results/pointing")
     options.add_quick(pointing, help="a smoke run: 2 folds, small models (not a measurement)")
     options.add_progress(pointing)
+    options.add_compute(pointing)
     pointing.set_defaults(run=_run)
 
 
@@ -45,16 +46,19 @@ def _run(args) -> int:
     from parametric_hmm.experiments.pointing.benchmark import run_pointing_benchmark
     from parametric_hmm.experiments.pointing.registry import specs_named
 
-    run_pointing_benchmark(
-        args.data,
-        protocol=args.protocol,
-        train=args.train,
-        test=args.test,
-        out=args.out,
-        quick=args.quick,
-        specs=None if args.methods is None else specs_named(args.methods.split(",")),
-        progress=args.progress,
-    )
+    specs = None if args.methods is None else specs_named(args.methods.split(","))
+    with options.compute(args) as where:
+        run_pointing_benchmark(
+            args.data,
+            protocol=args.protocol,
+            train=args.train,
+            test=args.test,
+            out=args.out,
+            quick=args.quick,
+            specs=specs,
+            progress=args.progress,
+            **where,
+        )
     with open(f"{args.out}/report.md", encoding="utf-8") as report:
         print(report.read(), end="")
     return 0

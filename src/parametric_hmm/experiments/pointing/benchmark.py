@@ -7,12 +7,14 @@ figures into ``out`` and returns the results.
 
 from __future__ import annotations
 
-import contextlib
 import time
 from collections.abc import Iterable, Sequence
 from pathlib import Path
 
 import numpy as np
+
+from parametric_hmm._blas import serial_blas
+from parametric_hmm.parallel import Each, map_chunks
 
 from .figures import plot_early, plot_error_per_target, plot_synthesis_example
 from .protocols import (
@@ -65,6 +67,8 @@ def run_pointing_benchmark(
     synthesis: bool = True,
     synthesis_folds: int | None = SYNTHESIS_FOLDS,
     progress: bool = True,
+    n_jobs: int | None = None,
+    client=None,
 ) -> dict:
     """Run the pointing benchmark on a capture in the ``modelling-human-pointing`` layout.
 
@@ -92,6 +96,11 @@ def run_pointing_benchmark(
         two PHMM fits and a reference per person and target); ``None``: all.
     progress : bool
         Show a progress bar.
+    n_jobs : int, optional
+        Worker processes on this machine for the folds (``-1``: every core).
+    client : dask.distributed.Client, optional
+        Run the folds as tasks on this Dask cluster instead (the data travel
+        to each worker once). The results are the same however they run.
 
     Returns
     -------
@@ -119,30 +128,20 @@ def run_pointing_benchmark(
     fractions = () if protocol == "thesis" else EARLY_FRACTIONS
     synthesize = synthesis and protocol != "thesis"
     synthesis_on = _spread(folds, synthesis_folds) if synthesize else []
-    n_tasks = len(specs) * len(folds) + len(synthesis_on)
+    where = {"n_jobs": n_jobs, "client": client, "prefer": "processes", "chunk_size": 1}
+    jobs = [(spec, fold, fractions) for spec in specs for fold in folds]
+    outcomes = map_chunks(
+        Each(_method_fold), jobs, shared=data, progress=progress, description="pointing folds",
+        **where,
+    )  # fmt: skip
     fold_results: dict[str, list] = {spec.name: [] for spec in specs}
-    synthesis_results: list[SynthesisFold] = []
-    from tqdm import tqdm
-
-    with (
-        _single_threaded_blas(),
-        tqdm(total=n_tasks, desc="pointing", unit="fold", disable=not progress) as bar,
-    ):
-        for spec in specs:
-            for fold in folds:
-                bar.set_postfix_str(f"{spec.name}, {fold.name}")
-                fold_results[spec.name].append(
-                    run_fold(spec, fold.train, fold.test, data, fold=fold.name, fractions=fractions)
-                )
-                bar.update()
-        if synthesize:
-            quick_options = {"phmm_options": QUICK_PHMM, "n_states_reference": 10} if quick else {}
-            for fold in synthesis_on:
-                bar.set_postfix_str(f"synthesis, {fold.name}")
-                synthesis_results.append(
-                    run_synthesis_fold(fold.train, fold.test, data, **quick_options)
-                )
-                bar.update()
+    for (spec, _, _), outcome in zip(jobs, outcomes, strict=True):
+        fold_results[spec.name].append(outcome)
+    quick_options = {"phmm_options": QUICK_PHMM, "n_states_reference": 10} if quick else {}
+    synthesis_results: list[SynthesisFold] = map_chunks(
+        Each(_synthesis_fold), [(fold, quick_options) for fold in synthesis_on], shared=data,
+        progress=progress, description="pointing synthesis", **where,
+    )  # fmt: skip
     methods = {name: method_summary(results, data) for name, results in fold_results.items()}
     results = {
         "protocol": protocol,
@@ -186,16 +185,18 @@ def _quick(spec: MethodSpec) -> MethodSpec:
     return spec
 
 
-@contextlib.contextmanager
-def _single_threaded_blas():
-    """One BLAS thread while the benchmark runs (the small solves only lose to threading)."""
-    try:
-        from threadpoolctl import threadpool_limits
-    except ImportError:  # without it the run is slower on a busy machine, not wrong
-        yield
-        return
-    with threadpool_limits(limits=1, user_api="blas"):
-        yield
+@serial_blas
+def _method_fold(data: PointingData, job) -> object:
+    """One method on one fold (a task), on one BLAS thread: its small solves lose to threading."""
+    spec, fold, fractions = job
+    return run_fold(spec, fold.train, fold.test, data, fold=fold.name, fractions=fractions)
+
+
+@serial_blas
+def _synthesis_fold(data: PointingData, job) -> SynthesisFold:
+    """The synthesis experiment on one fold (a task), on one BLAS thread."""
+    fold, options = job
+    return run_synthesis_fold(fold.train, fold.test, data, **options)
 
 
 def _counts(data: PointingData, folds: list[Fold]) -> dict:
