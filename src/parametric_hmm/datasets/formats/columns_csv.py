@@ -13,7 +13,13 @@ from pathlib import Path
 import numpy as np
 
 from ..movement_set import MovementSet
-from ._common import FormatError, check_rate, finish_trial, parse_number, read_text_lines, trial_set
+from ._common import (
+    FormatError,
+    check_rate,
+    parse_number,
+    read_text_lines,
+    single_trial,
+)
 
 __all__ = ["load_csv"]
 
@@ -85,7 +91,7 @@ def load_csv(
     time = values[:, lower.index("time")] if "time" in lower else None
     names, columns = _coordinate_columns(header, point_names, path)
     rate = _csv_rate(time, rate, path)
-    X = finish_trial(
+    return single_trial(
         values[:, columns],
         rate=rate,
         names=names,
@@ -93,15 +99,9 @@ def load_csv(
         path=path,
         max_gap=max_gap,
         zero_is_gap=zero_is_gap,
-    )
-    return trial_set(
-        [X],
-        rate=rate,
-        names=names,
         label=label,
         parameter=parameter,
         subject=subject,
-        path=path,
         file_format="CSV",
     )
 
