@@ -33,7 +33,7 @@ def register(kinds) -> None:
         "--methods",
         metavar="NAMES",
         help="comma-separated methods to run (default: all: head_finger_ray, nearest_posture, "
-        "svm_final_frame, promp, phmm_defaults and the pointing pipeline when available)",
+        "svm_final_frame, promp, phmm_defaults, phmm_pipeline, phmm_personal)",
     )
     options.add_output_folder(pointing, "results/pointing")
     options.add_quick(pointing, help="a smoke run: 2 folds, small models (not a measurement)")

@@ -21,6 +21,7 @@ import numpy as np
 
 from parametric_hmm import ParametricHMM
 from parametric_hmm.datasets import MovementSet, VRPointingParticipant
+from parametric_hmm.pointing import PointingRecognizer
 
 __all__ = [
     "DefaultPHMM",
@@ -228,8 +229,6 @@ class PointingPipeline(PointingMethod):
         self.options = options
 
     def fit(self, train, people):
-        from parametric_hmm.pointing import PointingRecognizer
-
         self.recognizer_ = PointingRecognizer(**self.options).fit(train)
         return self
 

@@ -8,7 +8,6 @@ following :class:`~parametric_hmm.experiments.pointing.methods.PointingMethod`.
 
 from __future__ import annotations
 
-import importlib.util
 from collections.abc import Callable, Mapping
 from typing import NamedTuple
 
@@ -38,12 +37,10 @@ METHODS: dict[str, Callable[..., PointingMethod]] = {
     "svm_final_frame": FinalFrameSVM,
     "promp": ProMPTarget,
     "phmm_defaults": DefaultPHMM,
+    "phmm_pipeline": PointingPipeline,
+    "phmm_personal": PersonalPointingPipeline,
 }
 """Registered method kinds: name -> factory taking the spec's options as keywords."""
-
-if importlib.util.find_spec("parametric_hmm.pointing") is not None:
-    METHODS["phmm_pipeline"] = PointingPipeline
-    METHODS["phmm_personal"] = PersonalPointingPipeline
 
 
 class MethodSpec(NamedTuple):
