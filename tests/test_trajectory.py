@@ -351,3 +351,52 @@ def test_plot_trajectory_distribution_draws_a_free_and_a_conditioned_row(toy_poi
     conditioned_mean = conditioned_z.get_lines()[-2].get_ydata()
     assert conditioned_mean[0] == pytest.approx(42.0, abs=1e-7)
     assert free_z.get_lines()[-1].get_ydata()[0] != pytest.approx(42.0, abs=0.1)
+
+
+# ---------------------------------------------------------------------------
+# The fast paths against the plain ones
+# ---------------------------------------------------------------------------
+
+
+@pytest.mark.parametrize("seed", range(6))
+def test_monotone_target_is_scipys_pchip(seed):
+    from scipy.interpolate import PchipInterpolator
+
+    rng = np.random.default_rng(seed)
+    n_states = [2, 3, 5, 8, 12, 20][seed]
+    centres = np.cumsum(rng.uniform(0.5, 4.0, n_states))
+    values = rng.normal(size=(n_states, 3))
+    values[rng.random(values.shape) < 0.25] = 0.0  # flat secants and sign changes
+    values[n_states // 2] = values[n_states // 2 - 1]
+    n_frames = int(centres[-1]) + 3
+    times = np.clip(np.arange(n_frames), centres[0], centres[-1])
+    expected = PchipInterpolator(centres, values, axis=0)(times)
+    ours = tr._monotone_through(values, centres, n_frames)
+    np.testing.assert_allclose(ours, expected, atol=1e-12)
+
+
+def test_exemplar_roots_give_the_exemplars_own_distribution(toy_point_model):
+    """At an exemplar's setting the blended roots are that exemplar's roots."""
+    model = toy_point_model
+    p = model.exemplar_settings_[0]
+    ours = model.trajectory_distribution(p, n_frames=50)
+    exemplar = model.model_at(p)
+    covariances = ph.gaussian.as_full(exemplar.covars_, model.covariance_type, model.n_dims)
+    probs = exemplar.duration_probs_
+    plain = tr.trajectory_gaussian(
+        exemplar.means_, covariances, probs @ np.arange(1, probs.shape[1] + 1), 50
+    )
+    np.testing.assert_allclose(ours.scales, plain.scales, rtol=1e-9, atol=1e-12)
+    np.testing.assert_allclose(ours.mean, plain.mean, atol=1e-12)
+
+
+def test_stationary_scale_is_the_root_of_the_average_covariance_for_long_first_states():
+    means, covariances, expected = random_states()
+    expected[0] = 200.0  # first centre far beyond the kernel's reach of frame 0
+    gaussian = tr.trajectory_gaussian(
+        means, covariances, expected, 1000, prior=tr.TrajectoryPrior(stationary=True)
+    )
+    states, _ = tr.frame_states(expected, 1000)
+    average = covariances[states].mean(axis=0)
+    np.testing.assert_allclose(gaussian.scales[0] @ gaussian.scales[0], average, rtol=1e-10)
+    np.testing.assert_array_equal(gaussian.scales[0], gaussian.scales[-1])

@@ -37,6 +37,7 @@ from .trajectory import (
     constraints,
     marginal_std,
     sample,
+    symmetric_roots,
     trajectory_gaussian,
 )
 
@@ -141,6 +142,7 @@ class ParametricHMM(ParamsMixin):
         self._means = self._covars = self._duration_probs = None
         self._duration_support = self._log_duration_probs = None
         self._corner_layout = None
+        self._roots = None
 
     # -------------------------------------------------------------- training
 
@@ -321,6 +323,7 @@ class ParametricHMM(ParamsMixin):
             self.exemplar_settings_, self.layout, extrapolation=self.extrapolation
         )
         self._corner_layout = None
+        self._roots = None
 
     @staticmethod
     def _check_parameters(parameters, n_sequences):
@@ -672,9 +675,32 @@ class ParametricHMM(ParamsMixin):
         probs = model.duration_probs_
         expected = probs @ np.arange(1, probs.shape[1] + 1)
         covariances = gaussian.as_full(model.covars_, self.covariance_type, self.n_dims)
+        roots = weighted_sum(interp.weights, self._state_roots()[interp.indices])
         return trajectory_gaussian(
-            model.means_, covariances, expected, n_frames, durations=durations, prior=prior
+            model.means_,
+            covariances,
+            expected,
+            n_frames,
+            durations=durations,
+            prior=prior,
+            roots=roots,
         )
+
+    def _state_roots(self):
+        """Symmetric roots of every exemplar's state covariances, (E, N, D, D), computed once.
+
+        The trajectory distribution at p colours its deviations with their
+        blend (:func:`~parametric_hmm.trajectory.trajectory_gaussian`), which
+        saves an eigendecomposition of every blended state per synthesis.
+        """
+        if self._roots is None:
+            self._roots = np.stack(
+                [
+                    symmetric_roots(gaussian.as_full(c, self.covariance_type, self.n_dims))
+                    for c in self._covars
+                ]
+            )
+        return self._roots
 
     def _conditioned(self, p, start, goal, via, **options):
         """The trajectory distribution at p and its conditioning on start, goal and via."""

@@ -75,6 +75,7 @@ __all__ = [
     "marginal_std",
     "sample",
     "smoothed_mean",
+    "symmetric_roots",
     "temporal_correlation",
     "trajectory_gaussian",
 ]
@@ -208,19 +209,65 @@ def _difference_gram(n_frames, coefficients):
     return band
 
 
+def _interval(centres, n_frames):
+    """Each frame's interval between state centres and its place in it (clipped to the ends)."""
+    times = np.clip(np.arange(n_frames, dtype=float), centres[0], centres[-1])
+    interval = np.clip(np.searchsorted(centres, times, side="right") - 1, 0, len(centres) - 2)
+    step = centres[interval + 1] - centres[interval]
+    return interval, ((times - centres[interval]) / step)[:, None], step[:, None]
+
+
 def _between_centres(values, centres, n_frames):
     """Per-frame values linear between the state centres, held beyond the first and last."""
-    times = np.arange(n_frames)
-    return np.column_stack([np.interp(times, centres, column) for column in values.T])
+    if len(centres) == 1:
+        return np.repeat(values, n_frames, axis=0)
+    k, u, _ = _interval(centres, n_frames)
+    return (1.0 - u) * values[k] + u * values[k + 1]
+
+
+def _pchip_slopes(centres, values):
+    """Slopes of the monotone cubic, as ``scipy.interpolate.PchipInterpolator`` takes them.
+
+    Interior: the weighted harmonic mean of the neighbouring secants, 0 where
+    they differ in sign or one is flat; ends: the one-sided three-point
+    estimate, limited to keep the end monotone (Fritsch & Carlson 1980).
+    """
+    steps = np.diff(centres)[:, None]
+    secants = np.diff(values, axis=0) / steps
+    if len(centres) == 2:
+        return np.concatenate([secants, secants])
+    slopes = np.zeros_like(values)
+    left, right = secants[:-1], secants[1:]
+    w1, w2 = 2.0 * steps[1:] + steps[:-1], steps[1:] + 2.0 * steps[:-1]
+    same_sign = np.sign(left) * np.sign(right) > 0
+    with np.errstate(divide="ignore", invalid="ignore"):
+        harmonic = (w1 + w2) / (w1 / left + w2 / right)
+    slopes[1:-1] = np.where(same_sign, harmonic, 0.0)
+    for end, h0, h1, s0, s1 in (
+        (0, steps[0], steps[1], secants[0], secants[1]),
+        (-1, steps[-1], steps[-2], secants[-1], secants[-2]),
+    ):
+        slope = ((2.0 * h0 + h1) * s0 - h0 * s1) / (h0 + h1)
+        slope = np.where(np.sign(slope) != np.sign(s0), 0.0, slope)
+        overshoot = (np.sign(s0) != np.sign(s1)) & (np.abs(slope) > 3.0 * np.abs(s0))
+        slopes[end] = np.where(overshoot, 3.0 * s0, slope)
+    return slopes
 
 
 def _monotone_through(values, centres, n_frames):
-    from scipy.interpolate import PchipInterpolator
+    """The monotone cubic (PCHIP) through the values at the centres, held beyond the ends.
 
-    times = np.clip(np.arange(n_frames), centres[0], centres[-1])
+    Written out rather than built with ``PchipInterpolator``, whose input
+    checks cost a tenth of a synthesis; the test compares the two.
+    """
     if len(centres) == 1:
         return np.repeat(values, n_frames, axis=0)
-    return PchipInterpolator(centres, values, axis=0)(times)
+    slopes = _pchip_slopes(centres, values)
+    k, u, step = _interval(centres, n_frames)
+    # Cubic Hermite basis on [centres[k], centres[k + 1]].
+    h00, h10 = (1.0 + 2.0 * u) * (1.0 - u) ** 2, u * (1.0 - u) ** 2
+    h01, h11 = u**2 * (3.0 - 2.0 * u), u**2 * (u - 1.0)
+    return h00 * values[k] + h01 * values[k + 1] + step * (h10 * slopes[k] + h11 * slopes[k + 1])
 
 
 def smoothed_mean(state_means, state_variances, centres, n_frames, smoothing):
@@ -301,8 +348,23 @@ def temporal_correlation(gaussian, frames):
     return scale[:, None] * columns
 
 
-def _blended_scales(covariances, centres, n_frames):
-    """``S_t``: symmetric roots of the state covariances, blended smoothly over time.
+def symmetric_roots(covariances):
+    """Symmetric positive semi-definite square roots ``S`` with ``S @ S = covariance``.
+
+    Parameters
+    ----------
+    covariances : array of shape (..., n_dims, n_dims)
+
+    Returns
+    -------
+    array of the same shape
+    """
+    values, vectors = np.linalg.eigh(covariances)
+    return (vectors * np.sqrt(np.maximum(values, 0.0))[..., None, :]) @ np.swapaxes(vectors, -1, -2)
+
+
+def _blended_scales(roots, totals, centres, n_frames):
+    """``S_t``: the states' roots blended smoothly over time.
 
     Gaussian kernels on the state centres, one mean state duration wide,
     normalised to sum to one at every frame: a convex combination of
@@ -312,19 +374,27 @@ def _blended_scales(covariances, centres, n_frames):
     exactly at its centre, such as a smoothstep between centres, put visible
     plateaus into it). A frame's covariance is thus a local average over
     about three states, as the timing uncertainty of the states blurs them.
+
+    Parameters
+    ----------
+    roots : array of shape (n_states, n_dims, n_dims)
+        Symmetric roots of the state covariances (or a blend of such roots).
+    totals : array of shape (n_states,)
+        Total variance (trace of the covariance) of each state.
+    centres : array of shape (n_states,)
+    n_frames : int
     """
-    values, vectors = np.linalg.eigh(covariances)
-    roots = (vectors * np.sqrt(np.maximum(values, 0.0))[:, None, :]) @ np.swapaxes(vectors, 1, 2)
     width = max(n_frames / len(centres), 1.0)
-    kernel = np.exp(-0.5 * ((np.arange(n_frames)[:, None] - centres[None, :]) / width) ** 2)
+    exponent = -0.5 * ((np.arange(n_frames)[:, None] - centres[None, :]) / width) ** 2
+    # Relative to each frame's nearest centre: no underflow to 0/0 far from all of them.
+    kernel = np.exp(exponent - exponent.max(axis=1, keepdims=True))
     kernel /= kernel.sum(axis=1, keepdims=True)
-    n_dims = covariances.shape[1]
+    n_dims = roots.shape[1]
     scales = (kernel @ roots.reshape(len(roots), -1)).reshape(n_frames, n_dims, n_dims)
     # A blend of roots squares to less than the blend of the covariances
     # (t^2 is operator convex): restore the blended total variance, one
     # smooth scalar per frame, or fast phases would lose a quarter of it.
-    total = kernel @ np.trace(covariances, axis1=1, axis2=2)
-    scales *= np.sqrt(total / np.einsum("tij,tij->t", scales, scales))[:, None, None]
+    scales *= np.sqrt(kernel @ totals / np.einsum("tij,tij->t", scales, scales))[:, None, None]
     return scales
 
 
@@ -337,6 +407,7 @@ def trajectory_gaussian(
     *,
     durations=None,
     prior=DEFAULT_PRIOR,
+    roots=None,
 ):
     """The Gaussian over a whole trajectory of a left-right HMM's state sequence.
 
@@ -351,6 +422,13 @@ def trajectory_gaussian(
     durations : int array of shape (n_states,), optional
         A chosen number of output frames per state instead of the expected ones.
     prior : TrajectoryPrior
+    roots : array of shape (n_states, n_dims, n_dims), optional
+        Symmetric roots to colour the deviations with, by default
+        :func:`symmetric_roots` of ``state_covariances``.
+        :meth:`ParametricHMM.trajectory_distribution` passes the blend of the
+        exemplars' roots (computed once per model), which is the root of
+        the exemplar's covariance at an exemplar setting and a smooth, valid
+        root in between, without an eigendecomposition per synthesis.
 
     Returns
     -------
@@ -368,10 +446,12 @@ def trajectory_gaussian(
     mean = smoothed_mean(state_means, variances, centres, n_frames, prior.smoothing)
     spectrum, scale = _temporal_process(n_frames, float(prior.correlation))
     if prior.stationary:
-        average = np.mean(state_covariances[states], axis=0, keepdims=True)
-        scales = np.repeat(_blended_scales(average, centres[:1], 1), n_frames, axis=0)
+        average = np.mean(state_covariances[states], axis=0)
+        scales = np.broadcast_to(symmetric_roots(average), (n_frames, *average.shape))
     else:
-        scales = _blended_scales(state_covariances, centres, n_frames)
+        if roots is None:
+            roots = symmetric_roots(state_covariances)
+        scales = _blended_scales(roots, variances.sum(axis=1), centres, n_frames)
     return TrajectoryGaussian(mean, scales, spectrum, scale)
 
 
