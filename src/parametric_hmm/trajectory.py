@@ -124,8 +124,6 @@ class ConditionedTrajectory(NamedTuple):
     """(n_constraints,) frame of each constrained coordinate."""
     dims: np.ndarray
     """(n_constraints,) coordinate of each."""
-    cross: np.ndarray
-    """(n_frames, n_dims, n_constraints) ``C_{:,c}``."""
     factor: tuple
     """``cho_factor`` of ``C_cc``, or None without constraints."""
 
@@ -464,6 +462,12 @@ def trajectory_gaussian(
 def condition(gaussian, frames, dims, values):
     """Condition on ``c[frames[k], dims[k]] = values[k]`` (exactly).
 
+    Only the constrained block ``C_cc`` is formed; the mean's correction
+    ``C_{:,c} C_cc^{-1} r`` is applied as ``S_t sum_f R_tf (S_f g_f)``, one
+    D-vector per constrained frame, instead of building the
+    (n_frames x n_dims x n_constraints) cross-covariance, which only
+    :func:`marginal_std` and :func:`sample` need.
+
     Parameters
     ----------
     gaussian : TrajectoryGaussian
@@ -482,23 +486,22 @@ def condition(gaussian, frames, dims, values):
         under the model, e.g. two nearly identical rigid-body coordinates.
     """
     mean = gaussian.mean.copy()
-    n_frames, n_dims = mean.shape
     frames = np.asarray(frames, dtype=np.intp)
     dims = np.asarray(dims, dtype=np.intp)
     values = np.asarray(values, dtype=float)
     if len(frames) == 0:
-        return ConditionedTrajectory(mean, frames, dims, np.zeros((n_frames, n_dims, 0)), None)
+        return ConditionedTrajectory(mean, frames, dims, None)
     unique, which = np.unique(frames, return_inverse=True)
-    correlation = temporal_correlation(gaussian, unique)[:, which]  # (T, n_c)
-    # C[(t, :), (f_k, j_k)] = R[t, f_k] S_t S_{f_k}[:, j_k]
-    columns = gaussian.scales[frames, :, dims].T  # (D, n_c)
-    cross = (gaussian.scales @ columns) * correlation[:, None, :]
-    constrained = cross[frames, dims, :]  # C_cc
+    correlation = temporal_correlation(gaussian, unique)  # (T, n_unique)
+    # C[(f_k, j_k), (f_l, j_l)] = R[f_k, f_l] (S_{f_k} S_{f_l})[j_k, j_l]; S_f symmetric,
+    # so its column j_k is its row j_k.
+    rows = gaussian.scales[frames, dims, :]  # (n_c, D)
+    constrained = (rows @ rows.T) * correlation[frames][:, which]
     # A pivot that loses all but 1e-10 of its variance to the earlier
     # constraints means a (numerically) determined coordinate: its gain would
     # be noise. Refuse rather than amplify it.
     try:
-        factor = cho_factor(0.5 * (constrained + constrained.T), lower=True)
+        factor = cho_factor(0.5 * (constrained + constrained.T), lower=True, check_finite=False)
         pivots = np.diagonal(factor[0]) ** 2 / np.diagonal(constrained)
     except np.linalg.LinAlgError:
         pivots = np.zeros(1)
@@ -508,10 +511,22 @@ def condition(gaussian, frames, dims, values):
             "model holds rigidly together, or frames too close for its smoothness): "
             "drop some of them."
         )
-    gain = cho_solve(factor, values - mean[frames, dims])
-    mean += cross @ gain
+    gain = cho_solve(factor, values - mean[frames, dims], check_finite=False)
+    pushed = np.zeros((len(unique), rows.shape[1]))
+    np.add.at(pushed, which, rows * gain[:, None])  # S_f g_f per constrained frame
+    mean += np.einsum("tij,tj->ti", gaussian.scales, correlation @ pushed)
     mean[frames, dims] = values
-    return ConditionedTrajectory(mean, frames, dims, cross, factor)
+    return ConditionedTrajectory(mean, frames, dims, factor)
+
+
+def _cross_covariance(gaussian, frames, dims):
+    """``C_{:,c}``, shape (n_frames, n_dims, n_constraints): ``R[t, f_k] S_t S_{f_k}[:, j_k]``."""
+    unique, which = np.unique(frames, return_inverse=True)
+    correlation = temporal_correlation(gaussian, unique)[:, which]
+    n_frames, n_dims = gaussian.mean.shape
+    rows = gaussian.scales[frames, dims, :]
+    product = np.reshape(gaussian.scales, (n_frames * n_dims, n_dims)) @ rows.T
+    return product.reshape(n_frames, n_dims, -1) * correlation[:, None, :]
 
 
 @serial_blas
@@ -519,10 +534,10 @@ def marginal_std(gaussian, conditioned):
     """Conditional marginal standard deviations, shape (n_frames, n_dims); 0 where fixed."""
     variance = np.einsum("tij,tij->ti", gaussian.scales, gaussian.scales)  # diag(S_t S_t)
     if conditioned.factor is not None:
-        n_frames, n_dims, n_c = conditioned.cross.shape
-        cross = conditioned.cross.reshape(-1, n_c)
+        cross = _cross_covariance(gaussian, conditioned.frames, conditioned.dims)
+        n_frames, n_dims, n_c = cross.shape
         chol = np.tril(conditioned.factor[0])
-        whitened = solve_triangular(chol, cross.T, lower=True, check_finite=False)
+        whitened = solve_triangular(chol, cross.reshape(-1, n_c).T, lower=True, check_finite=False)
         variance = variance - np.einsum("kn,kn->n", whitened, whitened).reshape(n_frames, n_dims)
         variance[conditioned.frames, conditioned.dims] = 0.0
     return np.sqrt(np.maximum(variance, 0.0))
@@ -546,7 +561,7 @@ def sample(gaussian, conditioned, n_samples, rng):
     frames, dims = conditioned.frames, conditioned.dims
     residual = conditioned.mean[frames, dims] - draws[:, frames, dims]  # (n, n_c)
     gain = cho_solve(conditioned.factor, residual.T)  # (n_c, n)
-    draws += np.moveaxis(conditioned.cross @ gain, 2, 0)
+    draws += np.moveaxis(_cross_covariance(gaussian, frames, dims) @ gain, 2, 0)
     # The correction makes the draws equal the mean there; remove the rounding.
     draws[:, frames, dims] = conditioned.mean[frames, dims]
     return draws
