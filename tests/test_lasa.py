@@ -248,6 +248,16 @@ def test_movement_primitives_start_at_the_new_start(method):
     assert np.linalg.norm(trajectory[-1]) < 2.0
 
 
+@pytest.mark.parametrize("method", ["phmm_linear_start", "phmm_average_timing"])
+def test_start_conditioned_phmms_start_exactly_at_the_new_start(method):
+    demos, starts = _demos(6, n_frames=200)
+    new_start = np.mean(starts, axis=0) + np.array([3.0, -2.0])
+    trajectory = bench.METHODS[method](demos, starts, new_start, 150, 0.01)
+    assert trajectory.shape == (150, 2)
+    np.testing.assert_allclose(trajectory[0], new_start, atol=1e-9)
+    assert np.linalg.norm(trajectory[-1]) < 2.0
+
+
 @needs_primitives
 def test_promp_does_not_modify_the_demonstrations():
     demos, starts = _demos(3, n_frames=100)

@@ -400,3 +400,31 @@ def test_stationary_scale_is_the_root_of_the_average_covariance_for_long_first_s
     average = covariances[states].mean(axis=0)
     np.testing.assert_allclose(gaussian.scales[0] @ gaussian.scales[0], average, rtol=1e-10)
     np.testing.assert_array_equal(gaussian.scales[0], gaussian.scales[-1])
+
+
+def test_average_timing_lays_every_setting_on_the_exemplars_mean_durations():
+    """Two settings, one path, different speeds: "average" times both by the mean durations."""
+    rng = np.random.default_rng(0)
+    sequences, settings = [], []
+    for setting, warp, n_frames in ((0.0, 0.6, 80), (1.0, 1.6, 120)):
+        for _ in range(4):
+            u = np.linspace(0.0, 1.0, n_frames) ** warp
+            path = np.column_stack([np.sin(0.5 * np.pi * u), u**2])
+            sequences.append(path + 0.002 * rng.normal(size=path.shape))
+            settings.append([setting])
+    model = ph.ParametricHMM(n_states=8, min_duration=6, max_duration=20, n_samples=100)
+    model.fit(sequences, np.array(settings))
+    support = np.arange(1, model.max_duration + 1)
+    own = [m.duration_probs_ @ support for m in model.exemplar_models_]
+    assert np.abs(own[0] - own[1]).max() > 2.0  # the exemplars' timings differ
+    for k, p in enumerate((0.0, 1.0)):
+        exemplar = model.exemplar_models_[k]
+        for timing, expected in (("setting", own[k]), ("average", np.mean(own, axis=0))):
+            plain = tr.trajectory_gaussian(exemplar.means_, exemplar.covars_, expected, 100)
+            ours = model.synthesize([p], n_frames=100, timing=timing)
+            np.testing.assert_allclose(ours, plain.mean, atol=1e-12)
+    # The default length is the exemplars' mean length too (80 and 120 frames).
+    assert len(model.synthesize([0.0], timing="average")) == 100
+    assert len(model.synthesize([0.0])) == 80
+    with pytest.raises(ValueError, match="timing must be 'setting' or 'average'"):
+        model.synthesize([0.0], timing="mean")

@@ -636,7 +636,15 @@ class ParametricHMM(ParamsMixin):
     # -------------------------------------------------------------- synthesis
 
     def trajectory_distribution(
-        self, p, *, n_frames=None, rate=None, durations=None, clip=False, prior=DEFAULT_PRIOR
+        self,
+        p,
+        *,
+        n_frames=None,
+        rate=None,
+        durations=None,
+        clip=False,
+        prior=DEFAULT_PRIOR,
+        timing="setting",
     ):
         """The Gaussian over the whole movement at setting p (:mod:`parametric_hmm.trajectory`).
 
@@ -655,15 +663,30 @@ class ParametricHMM(ParamsMixin):
             As for :meth:`model_at`.
         prior : TrajectoryPrior
             Smoothing time of the mean and correlation time of the deviations.
+        timing : {"setting", "average"}
+            ``"setting"``: the expected state durations and length of
+            ``model_at(p)``. ``"average"``: those of every exemplar averaged,
+            the same at every setting, for movements whose timing varies from
+            demonstration to demonstration but not with the setting (with one
+            demonstration per exemplar, blending it by the setting's weights
+            passes that scatter on; see the README's LASA section).
 
         Returns
         -------
         TrajectoryGaussian
         """
+        if timing not in ("setting", "average"):
+            raise ValueError(f"timing must be 'setting' or 'average', got {timing!r}.")
         interp = self.interpolation(p, clip=clip)
         model = self.blend(interp.indices, interp.weights)
-        if n_frames is None and durations is None:
+        support = np.arange(1, self._duration_probs.shape[-1] + 1)
+        if timing == "average":
+            expected = np.mean(self._duration_probs @ support, axis=0)
+            length = float(np.mean(self.exemplar_lengths_))
+        else:
+            expected = model.duration_probs_ @ support
             length = float(interp.weights @ self.exemplar_lengths_[interp.indices])
+        if n_frames is None and durations is None:
             if rate is not None:
                 if self.rate_ is None:
                     raise ValueError(
@@ -672,8 +695,6 @@ class ParametricHMM(ParamsMixin):
                     )
                 length *= rate / self.rate_
             n_frames = max(2, round(length))
-        probs = model.duration_probs_
-        expected = probs @ np.arange(1, probs.shape[1] + 1)
         covariances = gaussian.as_full(model.covars_, self.covariance_type, self.n_dims)
         roots = weighted_sum(interp.weights, self._state_roots()[interp.indices])
         return trajectory_gaussian(
@@ -723,6 +744,7 @@ class ParametricHMM(ParamsMixin):
         return_std=False,
         clip=False,
         prior=DEFAULT_PRIOR,
+        timing="setting",
     ):
         """The movement at setting p, optionally through a given start, goal and via points.
 
@@ -738,7 +760,7 @@ class ParametricHMM(ParamsMixin):
             First / last frame, in data units; NaN where a coordinate is free.
         via : list of (fraction, array of shape (n_dims,)), optional
             Points to pass, at the frame nearest ``fraction * (n_frames - 1)``.
-        n_frames, rate, durations, clip, prior
+        n_frames, rate, durations, clip, prior, timing
             As for :meth:`trajectory_distribution`.
         return_std : bool
             Also return the conditional marginal standard deviations (0 at
@@ -759,6 +781,7 @@ class ParametricHMM(ParamsMixin):
             durations=durations,
             clip=clip,
             prior=prior,
+            timing=timing,
         )
         if return_std:
             return conditioned.mean, marginal_std(distribution, conditioned)
@@ -777,6 +800,7 @@ class ParametricHMM(ParamsMixin):
         durations=None,
         clip=False,
         prior=DEFAULT_PRIOR,
+        timing="setting",
         random_state=None,
     ):
         """Smooth random movements at setting p, spread as the demonstrations there.
@@ -800,6 +824,7 @@ class ParametricHMM(ParamsMixin):
             durations=durations,
             clip=clip,
             prior=prior,
+            timing=timing,
         )
         rng = np.random.default_rng(random_state)
         return sample(distribution, conditioned, int(n_samples), rng)

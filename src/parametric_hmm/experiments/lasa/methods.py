@@ -152,10 +152,43 @@ def phmm_linear_start(train_sequences, train_starts, new_start, n_frames, dt):
     )
 
 
+AVERAGE_TIMING_PRIOR = START_PRIOR._replace(smoothing=0.02)
+"""Trajectory prior of ``phmm_average_timing``: :data:`START_PRIOR` with a smoother mean.
+
+A timing the start does not predict is hedged by a mean that cuts the
+demonstrations' turns a little more (time constant 0.02 of the duration
+instead of 0.006; chosen on every third shape, see the README).
+"""
+
+
+def phmm_average_timing(train_sequences, train_starts, new_start, n_frames, dt):
+    """``phmm_linear_start`` with the exemplars' average timing (``timing="average"``).
+
+    The start predicts where a LASA demonstration goes (the linear layout's
+    regression of the state means on it) but not how fast: blending the six
+    demonstrations' state durations with the regression weights passes their
+    timing scatter on, while their average timing is the same for every
+    start (chosen on every third shape, see the README).
+    """
+    model = fit_phmm(train_sequences, train_starts, layout="linear")
+    start = np.asarray(new_start, dtype=float)
+    return np.asarray(
+        model.synthesize(
+            start,
+            start=start,
+            n_frames=n_frames,
+            clip=True,
+            prior=AVERAGE_TIMING_PRIOR,
+            timing="average",
+        )
+    )
+
+
 METHODS: dict[str, Method] = {
     "phmm": phmm,
     "phmm_linear": phmm_linear,
     "phmm_linear_start": phmm_linear_start,
+    "phmm_average_timing": phmm_average_timing,
     "promp": promp,
     "dmp": dmp,
     "mean_demo": mean_demo,
@@ -170,6 +203,9 @@ METHOD_SETTINGS: dict[str, str] = {
     "phmm_linear": "as phmm, with layout='linear' (affine least-squares blend of all six)",
     "phmm_linear_start": "as phmm_linear, conditioned exactly on the start (trajectory prior: "
     "stationary scale, correlation time 0.25 of the duration)",
+    "phmm_average_timing": "as phmm_linear_start, with the state durations averaged over the six "
+    "demonstrations instead of blended at the start (timing='average'), mean smoothing 0.02 "
+    "of the duration",
     "promp": f"movement_primitives 0.9.1 ProMP, {N_WEIGHTS_PER_DIM} weights per dimension, "
     "documented defaults, conditioned exactly on the start at t=0",
     "dmp": f"movement_primitives 0.9.1 DMP, {N_WEIGHTS_PER_DIM} weights per dimension, "
