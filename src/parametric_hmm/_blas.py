@@ -6,11 +6,14 @@ threads, and waking them costs more than the work: measured on this
 project's 2-core machine with one other process running, ``synthesize`` for
 the paper model took 16 ms with two BLAS threads and 2.4 ms with one (80 ms
 against 15 ms at a load of 10). :func:`serial_blas` runs a function with the
-BLAS pool limited to one thread and restores it afterwards (about 10 µs).
+BLAS pool limited to one thread and restores it afterwards (about 10 µs);
+calls nested inside such a function (``synthesize`` calling
+``trajectory_gaussian`` and ``condition``) skip that step.
 """
 
 from __future__ import annotations
 
+import threading
 from collections.abc import Callable
 from functools import cache, wraps
 from typing import TypeVar
@@ -20,6 +23,8 @@ from threadpoolctl import ThreadpoolController
 __all__ = ["serial_blas"]
 
 F = TypeVar("F", bound=Callable)
+
+_serial = threading.local()
 
 
 @cache
@@ -33,7 +38,13 @@ def serial_blas(function: F) -> F:
 
     @wraps(function)
     def with_one_thread(*args, **kwargs):
-        with _controller().limit(limits=1, user_api="blas"):
+        if getattr(_serial, "active", False):
             return function(*args, **kwargs)
+        with _controller().limit(limits=1, user_api="blas"):
+            _serial.active = True
+            try:
+                return function(*args, **kwargs)
+            finally:
+                _serial.active = False
 
     return with_one_thread  # type: ignore[return-value]

@@ -15,6 +15,7 @@ from __future__ import annotations
 import numpy as np
 
 from . import gaussian
+from ._blas import serial_blas
 from .arrays import check_frames, check_sequences, group_settings
 from .blending import (
     blend_covariances,
@@ -731,6 +732,7 @@ class ParametricHMM(ParamsMixin):
         )
         return distribution, condition(distribution, frames, dims, values)
 
+    @serial_blas
     def synthesize(
         self,
         p,
@@ -787,6 +789,7 @@ class ParametricHMM(ParamsMixin):
             return conditioned.mean, marginal_std(distribution, conditioned)
         return conditioned.mean
 
+    @serial_blas
     def sample_trajectories(
         self,
         p,

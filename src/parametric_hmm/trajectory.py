@@ -215,11 +215,11 @@ def _interval(centres, n_frames):
     return interval, ((times - centres[interval]) / step)[:, None], step[:, None]
 
 
-def _between_centres(values, centres, n_frames):
+def _between_centres(values, centres, n_frames, interval=None):
     """Per-frame values linear between the state centres, held beyond the first and last."""
     if len(centres) == 1:
         return np.repeat(values, n_frames, axis=0)
-    k, u, _ = _interval(centres, n_frames)
+    k, u, _ = _interval(centres, n_frames) if interval is None else interval
     return (1.0 - u) * values[k] + u * values[k + 1]
 
 
@@ -252,16 +252,17 @@ def _pchip_slopes(centres, values):
     return slopes
 
 
-def _monotone_through(values, centres, n_frames):
+def _monotone_through(values, centres, n_frames, interval=None):
     """The monotone cubic (PCHIP) through the values at the centres, held beyond the ends.
 
     Written out rather than built with ``PchipInterpolator``, whose input
     checks cost a tenth of a synthesis; the test compares the two.
+    ``interval``: :func:`_interval` of the centres, if already at hand.
     """
     if len(centres) == 1:
         return np.repeat(values, n_frames, axis=0)
     slopes = _pchip_slopes(centres, values)
-    k, u, step = _interval(centres, n_frames)
+    k, u, step = _interval(centres, n_frames) if interval is None else interval
     # Cubic Hermite basis on [centres[k], centres[k + 1]].
     h00, h10 = (1.0 + 2.0 * u) * (1.0 - u) ** 2, u * (1.0 - u) ** 2
     h01, h11 = u**2 * (3.0 - 2.0 * u), u**2 * (u - 1.0)
@@ -271,11 +272,12 @@ def _monotone_through(values, centres, n_frames):
 def smoothed_mean(state_means, state_variances, centres, n_frames, smoothing):
     """Minimum-jerk tracking of the state means, one banded solve for all coordinates.
 
-    The target passes through each state mean at its centre, linearly in
-    between (a staircase of whole-state plateaus would have to be smoothed
-    much more to lose its steps, and precise states would widen into
-    plateaus); the tracking weights are the inverse variances, interpolated
-    the same way and normalised to mean 1 per coordinate.
+    The target passes through each state mean at its centre, by a monotone
+    cubic (PCHIP) in between (a staircase of whole-state plateaus would
+    have to be smoothed much more to lose its steps, and precise states
+    would widen into plateaus); the tracking weights are the inverse
+    variances, linear between the centres and normalised to mean 1 per
+    coordinate.
 
     Parameters
     ----------
@@ -285,17 +287,18 @@ def smoothed_mean(state_means, state_variances, centres, n_frames, smoothing):
     n_frames : int
     smoothing : float
         Time constant ``tau`` as a fraction of the duration; 0 gives the
-        piecewise-linear target itself.
+        monotone cubic target itself.
 
     Returns
     -------
     array of shape (n_frames, n_dims)
     """
-    target = _monotone_through(state_means, centres, n_frames)
+    interval = _interval(centres, n_frames) if len(centres) > 1 else None
+    target = _monotone_through(state_means, centres, n_frames, interval)
     if smoothing == 0 or n_frames < len(_JERK):
         return target
     n_dims = target.shape[1]
-    weights = _between_centres(1.0 / state_variances, centres, n_frames)
+    weights = _between_centres(1.0 / state_variances, centres, n_frames, interval)
     weights /= weights.mean(axis=0)
     penalty = (smoothing * (n_frames - 1)) ** 6
     # Coordinate-major: D independent T x T systems in one banded matrix.
@@ -614,7 +617,7 @@ def constraints(n_frames, n_dims, *, start=None, goal=None, via=None):
                     "duration must lie in [0, 1]."
                 )
             points.append((f"via[{k}]", round(fraction * (n_frames - 1)), point))
-    fixed = {}
+    names, frames, dims, values, owners = [], [], [], [], []
     for name, frame, point in points:
         point = np.asarray(point, dtype=float)
         if point.shape != (n_dims,):
@@ -624,18 +627,28 @@ def constraints(n_frames, n_dims, *, start=None, goal=None, via=None):
             )
         if np.any(np.isinf(point)):
             raise ValueError(f"{name} contains infinite values; use NaN for free coordinates.")
-        if np.all(np.isnan(point)):
+        fixed = np.flatnonzero(~np.isnan(point))
+        if len(fixed) == 0:
             raise ValueError(f"{name} is NaN everywhere and constrains nothing: leave it out.")
-        for dim in np.flatnonzero(~np.isnan(point)):
-            value = float(point[dim])
-            previous = fixed.setdefault((frame, int(dim)), (name, value))
-            if previous[1] != value:
-                raise ValueError(
-                    f"{previous[0]} and {name} both fix coordinate {dim} of frame {frame}, "
-                    f"to {previous[1]!r} and {value!r}: move one of them or free it (NaN)."
-                )
-    keys = sorted(fixed)
-    frames = np.array([f for f, _ in keys], dtype=np.intp)
-    dims = np.array([d for _, d in keys], dtype=np.intp)
-    values = np.array([fixed[key][1] for key in keys], dtype=float)
+        owners.append(np.full(len(fixed), len(names)))
+        names.append(name)
+        frames.append(np.full(len(fixed), frame, dtype=np.intp))
+        dims.append(fixed)
+        values.append(point[fixed])
+    if not names:
+        return np.zeros(0, np.intp), np.zeros(0, np.intp), np.zeros(0)
+    frames, dims, values, owners = map(np.concatenate, (frames, dims, values, owners))
+    order = np.lexsort((owners, dims, frames))  # by frame, coordinate, then point
+    frames, dims, values, owners = frames[order], dims[order], values[order], owners[order]
+    repeated = (np.diff(frames) == 0) & (np.diff(dims) == 0)
+    clashes = np.flatnonzero(repeated & (np.diff(values) != 0))
+    if len(clashes):
+        k = clashes[0]
+        raise ValueError(
+            f"{names[owners[k]]} and {names[owners[k + 1]]} both fix coordinate {dims[k]} of "
+            f"frame {frames[k]}, to {float(values[k])!r} and {float(values[k + 1])!r}: move "
+            "one of them or free it (NaN)."
+        )
+    keep = np.concatenate([[True], ~repeated])
+    frames, dims, values = frames[keep], dims[keep], values[keep]
     return frames, dims, values
