@@ -24,29 +24,30 @@ smoothing``, a fraction of the duration) is the time constant of the
 equivalent third-order Butterworth filter. Each coordinate is one symmetric
 banded system of bandwidth 3 (``solveh_banded``, cost linear in frames).
 
-**Covariance: smooth deviations coloured by the state covariances.** ``c = m
-+ S e`` where ``S`` is block-diagonal with ``S_t``, symmetric square roots
-of the state covariances blended smoothly over about three states around
-frame t (a ``ParametricHMM`` passes the blend of its exemplars' roots,
-computed once per model, rather than the roots of the blended covariances:
-no eigendecomposition per synthesis), and every whitened coordinate of ``e``
-is an independent unit-variance Matérn-5/2 process with correlation time
-``ell`` (``TrajectoryPrior.correlation``): ``Cov(c_t, c_s) = R_ts S_t S_s``.
-So a frame's covariance is (a local average of) its state's covariance,
-which is how far the demonstrations at a setting spread at that phase, and
-deviations persist over ``ell``. The Matérn-5/2 process has the banded
-precision ``A = (I + ell^2 / (5 h^2) L)^3``, ``L`` the second difference
-with reflecting ends, normalised to unit marginal variance; its correlation
+**Covariance: smooth deviations coloured by the state covariances.**
+``c = m + S e`` where ``S`` is block-diagonal with ``S_t``, symmetric square
+roots of the state covariances blended smoothly over about three states
+around frame t (a ``ParametricHMM`` passes the blend of its exemplars'
+roots, computed once per model, rather than the roots of the blended
+covariances: no eigendecomposition per synthesis), and every whitened
+coordinate of ``e`` is an independent unit-variance Matérn-5/2 process with
+correlation time ``ell`` (``TrajectoryPrior.correlation``):
+``Cov(c_t, c_s) = R_ts S_t S_s``. So a frame's covariance is (a local
+average of) its state's covariance, which is how far the demonstrations at a
+setting spread at that phase, and deviations persist over ``ell``. The
+Matérn-5/2 process has the banded precision
+``A = (I + ell^2 / (5 h^2) L)^3``, ``L`` the second difference with
+reflecting ends, normalised to unit marginal variance; its correlation
 ``(1 + r + r^2/3) exp(-r)``, ``r = sqrt(5) lag / ell``, is positive and
 monotone (a jerk penalty's correlation oscillates) and its paths are twice
 differentiable. ``A`` is diagonal in the DCT-II basis, so its solves, its
-marginal variances and its samples are exact fast cosine transforms, O(T log
-T), with no ill-conditioned banded factor (``A``'s condition number is about
-1e14 at 1000 frames). The precision of ``c`` is block-banded with ``n_dims x
-n_dims`` blocks, but this factored form is never assembled: conditioning
-needs only the columns of ``R`` at the constrained frames and ``S``, so its
-cost is linear in frames (up to the logarithm) and cubic only in the number
-of constrained coordinates.
+marginal variances and its samples are exact fast cosine transforms,
+O(T log T), with no ill-conditioned banded factor (``A``'s condition number
+is about 1e14 at 1000 frames). The precision of ``c`` is block-banded with
+``n_dims x n_dims`` blocks, but this factored form is never assembled:
+conditioning needs only the columns of ``R`` at the constrained frames and
+``S``, so its cost is linear in frames (up to the logarithm) and cubic only
+in the number of constrained coordinates.
 
 **Conditioning** on ``c[f_k, j_k] = x_k`` is plain Gaussian conditioning,
 ``m + C_{:,c} C_cc^{-1} (x - m_c)`` and ``C - C_{:,c} C_cc^{-1} C_{c,:}``
