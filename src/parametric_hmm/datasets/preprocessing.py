@@ -5,6 +5,8 @@ Pure functions on (n_frames, n_dims) arrays of stacked point coordinates.
 
 from __future__ import annotations
 
+import functools
+
 import numpy as np
 from scipy.interpolate import CubicSpline
 
@@ -48,9 +50,49 @@ def resample(X, n):
         source = np.linspace(0.0, 1.0, len(X))
         target = np.linspace(0.0, 1.0, n)
         return np.column_stack([np.interp(target, source, X[:, k]) for k in range(X.shape[1])])
-    out = CubicSpline(np.linspace(0.0, 1.0, len(X)), X, axis=0)(np.linspace(0.0, 1.0, n))
+    if _reuse_operator(len(X), n):
+        out = _spline_operator(len(X), n) @ X
+    else:
+        out = CubicSpline(np.linspace(0.0, 1.0, len(X)), X, axis=0)(np.linspace(0.0, 1.0, n))
     out[[0, -1]] = X[[0, -1]]  # exactly, not up to the spline's rounding
     return out
+
+
+_MAX_OPERATOR_SIZE = 250_000
+"""Largest cached spline operator (n_in * n_out entries, 2 MB); longer sequences are
+interpolated directly."""
+
+_seen_lengths: dict[tuple[int, int], None] = {}
+
+
+def _reuse_operator(n_in, n_out):
+    """Whether to resample by the cached operator: a small one for lengths seen before.
+
+    The spline is linear in the data, so resampling is one product with the
+    spline of the identity (:func:`_spline_operator`); recognition resamples
+    recordings of a few lengths to the models' length again and again, and
+    then this costs microseconds instead of a spline set-up. A length seen
+    for the first time (e.g. a stream's growing prefix) is interpolated
+    directly, since building its operator costs more than one spline.
+    """
+    if n_in * n_out > _MAX_OPERATOR_SIZE:
+        return False
+    key = (n_in, n_out)
+    if key in _seen_lengths:
+        return True
+    if len(_seen_lengths) >= 256:
+        _seen_lengths.clear()
+    _seen_lengths[key] = None
+    return False
+
+
+@functools.lru_cache(maxsize=32)
+def _spline_operator(n_in, n_out):
+    """The not-a-knot cubic spline from n_in to n_out evenly spaced frames, as a matrix."""
+    source, target = np.linspace(0.0, 1.0, n_in), np.linspace(0.0, 1.0, n_out)
+    operator = CubicSpline(source, np.eye(n_in), axis=0)(target)
+    operator.setflags(write=False)
+    return operator
 
 
 def center_on(X, point_names, point="sternum"):
