@@ -8,7 +8,7 @@ from scipy.special import logsumexp
 from scipy.stats import multivariate_normal
 
 import parametric_hmm as ph
-from parametric_hmm import gaussian
+from parametric_hmm import _kernels, gaussian
 
 
 def random_covariances(rng, n_states, n_dims, covariance_type, scale=0.3):
@@ -46,8 +46,16 @@ def test_log_densities_equal_scipy_multivariate_normal(covariance_type):
         kernel = gaussian.DENSITY_IMPLEMENTATIONS[kind][
             "full" if covariance_type == "full" else "diag"
         ]
-        result = kernel(X, factors.means, factors.whitening, factors.log_normalizer)
+        everywhere = np.zeros(n_states, np.int64), np.full(n_states, len(X) - 1)
+        result = kernel(X, factors.means, factors.whitening, factors.log_normalizer, *everywhere)
         np.testing.assert_allclose(result, expected, rtol=1e-10)
+        # Frame windows: the same values inside, -inf outside, in both forms.
+        first, last = np.array([2, 0, 5, 12]), np.array([7, 3, 29, 11])  # state 3: no frame
+        windowed = kernel(X, factors.means, factors.whitening, factors.log_normalizer, first, last)
+        t = np.arange(len(X))[:, None]
+        inside = (t >= first) & (t <= last)
+        np.testing.assert_allclose(windowed[inside], expected[inside], rtol=1e-10)
+        assert np.all(windowed[~inside] == -np.inf)
 
 
 @pytest.mark.parametrize("covariance_type", ["full", "diag"])
@@ -81,6 +89,36 @@ def brute_force(model, X):
         joints.append(joint + log_b[np.arange(len(X)), states].sum())
         paths.append(states)
     return np.array(joints), paths
+
+
+@pytest.mark.parametrize("complete", [True, False])
+@pytest.mark.parametrize("n_frames", [3, 7, 10, 14])
+def test_occupied_frames_are_the_hull_of_every_possible_path(complete, n_frames):
+    # Duration supports 1..3, 2..3 and {1, 3} (a hole), enumerated exhaustively.
+    probs = np.array([[0.3, 0.3, 0.4], [0.0, 0.5, 0.5], [0.5, 0.0, 0.5]])
+    log_durations = np.where(probs > 0, np.log(np.where(probs > 0, probs, 1.0)), -np.inf)
+    n_states, max_duration = log_durations.shape
+    seen = [set() for _ in range(n_states)]
+    for durations in itertools.product(range(1, max_duration + 1), repeat=n_states):
+        if any(log_durations[i, d - 1] == -np.inf for i, d in enumerate(durations)):
+            continue
+        states = np.repeat(np.arange(n_states), durations)
+        if complete and len(states) != n_frames:
+            continue
+        if not complete and len(states) < n_frames:
+            continue  # a prefix of n_frames: the path must reach at least that far
+        for t, i in enumerate(states[:n_frames]):
+            seen[i].add(t)
+    first, last = _kernels.occupied_frames(log_durations, n_frames, complete)
+    if not any(seen):
+        return  # no path of this length (complete, 3 frames): nothing to bound
+    for i in range(n_states):
+        if seen[i]:
+            assert first[i] <= min(seen[i]) and max(seen[i]) <= last[i]
+            if i < 2:  # supports without holes: the windows are tight
+                assert (first[i], last[i]) == (min(seen[i]), max(seen[i]))
+        else:  # a prefix that cannot reach the state yet
+            assert first[i] > last[i]
 
 
 @pytest.mark.parametrize("covariance_type", ["full", "diag", "spherical"])

@@ -118,7 +118,7 @@ def test_hierarchical_estimate_agrees_with_a_dense_grid_search(toy_point_model, 
 def test_non_hierarchical_and_started_searches_reach_the_same_optimum(toy_point_model):
     X = reach([0.55, 0.27], rng=np.random.default_rng(5))
     a = toy_point_model.estimate(X)
-    b = toy_point_model.estimate(X, hierarchical=False)
+    b = toy_point_model.estimate(X, search="best-exemplar")
     c = toy_point_model.estimate(X, start=[0.1, 0.45])
     np.testing.assert_allclose(a.parameter, b.parameter, atol=1e-4)
     np.testing.assert_allclose(a.parameter, c.parameter, atol=1e-4)

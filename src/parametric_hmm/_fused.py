@@ -4,8 +4,9 @@ The setting search evaluates dozens of blended full-covariance models per
 movement. This kernel does, with no Python between the steps: blend the
 exemplar means and covariances (plus the observation noise), factorise
 (:func:`parametric_hmm.gaussian._whitening_loops`), emissions
-(``_full_loops``), forward-backward (:mod:`parametric_hmm._kernels` loop
-forms), the whitened moments and the gradient through the blend,
+(``_full_loops``, only on the frames each state can occupy), forward-backward
+(:mod:`parametric_hmm._kernels` loop forms), the whitened moments and the gradient
+through the blend,
 
 ``d l / d w_c = sum_i mu_i^c . W_i^T f_i + 0.5 < Sigma_i^c, W_i^T (S_i - n_i I) W_i >``
 
@@ -27,6 +28,7 @@ from ._kernels import (
     _forward_loops,
     _prefix_loops,
     _segment_posteriors_loops,
+    occupied_frames,
 )
 from .gaussian import _FAST, LOG_2PI, _full_loops, _full_moments_loops, _whitening_loops
 
@@ -36,7 +38,7 @@ __all__ = ["blended_gradient_full"]
 @compile_kernel(fastmath=_FAST)
 def blended_gradient_full(
     X, means_stack, covars_stack, log_probs_stack, support_stack, indices, weights,
-    noise_variance, complete,
+    noise_variance, complete, want_model,
 ):  # fmt: skip
     """Log-likelihood of X under the blended model and its gradient with respect to the weights.
 
@@ -55,6 +57,9 @@ def blended_gradient_full(
     noise_variance : float
         Added to every blended variance.
     complete : bool
+    want_model : bool
+        Also return the Gauss-Newton model of the log-likelihood in the weights
+        of *all* exemplars (:func:`_weight_model`); empty arrays otherwise.
 
     Returns
     -------
@@ -64,15 +69,20 @@ def blended_gradient_full(
     log_likelihood : float
     gradient : array of shape (m,)
         d l / d weights: means, covariance and duration terms.
+    linear : array of shape (n_exemplars,)
+    quadratic : array of shape (n_exemplars, n_exemplars)
+        The model ``linear . v - 0.5 v^T quadratic v`` (``want_model``).
     """
     m = indices.shape[0]
+    n_model = means_stack.shape[0] if want_model else 0
+    linear, quadratic = np.zeros(n_model), np.zeros((n_model, n_model))
     n_states, n_dims = means_stack.shape[1], means_stack.shape[2]
     gradient = np.zeros(m)
     probs, log_durations, log_last, log_terminal, survival = _blend_durations(
         log_probs_stack, support_stack, indices, weights, complete
     )
     if probs.shape[0] == 0:
-        return False, -np.inf, gradient
+        return False, -np.inf, gradient, linear, quadratic
     means = np.zeros((n_states, n_dims))
     covars = np.zeros((n_states, n_dims, n_dims))
     for c in range(m):
@@ -84,26 +94,36 @@ def blended_gradient_full(
                     covars[i, r, s] += w * covars_stack[e, i, r, s]
     for i in range(n_states):
         for r in range(n_dims):
-            covars[i, r, r] += noise_variance
             for s in range(r):
                 covars[i, s, r] = covars[i, r, s]
+    if noise_variance > 0 and np.any(weights < 0):
+        # blend_covariances guards an extrapolated blend before the noise is added:
+        # only a blend that needs no guard is computed here.
+        if not _whitening_loops(covars)[2]:
+            return False, -np.inf, gradient, linear, quadratic
+    for i in range(n_states):
+        for r in range(n_dims):
+            covars[i, r, r] += noise_variance
     whitening, log_det, ok = _whitening_loops(covars)
     if not ok:
-        return False, -np.inf, gradient
+        return False, -np.inf, gradient, linear, quadratic
     log_normalizer = -0.5 * n_dims * LOG_2PI - log_det
-    log_b = _full_loops(X, means, whitening, log_normalizer)
+    first_frame, last_frame = occupied_frames(log_durations, X.shape[0], complete)
+    log_b = _full_loops(X, means, whitening, log_normalizer, first_frame, last_frame)
     alpha = _forward_loops(log_b, log_durations)
     if complete:
         log_likelihood = alpha[-1, -1]
     else:
         log_likelihood = _prefix_loops(log_b, log_last, alpha)
     if log_likelihood == -np.inf:
-        return True, log_likelihood, gradient
+        return True, log_likelihood, gradient, linear, quadratic
     beta = _backward_loops(log_b, log_durations, log_last, log_terminal)
     posteriors, durations, last = _segment_posteriors_loops(
         log_b, log_durations, log_last, alpha, beta, log_likelihood
     )
     first, second = _full_moments_loops(X, posteriors, means, whitening)
+    if want_model:
+        _weight_model(means_stack, means, whitening, first, posteriors, linear, quadratic)
     d_mean = np.empty(n_dims)
     product = np.empty((n_dims, n_dims))
     d_covar = np.empty((n_dims, n_dims))
@@ -143,7 +163,52 @@ def blended_gradient_full(
     _add_duration_gradient(
         gradient, durations, last, probs, survival, log_probs_stack, indices, complete
     )
-    return True, log_likelihood, gradient
+    return True, log_likelihood, gradient, linear, quadratic
+
+
+@compile_kernel(fastmath=_FAST)
+def _weight_model(means_stack, means, whitening, first, posteriors, linear, quadratic):
+    """Gauss-Newton model of the log-likelihood in the weights v of all exemplars.
+
+    With the posteriors held fixed (the E step of EM) and the blended
+    covariances frozen, the emission part of the expected log-likelihood is
+    ``-0.5 sum_i || W_i (sum_t w_ti x_t) / n_i - W_i sum_c v_c mu_i^c ||^2 n_i``
+    plus a constant: a quadratic in v, accumulated here as
+    ``linear_c = sum_i a_i . W_i mu_i^c`` (``a_i = f_i + n_i W_i mu_i``, the
+    whitened observation sum) and ``quadratic_cd = sum_i n_i (W_i mu_i^c) . (W_i mu_i^d)``.
+    Its gradient at the current blend is the exact mean term of the
+    likelihood gradient; its curvature is the Gauss-Newton (Fisher) one.
+    """
+    n_exemplars, n_states, n_dims = means_stack.shape
+    projected = np.empty((n_exemplars, n_dims))
+    observed = np.empty(n_dims)
+    for i in range(n_states):
+        mass = 0.0
+        for t in range(posteriors.shape[0]):
+            mass += posteriors[t, i]
+        for r in range(n_dims):
+            total = 0.0
+            for s in range(r + 1):
+                total += whitening[i, r, s] * means[i, s]
+            observed[r] = first[i, r] + mass * total
+        for c in range(n_exemplars):
+            for r in range(n_dims):
+                total = 0.0
+                for s in range(r + 1):
+                    total += whitening[i, r, s] * means_stack[c, i, s]
+                projected[c, r] = total
+        for c in range(n_exemplars):
+            total = 0.0
+            for r in range(n_dims):
+                total += observed[r] * projected[c, r]
+            linear[c] += total
+            for d in range(c + 1):
+                total = 0.0
+                for r in range(n_dims):
+                    total += projected[c, r] * projected[d, r]
+                quadratic[c, d] += mass * total
+                if d != c:
+                    quadratic[d, c] += mass * total
 
 
 @compile_kernel

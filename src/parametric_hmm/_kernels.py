@@ -43,6 +43,7 @@ __all__ = [
     "forward",
     "forward_backward",
     "log_survival",
+    "occupied_frames",
     "prefix_ending",
     "prefix_log_likelihood",
     "score_batch",
@@ -93,6 +94,68 @@ def log_survival(log_durations):
         return np.log(survival)
 
 
+@compile_kernel
+def _duration_range(log_durations):
+    """Shortest and longest possible duration of every state (int arrays of shape (n_states,));
+    a state with none gets ``max_duration + 1`` and 0, so no frame can hold it."""
+    n_states, max_duration = log_durations.shape
+    shortest = np.full(n_states, max_duration + 1, dtype=np.int64)
+    longest = np.zeros(n_states, dtype=np.int64)
+    for i in range(n_states):
+        for d in range(max_duration, 0, -1):
+            if log_durations[i, d - 1] != NEG_INF:
+                shortest[i] = d
+        for d in range(1, max_duration + 1):
+            if log_durations[i, d - 1] != NEG_INF:
+                longest[i] = d
+    return shortest, longest
+
+
+@compile_kernel
+def occupied_frames(log_durations, n_frames, complete):
+    """The frames each state can occupy, from the duration bounds alone.
+
+    With durations between ``lo_k`` and ``hi_k`` frames (the first and last
+    possible ones), state i is entered no earlier than ``sum_{k<i} lo_k`` and,
+    for a complete movement, no earlier than the remaining states' longest
+    durations allow (``T - sum_{k>=i} hi_k``); it ends no later than
+    ``sum_{k<=i} hi_k - 1`` and, complete, early enough for the remaining
+    states' shortest durations. Every path of positive probability stays
+    inside these windows, so emissions outside them are never used.
+
+    Parameters
+    ----------
+    log_durations : array of shape (n_states, max_duration)
+    n_frames : int
+    complete : bool
+
+    Returns
+    -------
+    first, last : int arrays of shape (n_states,)
+        ``first[i] > last[i]`` where a state cannot be reached at all.
+    """
+    n_states = log_durations.shape[0]
+    shortest, longest = _duration_range(log_durations)
+    first = np.empty(n_states, dtype=np.int64)
+    last = np.empty(n_states, dtype=np.int64)
+    before_short, before_long = 0, 0
+    after_short, after_long = 0, 0
+    for i in range(n_states):
+        after_short += shortest[i]
+        after_long += longest[i]
+    for i in range(n_states):
+        after_short -= shortest[i]  # now the sums over k > i
+        after_long -= longest[i]
+        first[i] = before_short
+        last[i] = min(before_long + longest[i], n_frames) - 1
+        if complete:
+            first[i] = max(first[i], n_frames - after_long - longest[i])
+            last[i] = min(last[i], n_frames - 1 - after_short)
+        before_short += shortest[i]
+        before_long += longest[i]
+    return first, last
+
+
 # --------------------------------------------------------------------------
 # Loop forms (compiled with numba when available)
 # --------------------------------------------------------------------------
@@ -133,8 +196,12 @@ def _forward_loops(log_emissions, log_durations):
     max_duration = log_durations.shape[1]
     alpha = np.full((n_frames, n_states), NEG_INF)
     candidates = np.empty(max_duration)
+    shortest, longest = _duration_range(log_durations)
+    earliest, latest = -1, -1  # state i ends within the sums of the durations so far
     for i in range(n_states):
-        for t in range(n_frames):
+        earliest += shortest[i]
+        latest += longest[i]
+        for t in range(max(earliest, 0), min(latest, n_frames - 1) + 1):
             segment = 0.0
             n = 0
             for d in range(1, min(max_duration, t + 1) + 1):
@@ -168,9 +235,27 @@ def _backward_loops(log_emissions, log_durations, log_last, log_terminal):
     for i in range(n_states):
         beta[n_frames - 1, i] = log_terminal[i]
     candidates = np.empty(max_duration)
+    # Only ends from which the later states can fill the remaining frames and
+    # stop where allowed: at most the sum of their longest durations remain, and
+    # at least the shortest way to a state where the chain may stop (its last
+    # segment measured by log_last: for a prefix, any length up to the longest).
+    shortest, longest = _duration_range(log_durations)
+    shortest_last, longest_last = _duration_range(log_last)
+    after_longest = 0
     for i in range(n_states - 2, -1, -1):
         nxt = i + 1
-        for t in range(n_frames - 2, -1, -1):
+        after_longest += max(longest[nxt], longest_last[nxt])
+        fewest = n_frames + 1
+        total = 0
+        for j in range(nxt, n_states):
+            if log_terminal[j] != NEG_INF:
+                fewest = min(fewest, total + shortest_last[j])
+            total += shortest[j]
+        if fewest > n_frames:
+            continue  # the chain cannot stop after state i
+        latest = min(n_frames - 2, n_frames - 1 - fewest)
+        earliest = max(n_frames - 1 - after_longest, 0)
+        for t in range(latest, earliest - 1, -1):
             segment = 0.0
             n = 0
             for d in range(1, min(max_duration, n_frames - 1 - t) + 1):

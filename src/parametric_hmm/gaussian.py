@@ -188,24 +188,39 @@ def _is_positive_definite(matrix):
     return True
 
 
-def log_densities(X, factors):
+def log_densities(X, factors, frames=None):
     """``log N(x_t | mu_i, Sigma_i)`` for every frame and state.
 
     Parameters
     ----------
     X : array of shape (n_frames, n_dims)
     factors : GaussianFactors
+    frames : (first, last) int arrays of shape (n_states,), optional
+        Compute state i only on frames first[i]..last[i] and give ``-inf``
+        elsewhere (frames a chain cannot occupy, :func:`parametric_hmm._kernels.occupied_frames`).
 
     Returns
     -------
     array of shape (n_frames, n_states)
     """
     X = np.ascontiguousarray(X, dtype=float)
+    n_states = factors.means.shape[0]
+    if frames is None:
+        first, last = np.zeros(n_states, np.int64), np.full(n_states, len(X) - 1, np.int64)
+    else:
+        first, last = (np.asarray(bound, dtype=np.int64) for bound in frames)
     if factors.whitening.ndim == 3:
         kernel = _full_loops if BACKEND == "numba" else _full_numpy
     else:
         kernel = _diag_loops if BACKEND == "numba" else _diag_numpy
-    return kernel(X, factors.means, factors.whitening, factors.log_normalizer)
+    return kernel(X, factors.means, factors.whitening, factors.log_normalizer, first, last)
+
+
+def _outside_windows(out, first, last):
+    """Set ``out[t, i] = -inf`` outside first[i] <= t <= last[i] (the NumPy forms)."""
+    t = np.arange(out.shape[0])[:, None]
+    out[(t < first[None, :]) | (t > last[None, :])] = -np.inf
+    return out
 
 
 NEGLIGIBLE = 1e-12
@@ -220,19 +235,19 @@ _BLOCK = 128  # frames per block: keeps a block's residuals (n_dims x 128) in L1
 
 
 @compile_kernel(fastmath=_FAST)
-def _full_loops(X, means, whitening, log_normalizer):
+def _full_loops(X, means, whitening, log_normalizer, first, last):
     # Loops run with time innermost over contiguous residual rows, so the
     # compiler vectorises them; the triangular structure halves the work;
-    # frames are processed in cache-sized blocks.
+    # each state's frames are processed in cache-sized blocks.
     n_frames, n_dims = X.shape
     n_states = means.shape[0]
-    out = np.empty((n_frames, n_states))
+    out = np.full((n_frames, n_states), -np.inf)
     residual = np.empty((n_dims, _BLOCK))
     projection = np.empty(_BLOCK)
     quadratic = np.empty(_BLOCK)
-    for begin in range(0, n_frames, _BLOCK):
-        size = min(_BLOCK, n_frames - begin)
-        for i in range(n_states):
+    for i in range(n_states):
+        for begin in range(max(first[i], 0), min(last[i], n_frames - 1) + 1, _BLOCK):
+            size = min(_BLOCK, min(last[i], n_frames - 1) + 1 - begin)
             for c in range(n_dims):
                 mean = means[i, c]
                 for t in range(size):
@@ -251,35 +266,38 @@ def _full_loops(X, means, whitening, log_normalizer):
     return out
 
 
-def _full_numpy(X, means, whitening, log_normalizer):
+def _full_numpy(X, means, whitening, log_normalizer, first, last):
     # (n_states, n_frames, n_dims) whitened residuals, one small product per state.
     residuals = X[None, :, :] - means[:, None, :]
     whitened = np.einsum("ird,itd->itr", whitening, residuals, optimize=False)
-    return (log_normalizer[:, None] - 0.5 * np.sum(whitened**2, axis=2)).T
+    out = (log_normalizer[:, None] - 0.5 * np.sum(whitened**2, axis=2)).T
+    return _outside_windows(out, first, last)
 
 
 @compile_kernel(fastmath=_FAST)
-def _diag_loops(X, means, inverse_std, log_normalizer):
+def _diag_loops(X, means, inverse_std, log_normalizer, first, last):
     n_frames, n_dims = X.shape
     n_states = means.shape[0]
-    out = np.empty((n_frames, n_states))
+    out = np.full((n_frames, n_states), -np.inf)
     quadratic = np.empty(n_frames)
     for i in range(n_states):
+        begin, end = max(first[i], 0), min(last[i], n_frames - 1) + 1
         quadratic[:] = 0.0
         for k in range(n_dims):
             mean = means[i, k]
             scale = inverse_std[i, k]
-            for t in range(n_frames):
+            for t in range(begin, end):
                 z = (X[t, k] - mean) * scale
                 quadratic[t] += z * z
-        for t in range(n_frames):
+        for t in range(begin, end):
             out[t, i] = log_normalizer[i] - 0.5 * quadratic[t]
     return out
 
 
-def _diag_numpy(X, means, inverse_std, log_normalizer):
+def _diag_numpy(X, means, inverse_std, log_normalizer, first, last):
     z = (X[:, None, :] - means[None, :, :]) * inverse_std[None, :, :]
-    return log_normalizer[None, :] - 0.5 * np.sum(z**2, axis=2)
+    out = log_normalizer[None, :] - 0.5 * np.sum(z**2, axis=2)
+    return _outside_windows(out, first, last)
 
 
 DENSITY_IMPLEMENTATIONS = {

@@ -16,7 +16,15 @@ import numpy as np
 from . import _fused, _kernels, gaussian
 from ._jit import BACKEND
 
-__all__ = ["ScoreGradient", "blended_gradient", "gradients", "log_likelihood_gradient"]
+__all__ = [
+    "ScoreGradient",
+    "blended_gradient",
+    "gradients",
+    "log_likelihood_gradient",
+    "projected_means",
+    "uniform_segmentation",
+    "weight_model",
+]
 
 
 class ScoreGradient(NamedTuple):
@@ -48,7 +56,8 @@ def log_likelihood_gradient(
     *,
     covariance_type: str = "full",
     complete: bool = True,
-) -> ScoreGradient:
+    means_stack=None,
+):
     """:meth:`LeftRightHMM.score_gradient` for given parameters, without building a model.
 
     The setting search evaluates dozens of blended models per movement; this
@@ -61,6 +70,13 @@ def log_likelihood_gradient(
         As the fitted attributes of a :class:`LeftRightHMM`.
     covariance_type : str
     complete : bool
+    means_stack : array of shape (n_exemplars, n_states, n_dims), optional
+        Exemplar means: also return the Gauss-Newton weight model of this
+        pass over them (:func:`weight_model`).
+
+    Returns
+    -------
+    ScoreGradient, or (ScoreGradient, (linear, quadratic)) with ``means_stack``
 
     Raises
     ------
@@ -70,16 +86,27 @@ def log_likelihood_gradient(
     factors = gaussian.factorize(means, covars, covariance_type)
     with np.errstate(divide="ignore"):
         log_durations = np.log(duration_probs)
-    outcome = gradients(X, factors, log_durations, duration_probs, covariance_type, complete)
+    outcome = _posterior_pass(X, factors, log_durations, duration_probs, covariance_type, complete)
     if outcome is None:
         raise ValueError(_ZERO_PROBABILITY)
-    return outcome
+    score_gradient, posteriors = outcome
+    if means_stack is None:
+        return score_gradient
+    projected = projected_means(means_stack, factors.whitening)
+    return score_gradient, weight_model(projected, factors.whitening, X, posteriors)
 
 
 def gradients(X, factors, log_durations, probs, covariance_type, complete):
     """ScoreGradient from one forward-backward pass; None if X is impossible."""
+    outcome = _posterior_pass(X, factors, log_durations, probs, covariance_type, complete)
+    return None if outcome is None else outcome[0]
+
+
+def _posterior_pass(X, factors, log_durations, probs, covariance_type, complete):
+    """(ScoreGradient, state posteriors (n_frames, n_states)); None if X is impossible."""
+    frames = _kernels.occupied_frames(log_durations, len(X), complete)
     result = _kernels.forward_backward(
-        gaussian.log_densities(X, factors), log_durations, complete=complete
+        gaussian.log_densities(X, factors, frames), log_durations, complete=complete
     )
     if result.log_likelihood == -np.inf:
         return None
@@ -89,7 +116,90 @@ def gradients(X, factors, log_durations, probs, covariance_type, complete):
     d_eta = _duration_gradient(
         result.duration_posteriors, result.open_posteriors, log_durations, probs, complete
     )
-    return ScoreGradient(result.log_likelihood, d_means, d_covars, d_eta)
+    score_gradient = ScoreGradient(result.log_likelihood, d_means, d_covars, d_eta)
+    return score_gradient, result.state_posteriors
+
+
+def projected_means(means_stack, whitening):
+    """Every exemplar's state means, whitened by one model: ``W_i mu_i^c``.
+
+    Parameters
+    ----------
+    means_stack : array of shape (n_exemplars, n_states, n_dims)
+    whitening : array of shape (n_states, n_dims, n_dims) (full) or (n_states, n_dims)
+
+    Returns
+    -------
+    array of shape (n_states, n_exemplars, n_dims)
+    """
+    if whitening.ndim == 3:
+        return np.einsum("irs,cis->icr", whitening, means_stack)
+    return whitening[:, None, :] * np.swapaxes(means_stack, 0, 1)
+
+
+def weight_model(projected, whitening, X, posteriors):
+    """Gauss-Newton model of the log-likelihood in the weights v of all exemplars.
+
+    With the state posteriors ``w_ti`` held fixed (the E step of EM) and the
+    covariances frozen, the emission part of the expected log-likelihood is
+    ``-0.5 sum_i n_i || W_i xbar_i - sum_c v_c W_i mu_i^c ||^2`` plus a constant
+    (``n_i`` the state's posterior mass, ``xbar_i`` its posterior mean frame):
+    a quadratic ``linear . v - 0.5 v^T quadratic v``. At the blend that gave
+    the posteriors its gradient is the exact mean term of the likelihood
+    gradient and its curvature the Gauss-Newton (Fisher) one. The compiled
+    path computes the same sums in :func:`parametric_hmm._fused._weight_model`.
+
+    Parameters
+    ----------
+    projected : array of shape (n_states, n_exemplars, n_dims)
+        :func:`projected_means` under the same whitening.
+    whitening : array of shape (n_states, n_dims, n_dims) or (n_states, n_dims)
+    X : array of shape (n_frames, n_dims)
+    posteriors : array of shape (n_frames, n_states)
+
+    Returns
+    -------
+    linear : array of shape (n_exemplars,)
+    quadratic : array of shape (n_exemplars, n_exemplars)
+    """
+    mass = posteriors.sum(axis=0)
+    sums = posteriors.T @ X  # (n_states, n_dims)
+    if whitening.ndim == 3:
+        whitened = np.einsum("irs,is->ir", whitening, sums)
+    else:
+        whitened = whitening * sums
+    linear = np.einsum("ir,icr->c", whitened, projected)
+    quadratic = np.einsum("i,icr,idr->cd", mass, projected, projected)
+    return linear, quadratic
+
+
+def uniform_segmentation(n_frames, expected_durations, *, complete=True):
+    """State weights of frames shared out in proportion to the states' expected durations.
+
+    The alignment-free start of the setting search: state i covers the
+    normalised-time interval of its share of the total expected duration;
+    a frame's weight for i is the overlap of its unit interval with that.
+
+    Parameters
+    ----------
+    n_frames : int
+    expected_durations : array of shape (n_states,)
+        In frames.
+    complete : bool
+        ``True``: the frames are a whole movement (the shares are stretched
+        to them); ``False``: its start, at the expected durations' time scale.
+
+    Returns
+    -------
+    array of shape (n_frames, n_states)
+        Rows sum to one (zero for prefix frames beyond the expected end).
+    """
+    edges = np.concatenate([[0.0], np.cumsum(expected_durations)])
+    if complete:
+        edges *= n_frames / edges[-1]
+    t = np.arange(n_frames, dtype=float)[:, None]
+    overlap = np.minimum(t + 1.0, edges[None, 1:]) - np.maximum(t, edges[None, :-1])
+    return np.clip(overlap, 0.0, None)
 
 
 def _duration_gradient(finished, unfinished, log_durations, probs, complete):
@@ -115,6 +225,7 @@ def blended_gradient(
     covariance_type: str,
     noise_variance: float = 0.0,
     complete: bool = True,
+    with_model: bool = False,
 ):
     """Log-likelihood of a blend of exemplar models and its gradient w.r.t. the blend weights.
 
@@ -139,14 +250,19 @@ def blended_gradient(
     indices : int array of shape (m,)
     weights : array of shape (m,)
 
+    with_model : bool
+        Also return the Gauss-Newton weight model over all exemplars
+        (:func:`weight_model`).
+
     Returns
     -------
     log_likelihood : float
     weight_gradient : array of shape (m,)
+    (linear, quadratic) : with ``with_model`` only
     """
     if BACKEND != "numba" or covariance_type != "full":
         return None
-    ok, log_likelihood, gradient = _fused.blended_gradient_full(
+    ok, log_likelihood, gradient, linear, quadratic = _fused.blended_gradient_full(
         X,
         means_stack,
         covars_stack,
@@ -156,9 +272,12 @@ def blended_gradient(
         np.asarray(weights, dtype=float),
         float(noise_variance),
         complete,
+        with_model,
     )
     if not ok:
         return None
     if log_likelihood == -np.inf:
         raise ValueError(_ZERO_PROBABILITY)
+    if with_model:
+        return float(log_likelihood), gradient, (linear, quadratic)
     return float(log_likelihood), gradient

@@ -221,6 +221,38 @@ class RectilinearGrid:
         upper = np.array(self.shape) - 2
         return np.clip(np.floor(g).astype(np.int64), 0, upper)
 
+    def cell_box(self, cell):
+        """(lower, upper) grid coordinates of a cell; the outer faces reach the extended bounds."""
+        cell = np.asarray(cell, dtype=np.int64)
+        lower, upper = self.grid_bounds
+        last = np.array(self.shape) - 2
+        return (
+            np.where(cell == 0, lower, cell.astype(float)),
+            np.where(cell == last, upper, cell + 1.0),
+        )
+
+    def weight_matrix(self, g):
+        """Dense weights of every exemplar at many grid coordinates.
+
+        Parameters
+        ----------
+        g : array of shape (n, d)
+
+        Returns
+        -------
+        array of shape (n, n_exemplars)
+        """
+        g = np.asarray(g, dtype=float)
+        cells = np.clip(np.floor(g).astype(np.int64), 0, np.array(self.shape) - 2)
+        upper, _, _ = _corner_tables(self.n_dims)
+        u = (g - cells)[:, None, :]  # (n, 1, d)
+        weights = np.where(upper[None], u, 1.0 - u).prod(axis=2)  # (n, 2^d)
+        corners = cells[:, None, :] + self._offsets[None]  # (n, 2^d, d)
+        exemplars = self.node_exemplar[tuple(np.moveaxis(corners, -1, 0))]
+        dense = np.zeros((len(g), len(self.settings)))
+        np.put_along_axis(dense, exemplars, weights, axis=1)
+        return dense
+
     def _corner_nodes(self, cell):
         index = tuple((cell + self._offsets).T)
         return self.nodes[index], self.node_exemplar[index]
@@ -233,10 +265,15 @@ class RectilinearGrid:
         nodes, _ = self._corner_nodes(cell)
         return weights @ nodes
 
-    def at_grid(self, g):
-        """Interpolation at grid coordinates g; the Jacobian is d weight / d g."""
+    def at_grid(self, g, cell=None):
+        """Interpolation at grid coordinates g; the Jacobian is d weight / d g.
+
+        ``cell`` (d,) int picks the cell whose corners blend (its multilinear map
+        extended), e.g. either side of a face, where the weights agree but the
+        Jacobians differ; by default the cell that contains g.
+        """
         g = np.asarray(g, dtype=float)
-        cell = self._cell(g)
+        cell = self._cell(g) if cell is None else np.asarray(cell, dtype=np.int64)
         weights, gradient = multilinear_weights(g - cell)
         nodes, exemplars = self._corner_nodes(cell)
         return Interpolation(exemplars, weights, gradient, weights @ nodes)

@@ -234,7 +234,9 @@ class LeftRightHMM(ParamsMixin):
         X : array of shape (n_frames, n_dims)
         """
         factors, log_durations = self._inference_args()
-        log_b = gaussian.log_densities(check_frames(X, n_dims=self.n_dims), factors)
+        X = check_frames(X, n_dims=self.n_dims)
+        frames = _kernels.occupied_frames(log_durations, len(X), True)
+        log_b = gaussian.log_densities(X, factors, frames)
         return float(_kernels.forward(log_b, log_durations)[-1, -1])
 
     def score_prefix(self, X) -> float:
@@ -244,7 +246,9 @@ class LeftRightHMM(ParamsMixin):
         once X is longer than the longest complete movement.
         """
         factors, log_durations = self._inference_args()
-        log_b = gaussian.log_densities(check_frames(X, n_dims=self.n_dims), factors)
+        X = check_frames(X, n_dims=self.n_dims)
+        frames = _kernels.occupied_frames(log_durations, len(X), False)
+        log_b = gaussian.log_densities(X, factors, frames)
         return _kernels.prefix_log_likelihood(log_b, log_durations)
 
     def score_gradient(self, X, *, complete: bool = True) -> ScoreGradient:

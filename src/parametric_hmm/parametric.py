@@ -25,12 +25,18 @@ from .blending import (
 )
 from .datasets.preprocessing import resample
 from .estimator import ParamsMixin
-from .gaussian import add_variance
-from .gradient import blended_gradient, log_likelihood_gradient
-from .grid import OutOfRangeError, make_layout
+from .gaussian import add_variance, factorize
+from .gradient import (
+    blended_gradient,
+    log_likelihood_gradient,
+    projected_means,
+    uniform_segmentation,
+    weight_model,
+)
+from .grid import OutOfRangeError, RectilinearGrid, make_layout
 from .hmm import LeftRightHMM
 from .parallel import Each, map_chunks
-from .search import ParameterEstimate, estimate_setting
+from .search import ParameterEstimate, WeightModel, estimate_setting
 from .trajectory import (
     DEFAULT_PRIOR,
     condition,
@@ -141,6 +147,7 @@ class ParametricHMM(ParamsMixin):
         self._means = self._covars = self._duration_probs = None
         self._duration_support = self._log_duration_probs = None
         self._corner_layout = None
+        self._start_cache = {}
 
     # -------------------------------------------------------------- training
 
@@ -321,6 +328,7 @@ class ParametricHMM(ParamsMixin):
             self.exemplar_settings_, self.layout, extrapolation=self.extrapolation
         )
         self._corner_layout = None
+        self._start_cache = {}
 
     @staticmethod
     def _check_parameters(parameters, n_sequences):
@@ -436,7 +444,9 @@ class ParametricHMM(ParamsMixin):
         n_frames = round(len(X) * self.n_samples / float(np.mean(self.exemplar_lengths_)))
         return resample(X, int(np.clip(n_frames, 2, longest)))
 
-    def _weight_gradient(self, X, indices, weights, observation_noise=0.0, complete=True):
+    def _weight_gradient(
+        self, X, indices, weights, observation_noise=0.0, complete=True, with_model=False
+    ):
         """``log P(X | blend)`` and its partial derivatives with respect to the blend weights.
 
         The blend is linear in the exemplar means and covariances and, in the
@@ -454,25 +464,26 @@ class ParametricHMM(ParamsMixin):
         -------
         log_likelihood : float
         gradient : array of shape (m,)
+        model : WeightModel
+            With ``with_model`` only: the Gauss-Newton model of this pass in the
+            weights of all exemplars (:func:`parametric_hmm.gradient.weight_model`).
         """
         noise = float(observation_noise) ** 2
-        # The compiled path adds the noise before its definiteness check, the guard of
-        # blend_covariances acts before the noise: negative weights with noise go step by step.
-        if not noise or np.all(weights >= 0):
-            fast = blended_gradient(
-                X,
-                self._means,
-                self._covars,
-                self._log_duration_probs,
-                self._duration_support,
-                indices,
-                weights,
-                covariance_type=self.covariance_type,
-                noise_variance=noise,
-                complete=complete,
-            )
-            if fast is not None:
-                return fast
+        fast = blended_gradient(
+            X,
+            self._means,
+            self._covars,
+            self._log_duration_probs,
+            self._duration_support,
+            indices,
+            weights,
+            covariance_type=self.covariance_type,
+            noise_variance=noise,
+            complete=complete,
+            with_model=with_model,
+        )
+        if fast is not None:
+            return (*fast[:2], WeightModel(*fast[2])) if with_model else fast
         m = len(indices)
         probs = blend_duration_probs(self._duration_probs, indices, weights)
         # log P^c on the durations every blended exemplar allows, 0 elsewhere.
@@ -489,12 +500,43 @@ class ParametricHMM(ParamsMixin):
             probs,
             covariance_type=self.covariance_type,
             complete=complete,
+            means_stack=self._means if with_model else None,
         )
-        return gradient.log_likelihood, (
+        if with_model:
+            gradient, model = gradient
+        weight_gradient = (
             self._means[indices].reshape(m, -1) @ gradient.means.ravel()
             + self._covars[indices].reshape(m, -1) @ gradient.covars.ravel()
             + log_probs @ gradient.log_durations.ravel()
         )
+        if with_model:
+            return gradient.log_likelihood, weight_gradient, WeightModel(*model)
+        return gradient.log_likelihood, weight_gradient
+
+    def _start_model(self, X, observation_noise, complete):
+        """The weight model of X under a uniform segmentation: where the search starts.
+
+        The frames are shared out among the states in proportion to their
+        expected durations (:func:`~parametric_hmm.gradient.uniform_segmentation`)
+        and whitened by the states of the grid's centre blend; no pass
+        over the chain is needed.
+        """
+        key = float(observation_noise)
+        if key not in self._start_cache:
+            layout = self._layout("full")
+            centre = layout.at_grid((np.array(layout.shape, dtype=float) - 1) / 2)
+            covars = blend_covariances(
+                self._covars, centre.indices, centre.weights, self.covariance_type, self.min_covar
+            )
+            means = blend_means(self._means, centre.indices, centre.weights)
+            factors = factorize(means, add_variance(covars, key**2), self.covariance_type)
+            durations = np.arange(1, self._duration_probs.shape[2] + 1)
+            expected = (self._duration_probs @ durations).mean(axis=0)
+            projected = projected_means(self._means, factors.whitening)
+            self._start_cache[key] = (factors.whitening, projected, expected)
+        whitening, projected, expected = self._start_cache[key]
+        segmentation = uniform_segmentation(len(X), expected, complete=complete)
+        return WeightModel(*weight_model(projected, whitening, X, segmentation))
 
     def log_likelihood_gradient(
         self,
@@ -557,7 +599,7 @@ class ParametricHMM(ParamsMixin):
         X,
         *,
         start=None,
-        hierarchical: bool = True,
+        search: str = "gauss-newton",
         observation_noise: float = 0.0,
         complete: bool = True,
     ) -> ParameterEstimate:
@@ -571,10 +613,12 @@ class ParametricHMM(ParamsMixin):
         X : array of shape (n_frames, n_dims)
             The observed movement (time-normalised internally).
         start : array of shape (d,), optional
-            Starting setting; skips the coarse stage.
-        hierarchical : bool
-            Grid layouts: search the outer-corner model first, then refine
-            (the paper's procedure). Otherwise start at the best exemplar.
+            Starting setting; skips the start stage.
+        search : {"gauss-newton", "hierarchical", "best-exemplar"}
+            Grid layouts: Gauss-Newton steps from the maximum of an
+            alignment-free model of X (the default), the paper's coarse-to-fine
+            quasi-Newton search, or quasi-Newton from the best exemplar.
+            Other layouts always search from the best exemplar.
         observation_noise : float
             Standard deviation of i.i.d. tracker noise on every coordinate
             (data units), added to the model covariances.
@@ -589,15 +633,21 @@ class ParametricHMM(ParamsMixin):
         """
         X = self.time_normalise(X, complete=complete)
 
-        def objective(interp):
+        def objective(interp, with_model=False):
             return self._weight_gradient(
-                X, interp.indices, interp.weights, observation_noise, complete
+                X, interp.indices, interp.weights, observation_noise, complete, with_model
             )
 
         layout = self._layout("full")
-        coarse = self._layout("corners")  # cached on the model
+        on_grid = isinstance(layout, RectilinearGrid)
+        grid_start = search == "gauss-newton" and start is None and on_grid
         return estimate_setting(
-            objective, layout, coarse=coarse, start=start, hierarchical=hierarchical
+            objective,
+            layout,
+            search=search,
+            coarse=self._layout("corners") if search == "hierarchical" and on_grid else None,
+            start=start,
+            initial_model=self._start_model(X, observation_noise, complete) if grid_start else None,
         )
 
     def loglik_surface(self, X, settings, *, observation_noise: float = 0.0) -> np.ndarray:

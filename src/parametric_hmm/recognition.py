@@ -21,6 +21,7 @@ from .estimator import ParamsMixin, fresh_copy
 from .hmm import LeftRightHMM
 from .parallel import Each, map_chunks
 from .parametric import ParametricHMM
+from .search import SEARCHES
 
 __all__ = ["MovementRecognizer", "Recognition"]
 
@@ -62,8 +63,8 @@ class MovementRecognizer(ParamsMixin):
         takes its place.
     observation_noise : float
         Tracker noise standard deviation assumed on every coordinate (data units).
-    hierarchical : bool
-        Passed to :meth:`ParametricHMM.estimate`.
+    search : {"gauss-newton", "hierarchical", "best-exemplar"}
+        The setting search, passed to :meth:`ParametricHMM.estimate`.
 
     Attributes
     ----------
@@ -83,13 +84,13 @@ class MovementRecognizer(ParamsMixin):
         priors: Mapping | None = None,
         reject_below: float | None = None,
         observation_noise: float = 0.0,
-        hierarchical: bool = True,
+        search: str = "gauss-newton",
     ):
         self.models = models
         self.priors = priors
         self.reject_below = reject_below
         self.observation_noise = observation_noise
-        self.hierarchical = hierarchical
+        self.search = search
         self.models_ = None
         self.reject_below_ = None
 
@@ -113,6 +114,8 @@ class MovementRecognizer(ParamsMixin):
             raise ValueError("priors must give a positive probability for every model label.")
         if not self.observation_noise >= 0:
             raise ValueError(f"observation_noise must be >= 0, got {self.observation_noise!r}.")
+        if self.search not in SEARCHES:
+            raise ValueError(f"search must be one of {', '.join(SEARCHES)}, got {self.search!r}.")
         total = sum(priors.values())
         return {label: priors[label] / total for label in models}
 
@@ -188,7 +191,7 @@ class MovementRecognizer(ParamsMixin):
             estimate = model.estimate(
                 X,
                 start=start,
-                hierarchical=self.hierarchical,
+                search=self.search,
                 observation_noise=noise,
                 complete=complete,
             )

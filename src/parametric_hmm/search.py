@@ -3,15 +3,34 @@
 The search knows nothing of HMMs. It works on an *objective*, a function of
 an :class:`~parametric_hmm.grid.Interpolation` (the exemplars blended at a
 setting, their weights and the weights' Jacobian) that returns the
-log-likelihood there and its gradient with respect to the blend weights;
-the chain rule through the layout's Jacobian gives the gradient in setting
-(or grid) coordinates. :meth:`ParametricHMM.estimate` supplies the objective.
+log-likelihood there and its gradient with respect to the blend weights and,
+on request, a :class:`WeightModel`: a quadratic model of the log-likelihood
+in the weights of *all* exemplars (for an HMM, the Gauss-Newton model of one
+posterior pass). The chain rule through the layout's Jacobian gives the
+gradient in setting (or grid) coordinates.
+:meth:`ParametricHMM.estimate` supplies the objective.
 
-On a grid the search runs in grid coordinates (a box), first on the coarse
-layout of the outermost corners, then on the cells around that estimate,
-moving the box when the optimum lands on its inner edge (a cell-boundary
-safeguard). Scattered and linear layouts start at the best-scoring
-exemplar and search the extended bounding box of the settings.
+Three strategies (``search=``):
+
+``"gauss-newton"`` (grids; the default)
+    Start at the maximum of an initial weight model on a raster of the
+    whole grid (the caller's alignment-free model), then take Gauss-Newton
+    steps: each evaluation's weight model, first-order corrected to the
+    exact gradient and with a secant (BFGS) correction of its curvature,
+    is maximised over the current cell. The blend is only continuous
+    across a cell face (its gradient jumps there), so a cell is left only
+    through a face whose one-sided gradients both point across it; a face
+    where they meet is a ridge and the maximum lies on it. A step the model
+    misjudges (less than a quarter of its predicted gain) hands over to the
+    projected BFGS search in the cell.
+``"hierarchical"`` (grids)
+    The paper's procedure: BFGS on the coarse layout of the outermost
+    corners, then on the cells around that estimate, moving the box when the
+    optimum lands on its inner edge.
+``"best-exemplar"``
+    BFGS from the exemplar whose own model scores highest, over the
+    cells around it (grids) or the extended bounding box of the settings
+    (scattered and linear layouts, which always use this strategy).
 """
 
 from __future__ import annotations
@@ -21,12 +40,34 @@ from typing import NamedTuple
 
 import numpy as np
 
+from ._jit import compile_kernel
 from .grid import Interpolation, RectilinearGrid
 
-__all__ = ["Objective", "ParameterEstimate", "box_search", "estimate_setting"]
+__all__ = [
+    "SEARCHES",
+    "Objective",
+    "ParameterEstimate",
+    "WeightModel",
+    "box_search",
+    "estimate_setting",
+]
 
-Objective = Callable[[Interpolation], tuple[float, np.ndarray]]
-"""``objective(interp) -> (log_likelihood, d log_likelihood / d interp.weights)``."""
+SEARCHES = ("gauss-newton", "hierarchical", "best-exemplar")
+
+
+class WeightModel(NamedTuple):
+    """A quadratic model ``linear . v - 0.5 v^T quadratic v`` (plus a constant) of the
+    log-likelihood in the weights v of all exemplars."""
+
+    linear: np.ndarray
+    """(n_exemplars,)"""
+    quadratic: np.ndarray
+    """(n_exemplars, n_exemplars), symmetric positive semi-definite."""
+
+
+Objective = Callable[..., tuple]
+"""``objective(interp) -> (log_likelihood, d log_likelihood / d interp.weights)``;
+``objective(interp, with_model=True)`` adds the :class:`WeightModel` of that evaluation."""
 
 
 class ParameterEstimate(NamedTuple):
@@ -42,20 +83,35 @@ class ParameterEstimate(NamedTuple):
 
 
 class _Counted:
-    """The negative objective in layout coordinates, counting evaluations."""
+    """The objective, counting evaluations."""
 
     def __init__(self, objective):
         self.objective = objective
         self.n_evaluations = 0
 
     def at(self, interp):
+        """The negative objective and its gradient in layout coordinates (for box_search)."""
         self.n_evaluations += 1
         value, gradient = self.objective(interp)
         return -value, -(interp.jacobian.T @ gradient)
 
+    def with_model(self, interp):
+        """``(log_likelihood, weight gradient, WeightModel)`` at interp."""
+        self.n_evaluations += 1
+        return self.objective(interp, with_model=True)
+
 
 def box_search(
-    function, start, lower, upper, *, inverse_hessian=None, max_iter=100, gtol=0.5, xtol=1e-4
+    function,
+    start,
+    lower,
+    upper,
+    *,
+    inverse_hessian=None,
+    initial=None,
+    max_iter=100,
+    gtol=0.5,
+    xtol=1e-4,
 ):
     """Minimise ``function`` (returning value and gradient) over a box.
 
@@ -73,7 +129,8 @@ def box_search(
 
     ``inverse_hessian`` is a starting curvature estimate (e.g. from a coarser
     stage); without one the first step is a short steepest-descent step and
-    the estimate is scaled to the curvature it observes.
+    the estimate is scaled to the curvature it observes. ``initial`` is
+    ``function(start)`` when the caller has it already (start inside the box).
 
     Returns
     -------
@@ -85,7 +142,7 @@ def box_search(
         The final curvature estimate, to warm-start a refinement.
     """
     x = np.clip(np.asarray(start, dtype=float), lower, upper)
-    value, gradient = function(x)
+    value, gradient = function(x) if initial is None else initial
     n = len(x)
     first_update = inverse_hessian is None
     if first_update:
@@ -123,6 +180,331 @@ def box_search(
             left = np.eye(n) - rho * np.outer(s, y)
             inverse_hessian = left @ inverse_hessian @ left.T + rho * np.outer(s, s)
     return x, -value, False, inverse_hessian
+
+
+_RASTER_PER_CELL = 8
+"""Start raster of the Gauss-Newton search: points per cell and axis."""
+_MIN_GAIN = 1e-4
+"""Stop when the model predicts less gain than this (nats)."""
+_TRUST = 0.5
+"""A step realising less than this fraction of its predicted gain is misjudged."""
+
+
+class _Point(NamedTuple):
+    """One evaluation of the Gauss-Newton search: where, in which cell, and what it gave."""
+
+    g: np.ndarray
+    cell: np.ndarray
+    interp: Interpolation
+    value: float
+    gradient: np.ndarray
+    model: WeightModel
+
+    @property
+    def setting_gradient(self):
+        """d log-likelihood / d g, from this cell's side."""
+        return self.interp.jacobian.T @ self.gradient
+
+
+def _evaluate(objective, grid, g, cell):
+    interp = grid.at_grid(g, cell)
+    value, gradient, model = objective.with_model(interp)
+    return _Point(np.asarray(g, dtype=float), cell, interp, value, gradient, model)
+
+
+def _raster_maximum(grid, model):
+    """Grid coordinates of the largest value of a weight model on a raster of the grid."""
+    lower, upper = grid.grid_bounds
+    axes = [
+        np.linspace(lo, hi, round((hi - lo) * _RASTER_PER_CELL) + 1)
+        for lo, hi in zip(lower, upper, strict=True)
+    ]
+    raster = np.stack(np.meshgrid(*axes, indexing="ij"), axis=-1).reshape(-1, grid.n_dims)
+    weights = grid.weight_matrix(raster)
+    values = weights @ model.linear - 0.5 * np.einsum(
+        "ni,ij,nj->n", weights, model.quadratic, weights
+    )
+    return raster[int(np.argmax(values))]
+
+
+def _cell_step(point, correction, lower, upper):
+    """Maximise the point's weight model over its cell; returns (g, predicted gain).
+
+    The model ``b . v - 0.5 v^T Q v`` on the cell's corners, with ``b`` shifted
+    so its gradient at the point equals the exact one (:func:`_maximise_in_cell`).
+    """
+    indices, weights = point.interp.indices, point.interp.weights
+    quadratic = np.ascontiguousarray(point.model.quadratic[np.ix_(indices, indices)])
+    linear = point.model.linear[indices]
+    linear = linear + (point.gradient - (linear - quadratic @ weights))
+    cell = point.cell
+    u, gain = _maximise_in_cell(
+        linear, quadratic, correction, point.g - cell, lower - cell, upper - cell
+    )
+    return cell + u, gain
+
+
+@compile_kernel
+def _corner_terms(u, weights, jacobian, hessian):
+    """Multilinear corner weights at cell coordinates u with their first and second
+    derivatives (:func:`~parametric_hmm.grid.multilinear_weights`, corner c's bit k
+    is the k-th most significant bit of c)."""
+    n_dims = u.shape[0]
+    for c in range(weights.shape[0]):
+        factors = np.empty(n_dims)
+        signs = np.empty(n_dims)
+        for k in range(n_dims):
+            upper = (c >> (n_dims - 1 - k)) & 1
+            factors[k] = u[k] if upper else 1.0 - u[k]
+            signs[k] = 1.0 if upper else -1.0
+        weight = 1.0
+        for k in range(n_dims):
+            weight *= factors[k]
+        weights[c] = weight
+        for k in range(n_dims):
+            product = signs[k]
+            for j in range(n_dims):
+                if j != k:
+                    product *= factors[j]
+            jacobian[c, k] = product
+            for l in range(n_dims):
+                if l == k:
+                    hessian[c, k, l] = 0.0
+                    continue
+                product = signs[k] * signs[l]
+                for j in range(n_dims):
+                    if j != k and j != l:
+                        product *= factors[j]
+                hessian[c, k, l] = product
+
+
+@compile_kernel
+def _cell_value(linear, quadratic, weights):
+    """``linear . v - 0.5 v^T quadratic v`` and the residual ``linear - quadratic v``."""
+    m = weights.shape[0]
+    residual = np.empty(m)
+    value = 0.0
+    for c in range(m):
+        total = 0.0
+        for e in range(m):
+            total += quadratic[c, e] * weights[e]
+        residual[c] = linear[c] - total
+        value += weights[c] * (linear[c] - 0.5 * total)
+    return value, residual
+
+
+@compile_kernel
+def _solve_positive(matrix, rhs, free):
+    """Solve the free block of a small symmetric system by Cholesky; None-like (ok=False)
+    if that block is not positive definite."""
+    n = rhs.shape[0]
+    index = np.empty(n, dtype=np.int64)
+    k = 0
+    for i in range(n):
+        if free[i]:
+            index[k] = i
+            k += 1
+    factor = np.zeros((k, k))
+    for r in range(k):
+        for c in range(r + 1):
+            total = matrix[index[r], index[c]]
+            for j in range(c):
+                total -= factor[r, j] * factor[c, j]
+            if r == c:
+                if not total > 1e-12 * (1.0 + abs(matrix[index[r], index[r]])):
+                    return False, np.zeros(n)
+                factor[r, r] = np.sqrt(total)
+            else:
+                factor[r, c] = total / factor[c, c]
+    y = np.empty(k)
+    for r in range(k):
+        total = rhs[index[r]]
+        for j in range(r):
+            total -= factor[r, j] * y[j]
+        y[r] = total / factor[r, r]
+    x = np.zeros(n)
+    for r in range(k - 1, -1, -1):
+        total = y[r]
+        for j in range(r + 1, k):
+            total -= factor[j, r] * x[index[j]]
+        x[index[r]] = total / factor[r, r]
+    return True, x
+
+
+@compile_kernel
+def _maximise_in_cell(linear, quadratic, correction, u, lower, upper):
+    """Maximise ``linear . v(u) - 0.5 v(u)^T quadratic v(u)`` over the box [lower, upper].
+
+    ``v(u)`` are the cell's multilinear corner weights, so the model is a
+    polynomial in u. Projected Newton steps use its exact Hessian plus the
+    secant ``correction``, or the Gauss-Newton part ``J^T quadratic J +
+    correction`` where the exact one is not negative definite, with
+    backtracking until the model does not decrease. Compiled: the search
+    calls it once per evaluation, dozens of small steps each.
+
+    Returns
+    -------
+    u : array of shape (d,)
+    gain : float
+        Model increase from the start.
+    """
+    n_dims, m = u.shape[0], linear.shape[0]
+    weights = np.empty(m)
+    jacobian = np.empty((m, n_dims))
+    hessian = np.empty((m, n_dims, n_dims))
+    u = np.minimum(np.maximum(u, lower), upper)
+    _corner_terms(u, weights, jacobian, hessian)
+    start, residual = _cell_value(linear, quadratic, weights)
+    value = start
+    gradient = np.empty(n_dims)
+    curvature = np.empty((n_dims, n_dims))
+    exact = np.empty((n_dims, n_dims))
+    free = np.empty(n_dims, dtype=np.bool_)
+    candidate = np.empty(n_dims)
+    for _ in range(50):
+        for k in range(n_dims):
+            total = 0.0
+            for c in range(m):
+                total += jacobian[c, k] * residual[c]
+            gradient[k] = total
+            free[k] = not ((u[k] <= lower[k] and total < 0) or (u[k] >= upper[k] and total > 0))
+        for k in range(n_dims):
+            for l in range(n_dims):
+                total = correction[k, l]
+                second = 0.0
+                for c in range(m):
+                    row = 0.0
+                    for e in range(m):
+                        row += quadratic[c, e] * jacobian[e, l]
+                    total += jacobian[c, k] * row
+                    second += residual[c] * hessian[c, k, l]
+                curvature[k, l] = total
+                exact[k, l] = total - second
+        if not free.any():
+            break
+        ok, step = _solve_positive(exact, gradient, free)
+        if not ok:
+            ok, step = _solve_positive(curvature, gradient, free)
+            if not ok:
+                break
+        accepted = False
+        for _ in range(40):
+            for k in range(n_dims):
+                candidate[k] = min(max(u[k] + step[k], lower[k]), upper[k])
+            _corner_terms(candidate, weights, jacobian, hessian)
+            trial, trial_residual = _cell_value(linear, quadratic, weights)
+            if trial >= value:
+                accepted = True
+                break
+            step *= 0.5
+        if not accepted:
+            _corner_terms(u, weights, jacobian, hessian)
+            break
+        moved = 0.0
+        for k in range(n_dims):
+            moved = max(moved, abs(candidate[k] - u[k]))
+            u[k] = candidate[k]
+        value, residual = trial, trial_residual
+        if moved < 1e-10:
+            break
+    return u, value - start
+
+
+def _faces_to_cross(grid, point, lower, upper):
+    """Neighbour cells across the faces at which the point's gradient points outward."""
+    gradient = point.setting_gradient
+    last = np.array(grid.shape) - 2
+    neighbours = []
+    for k in range(grid.n_dims):
+        for side, at_face in ((-1, point.g[k] <= lower[k]), (1, point.g[k] >= upper[k])):
+            inner = 0 <= point.cell[k] + side <= last[k]
+            if at_face and inner and side * gradient[k] > 0:
+                neighbour = point.cell.copy()
+                neighbour[k] += side
+                neighbours.append((k, side, neighbour))
+    return neighbours
+
+
+def _secant_update(correction, old, new, curvature_new):
+    """BFGS update of the curvature correction from one accepted step (Powell's skip rule)."""
+    step = new.g - old.g
+    change = old.setting_gradient - new.setting_gradient  # minus the gradient's change
+    full = curvature_new + correction
+    along = step @ full @ step
+    if step @ change <= 0.2 * along or along <= 0:
+        return correction
+    product = full @ step
+    updated = full - np.outer(product, product) / along + np.outer(change, change) / (step @ change)
+    return updated - curvature_new
+
+
+def _gauss_newton_curvature(point):
+    indices = point.interp.indices
+    jacobian = point.interp.jacobian
+    return jacobian.T @ point.model.quadratic[np.ix_(indices, indices)] @ jacobian
+
+
+def _gauss_newton_on_grid(objective, grid, g, max_iter=50):
+    """The Gauss-Newton strategy from grid coordinates g (see the module docstring)."""
+    point = _evaluate(objective, grid, g, grid._cell(g))
+    correction = np.zeros((grid.n_dims, grid.n_dims))
+    ridges = set()
+    handed_over = False
+    for _ in range(max_iter):
+        lower, upper = grid.cell_box(point.cell)
+        proposal, predicted = _cell_step(point, correction, lower, upper)
+        if predicted < _MIN_GAIN or np.max(np.abs(proposal - point.g)) < 1e-9:
+            crossed = False
+            for k, side, neighbour in _faces_to_cross(grid, point, lower, upper):
+                face = (k, side, tuple(point.cell), tuple(np.round(point.g, 9)))
+                if face in ridges:
+                    continue
+                beyond = _evaluate(objective, grid, point.g, neighbour)
+                if side * beyond.setting_gradient[k] > 0:  # the value rises into the neighbour
+                    point, crossed = beyond, True
+                    break
+                ridges.add(face)  # both sides fall away from the face: the maximum is on it
+            if not crossed:
+                return point.g, point.value, True
+            continue
+        new = _evaluate(objective, grid, proposal, point.cell)
+        if new.value - point.value >= _TRUST * predicted:
+            correction = _secant_update(correction, point, new, _gauss_newton_curvature(new))
+            point = new
+            continue
+        best = new if new.value > point.value else point
+        if handed_over:  # the model misjudges even after the quasi-Newton search
+            return best.g, best.value, False
+        handed_over = True
+        g, value, on_face = _quasi_newton_in_cell(objective, grid, best, correction, lower, upper)
+        if not on_face:
+            return g, value, True
+        point = _evaluate(objective, grid, g, best.cell)
+    return point.g, point.value, False
+
+
+def _quasi_newton_in_cell(objective, grid, point, correction, lower, upper):
+    """Projected BFGS over the point's cell box, started with the Gauss-Newton curvature.
+
+    Returns (g, log-likelihood, whether g lies on an inner face of the cell).
+    """
+    try:
+        inverse = np.linalg.inv(_gauss_newton_curvature(point) + correction)
+        np.linalg.cholesky(inverse)
+    except np.linalg.LinAlgError:
+        inverse = None
+    g, value, _, _ = box_search(
+        lambda x: objective.at(grid.at_grid(x, point.cell)),
+        point.g,
+        lower,
+        upper,
+        inverse_hessian=inverse,
+        initial=(-point.value, -point.setting_gradient),
+    )
+    outer_lower, outer_upper = grid.grid_bounds
+    inner_lower, inner_upper = lower > outer_lower, upper < outer_upper
+    on_face = np.any(((g <= lower) & inner_lower) | ((g >= upper) & inner_upper))
+    return g, value, bool(on_face)
 
 
 def _estimate_on_grid(objective, grid, coarse, start, hierarchical):
@@ -196,9 +578,10 @@ def estimate_setting(
     objective: Objective,
     layout,
     *,
+    search: str = "gauss-newton",
     coarse=None,
     start=None,
-    hierarchical: bool = True,
+    initial_model: WeightModel | None = None,
 ) -> ParameterEstimate:
     """The setting maximising ``objective`` over ``layout``.
 
@@ -206,26 +589,41 @@ def estimate_setting(
     ----------
     objective : Objective
     layout : RectilinearGrid, ScatteredLayout or LinearLayout
+    search : {"gauss-newton", "hierarchical", "best-exemplar"}
+        The strategy (module docstring); layouts other than grids always
+        search from the best exemplar.
     coarse : RectilinearGrid, optional
-        For a grid: the outer-corner layout (``layout.corners()``), cached by the caller.
+        For ``"hierarchical"``: the outer-corner layout (``layout.corners()``),
+        cached by the caller.
     start : array of shape (d,), optional
-        Starting setting; skips the coarse stage.
-    hierarchical : bool
-        Grid layouts: search the outer-corner model first, then refine
-        (the paper's procedure). Otherwise start at the best exemplar.
+        Starting setting; skips the start stage of every strategy.
+    initial_model : WeightModel, optional
+        For ``"gauss-newton"``: where on the grid to start (its raster
+        maximum); without it the search starts at the grid's centre.
 
     Returns
     -------
     ParameterEstimate
     """
+    if search not in SEARCHES:
+        raise ValueError(f"search must be one of {', '.join(SEARCHES)}, got {search!r}.")
     counted = _Counted(objective)
     if start is not None:
         start = np.asarray(start, dtype=float)
-    if isinstance(layout, RectilinearGrid):
+    if not isinstance(layout, RectilinearGrid):
+        p, log_likelihood, converged = _estimate_scattered(counted, layout, start)
+    elif search == "gauss-newton":
+        if start is not None:
+            g = layout.to_grid(start, clip=True)
+        elif initial_model is not None:
+            g = _raster_maximum(layout, initial_model)
+        else:
+            g = (np.array(layout.shape, dtype=float) - 1) / 2
+        g, log_likelihood, converged = _gauss_newton_on_grid(counted, layout, g)
+        p = layout.to_setting(g)
+    else:
         coarse = layout.corners() if coarse is None else coarse
         p, log_likelihood, converged = _estimate_on_grid(
-            counted, layout, coarse, start, hierarchical
+            counted, layout, coarse, start, search == "hierarchical"
         )
-    else:
-        p, log_likelihood, converged = _estimate_scattered(counted, layout, start)
     return ParameterEstimate(p, log_likelihood, counted.n_evaluations, converged)

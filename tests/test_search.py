@@ -1,0 +1,186 @@
+"""The Gauss-Newton setting search on known objectives, and the weight model it uses."""
+
+import itertools
+
+import numpy as np
+import pytest
+from scipy.stats import multivariate_normal
+
+import parametric_hmm as ph
+from conftest import reach
+from parametric_hmm import _kernels
+from parametric_hmm.grid import RectilinearGrid, multilinear_weights
+from parametric_hmm.search import (
+    WeightModel,
+    _corner_terms,
+    _maximise_in_cell,
+    estimate_setting,
+)
+
+SETTINGS = np.array([[x, y] for x in (0.0, 0.4, 0.8) for y in (0.2, 0.35, 0.5)])
+
+
+def quadratic_objective(linear, quadratic, calls):
+    """An objective that *is* its weight model: ``c . v - 0.5 v^T B v`` in all weights."""
+
+    def objective(interp, with_model=False):
+        calls.append(interp.weights)
+        v = np.zeros(len(linear))
+        v[interp.indices] = interp.weights
+        value = linear @ v - 0.5 * v @ quadratic @ v
+        gradient = (linear - quadratic @ v)[interp.indices]
+        if with_model:
+            return value, gradient, WeightModel(linear, quadratic)
+        return value, gradient
+
+    return objective
+
+
+def raster_maximum(grid, linear, quadratic, step=0.002):
+    """The largest value of ``c . v - 0.5 v^T B v`` on a fine raster of grid coordinates."""
+    lower, upper = grid.grid_bounds
+    axes = [np.arange(lo, hi + 1e-12, step) for lo, hi in zip(lower, upper, strict=True)]
+    raster = np.stack(np.meshgrid(*axes, indexing="ij"), axis=-1).reshape(-1, grid.n_dims)
+    v = grid.weight_matrix(raster)
+    return np.max(v @ linear - 0.5 * np.einsum("ni,ij,nj->n", v, quadratic, v))
+
+
+@pytest.mark.parametrize("seed", range(6))
+def test_search_of_an_exact_quadratic_weight_model_reaches_the_raster_maximum(seed):
+    # A random quadratic in the nine weights: its maximum over the grid is
+    # inside a cell, on a face (where the gradient jumps) or on the border.
+    rng = np.random.default_rng(seed)
+    grid = RectilinearGrid(SETTINGS)
+    factor = rng.normal(size=(12, 9))
+    quadratic = factor.T @ factor + 0.1 * np.eye(9)
+    linear = quadratic @ rng.dirichlet(np.ones(9)) + rng.normal(scale=0.5, size=9)
+    calls = []
+    objective = quadratic_objective(linear, quadratic, calls)
+    estimate = estimate_setting(
+        objective, grid, initial_model=WeightModel(linear, quadratic), search="gauss-newton"
+    )
+    best = raster_maximum(grid, linear, quadratic)
+    assert estimate.converged
+    assert estimate.log_likelihood >= best - 1e-9
+    assert estimate.n_evaluations == len(calls)
+    assert estimate.n_evaluations <= 8  # the model is exact: a few steps and face checks
+
+
+def test_a_maximum_on_a_cell_face_is_found_where_the_gradient_jumps():
+    # Weight on the middle column only, pulled towards both sides: the
+    # piecewise-linear blend peaks exactly on the face x = 1 (grid units).
+    grid = RectilinearGrid(SETTINGS)
+    quadratic = np.eye(9) * 1e-3
+    linear = np.zeros(9)
+    linear[[3, 4, 5]] = 1.0  # the exemplars with x = 0.4 (grid x = 1)
+    calls = []
+    estimate = estimate_setting(
+        quadratic_objective(linear, quadratic, calls),
+        grid,
+        start=grid.to_setting(np.array([0.3, 1.0])),
+    )
+    assert estimate.converged
+    assert estimate.parameter[0] == pytest.approx(0.4, abs=1e-9)
+
+
+@pytest.mark.parametrize("seed", range(5))
+def test_cell_maximiser_beats_a_raster_of_the_cell(seed):
+    rng = np.random.default_rng(seed)
+    factor = rng.normal(size=(6, 4))
+    quadratic = factor.T @ factor
+    linear = rng.normal(scale=3.0, size=4)
+    lower, upper = np.array([0.0, -0.1]), np.array([1.0, 1.0])
+    start = np.array([0.5, 0.5])
+    u, gain = _maximise_in_cell(linear, quadratic, np.zeros((2, 2)), start.copy(), lower, upper)
+
+    def value(u):
+        v = multilinear_weights(u)[0]
+        return linear @ v - 0.5 * v @ quadratic @ v
+
+    axes = [np.linspace(lo, hi, 201) for lo, hi in zip(lower, upper, strict=True)]
+    best = max(value(np.array(g)) for g in itertools.product(*axes))
+    assert np.all(u >= lower) and np.all(u <= upper)
+    assert value(u) >= best - 1e-9
+    assert gain == pytest.approx(value(u) - value(start), abs=1e-9)
+
+
+@pytest.mark.parametrize("n_dims", [1, 2, 3])
+def test_corner_terms_are_the_weights_and_their_finite_difference_derivatives(n_dims):
+    u = np.random.default_rng(n_dims).uniform(size=n_dims)
+    m = 2**n_dims
+    weights, jacobian, hessian = np.empty(m), np.empty((m, n_dims)), np.empty((m, n_dims, n_dims))
+    _corner_terms(u, weights, jacobian, hessian)
+    expected, expected_jacobian = multilinear_weights(u)
+    np.testing.assert_allclose(weights, expected, rtol=1e-14)
+    np.testing.assert_allclose(jacobian, expected_jacobian, rtol=1e-14)
+    h = 1e-6
+    numeric = np.stack(
+        [
+            (multilinear_weights(u + h * e)[1] - multilinear_weights(u - h * e)[1]) / (2 * h)
+            for e in np.eye(n_dims)
+        ],
+        axis=-1,
+    )
+    np.testing.assert_allclose(hessian, numeric, atol=1e-8)
+
+
+@pytest.mark.parametrize("complete", [True, False])
+@pytest.mark.parametrize("p", [[0.25, 0.3], [0.83, 0.21]])
+def test_weight_model_is_the_expected_emission_likelihood_with_posteriors_held(
+    monkeypatch, toy_point_model, complete, p
+):
+    # Independent: posteriors from a forward-backward pass of the blended model,
+    # then sum_t,i w_ti log N(x_t; sum_c v_c mu_i^c, Sigma_i) by scipy for
+    # several v; its changes must equal those of the quadratic weight model.
+    model = toy_point_model
+    X = model.time_normalise(
+        reach([0.3, 0.33], noise=0.03, rng=np.random.default_rng(19))[: 100 if complete else 60],
+        complete=complete,
+    )
+    interp = model.interpolation(np.array(p))
+    blended = model.blend(interp.indices, interp.weights).with_observation_noise(0.02)
+    with np.errstate(divide="ignore"):
+        log_durations = np.log(blended.duration_probs_)
+    posteriors = _kernels.forward_backward(
+        blended.log_emissions(X), log_durations, complete=complete
+    ).state_posteriors
+
+    def expected(v):
+        means = np.einsum("c,cid->id", v, model._means)
+        return sum(
+            posteriors[:, i] @ multivariate_normal(means[i], blended.covars_[i]).logpdf(X)
+            for i in range(model.n_states)
+        )
+
+    w0 = np.zeros(len(model._means))
+    w0[interp.indices] = interp.weights
+    rng = np.random.default_rng(3)
+    changes = [w0 + rng.normal(scale=0.05, size=len(w0)) for _ in range(3)]
+    for backend in ("numba", "numpy"):
+        monkeypatch.setattr(ph.gradient, "BACKEND", backend)
+        _, _, weight_model = model._weight_gradient(
+            X, interp.indices, interp.weights, 0.02, complete, with_model=True
+        )
+
+        def modelled(v, weight_model=weight_model):
+            return weight_model.linear @ v - 0.5 * v @ weight_model.quadratic @ v
+
+        for v in changes:
+            assert modelled(v) - modelled(w0) == pytest.approx(
+                expected(v) - expected(w0), rel=1e-8, abs=1e-8
+            )
+
+
+def test_search_strategies_are_validated_and_agree(toy_point_model):
+    X = reach([0.55, 0.27], rng=np.random.default_rng(5))
+    results = {
+        search: toy_point_model.estimate(X, search=search)
+        for search in ("gauss-newton", "hierarchical", "best-exemplar")
+    }
+    for result in results.values():
+        np.testing.assert_allclose(result.parameter, results["gauss-newton"].parameter, atol=2e-4)
+    assert results["gauss-newton"].n_evaluations < results["hierarchical"].n_evaluations
+    with pytest.raises(ValueError, match="search must be one of"):
+        toy_point_model.estimate(X, search="grid")
+    with pytest.raises(ValueError, match="search must be one of"):
+        ph.MovementRecognizer({"point": toy_point_model}, search="grid").recognize(X)
