@@ -2,6 +2,7 @@
 
 import numpy as np
 import pytest
+from scipy.interpolate import CubicSpline
 
 import parametric_hmm as ph
 from parametric_hmm.datasets import center_on, trim_rest
@@ -14,6 +15,13 @@ def test_resample_reproduces_a_cubic_polynomial_exactly():
     s = np.linspace(0.0, 1.0, 101)
     np.testing.assert_allclose(out, np.column_stack([s**3 - 2 * s, 0.5 * s**2 + 1.0]), atol=1e-12)
     np.testing.assert_array_equal(out[[0, -1]], X[[0, -1]])
+
+
+@pytest.mark.parametrize(("n_in", "n_out"), [(4, 9), (5, 3), (60, 100), (137, 100), (1500, 77)])
+def test_resample_equals_scipys_not_a_knot_cubic_spline(n_in, n_out):
+    X = np.cumsum(np.random.default_rng(n_in).normal(size=(n_in, 5)), axis=0)
+    expected = CubicSpline(np.linspace(0, 1, n_in), X, axis=0)(np.linspace(0, 1, n_out))
+    np.testing.assert_allclose(ph.resample(X, n_out), expected, rtol=1e-12, atol=1e-12)
 
 
 def test_resample_to_the_same_length_is_a_copy_and_short_inputs_are_linear():

@@ -184,3 +184,60 @@ def test_search_strategies_are_validated_and_agree(toy_point_model):
         toy_point_model.estimate(X, search="grid")
     with pytest.raises(ValueError, match="search must be one of"):
         ph.MovementRecognizer({"point": toy_point_model}, search="grid").recognize(X)
+
+
+def test_an_evaluation_budget_returns_the_best_setting_evaluated(toy_point_model):
+    X = reach([0.55, 0.27], rng=np.random.default_rng(5))
+    full = toy_point_model.estimate(X)
+    start = np.array([0.2, 0.45])
+    one = toy_point_model.estimate(X, start=start, max_evaluations=1)
+    assert one.n_evaluations == 1 and not one.converged
+    np.testing.assert_allclose(one.parameter, start, atol=1e-12)
+    assert one.log_likelihood == pytest.approx(
+        toy_point_model.model_at(start).score(toy_point_model.time_normalise(X)), rel=1e-12
+    )
+    # Warm-starting each budgeted call from the last reaches the full search's optimum.
+    estimate, calls = one, 0
+    while not estimate.converged and calls < 20:
+        estimate = toy_point_model.estimate(X, start=estimate.parameter, max_evaluations=2)
+        assert estimate.n_evaluations <= 2
+        calls += 1
+    assert estimate.log_likelihood >= full.log_likelihood - 1e-3
+    np.testing.assert_allclose(estimate.parameter, full.parameter, atol=1e-3)
+    for bad in (0, 1.5, -2):
+        with pytest.raises(ValueError, match="max_evaluations must be a positive integer"):
+            toy_point_model.estimate(X, max_evaluations=bad)
+
+
+def test_provisional_estimates_track_the_prefix_at_a_fixed_cost(paper_models):
+    session = ph.datasets.simulate_session(3, tracker_noise=0.02, drop_rate=0.0, seed=21)
+    recognizer = ph.MovementRecognizer(paper_models, observation_noise=0.02)
+    online = ph.StreamingRecognizer(recognizer, rate=session.rate, provisional_evaluations=2)
+    budgets, checked = [], 0
+    original = recognizer.recognize
+
+    def spy(X, **options):
+        budgets.append(options.get("max_evaluations"))
+        return original(X, **options)
+
+    recognizer.recognize = spy
+    for t, frame in enumerate(session.frames):
+        online.update(frame)
+        if t % 5 or (provisional := online.current()) is None:
+            continue
+        if budgets[-1] is None:
+            continue  # the first call of a movement searches to convergence
+        checked += 1
+        # Within two passes per type the estimate is a point the model was evaluated at.
+        label = max(provisional.log_likelihoods, key=provisional.log_likelihoods.get)
+        X = np.array(online._frames)
+        model = paper_models[label]
+        assert provisional.log_likelihoods[label] == pytest.approx(
+            model.model_at(provisional.parameters[label], clip=True)
+            .with_observation_noise(0.02)
+            .score_prefix(model.time_normalise(X, complete=False)),
+            rel=1e-9,
+        )
+    assert checked > 10 and set(budgets[1:]) <= {None, 2}
+    with pytest.raises(ValueError, match="provisional_evaluations must be a positive integer"):
+        ph.StreamingRecognizer(recognizer, rate=60.0, provisional_evaluations=0)

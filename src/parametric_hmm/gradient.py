@@ -162,14 +162,16 @@ def weight_model(projected, whitening, X, posteriors):
     linear : array of shape (n_exemplars,)
     quadratic : array of shape (n_exemplars, n_exemplars)
     """
+    n_states, n_exemplars, n_dims = projected.shape
     mass = posteriors.sum(axis=0)
     sums = posteriors.T @ X  # (n_states, n_dims)
     if whitening.ndim == 3:
-        whitened = np.einsum("irs,is->ir", whitening, sums)
+        whitened = (whitening @ sums[:, :, None])[:, :, 0]
     else:
         whitened = whitening * sums
-    linear = np.einsum("ir,icr->c", whitened, projected)
-    quadratic = np.einsum("i,icr,idr->cd", mass, projected, projected)
+    flat = projected.transpose(1, 0, 2).reshape(n_exemplars, n_states * n_dims)
+    linear = flat @ whitened.ravel()
+    quadratic = (flat * np.repeat(mass, n_dims)) @ flat.T
     return linear, quadratic
 
 

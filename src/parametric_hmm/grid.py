@@ -197,6 +197,8 @@ class RectilinearGrid:
         self.nodes = settings[node_exemplar]  # (*shape, d)
         self.extrapolation = float(extrapolation)
         self._offsets = _corner_offsets(settings.shape[1])
+        self._rasters = {}
+        self._boxes = {}
 
     @property
     def n_dims(self):
@@ -223,13 +225,44 @@ class RectilinearGrid:
 
     def cell_box(self, cell):
         """(lower, upper) grid coordinates of a cell; the outer faces reach the extended bounds."""
-        cell = np.asarray(cell, dtype=np.int64)
-        lower, upper = self.grid_bounds
-        last = np.array(self.shape) - 2
-        return (
-            np.where(cell == 0, lower, cell.astype(float)),
-            np.where(cell == last, upper, cell + 1.0),
-        )
+        key = tuple(int(k) for k in cell)
+        if key not in self._boxes:
+            cell = np.array(key, dtype=np.int64)
+            lower, upper = self.grid_bounds
+            last = np.array(self.shape) - 2
+            box = (
+                np.where(cell == 0, lower, cell.astype(float)),
+                np.where(cell == last, upper, cell + 1.0),
+            )
+            for bound in box:
+                bound.setflags(write=False)
+            self._boxes[key] = box
+        return self._boxes[key]
+
+    def raster(self, per_cell):
+        """A regular raster of the extended domain and every exemplar's weights on it.
+
+        Parameters
+        ----------
+        per_cell : int
+            Raster points per cell and axis.
+
+        Returns
+        -------
+        points : array of shape (n, d)
+            Grid coordinates.
+        weights : array of shape (n, n_exemplars)
+            :meth:`weight_matrix` of the points (cached per ``per_cell``).
+        """
+        if per_cell not in self._rasters:
+            lower, upper = self.grid_bounds
+            axes = [
+                np.linspace(lo, hi, round((hi - lo) * per_cell) + 1)
+                for lo, hi in zip(lower, upper, strict=True)
+            ]
+            points = np.stack(np.meshgrid(*axes, indexing="ij"), axis=-1).reshape(-1, self.n_dims)
+            self._rasters[per_cell] = points, self.weight_matrix(points)
+        return self._rasters[per_cell]
 
     def weight_matrix(self, g):
         """Dense weights of every exemplar at many grid coordinates.
@@ -288,6 +321,11 @@ class RectilinearGrid:
         """
         p = _check_point(p, self.n_dims)
         lower, upper = self.grid_bounds
+        guess = self._approximate_grid(p)  # exact on a regular grid: then no cell inversion
+        if np.all((guess >= lower) & (guess <= upper)) and np.allclose(
+            self.to_setting(guess), p, rtol=0, atol=1e-12 * (1 + np.abs(p).max())
+        ):
+            return guess
         best = None
         cells = itertools.product(*(range(n - 1) for n in self.shape))
         cells = sorted(

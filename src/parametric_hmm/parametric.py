@@ -148,6 +148,7 @@ class ParametricHMM(ParamsMixin):
         self._duration_support = self._log_duration_probs = None
         self._corner_layout = None
         self._start_cache = {}
+        self._longest = None  # frames of the longest movement (prefix_length)
 
     # -------------------------------------------------------------- training
 
@@ -329,6 +330,7 @@ class ParametricHMM(ParamsMixin):
         )
         self._corner_layout = None
         self._start_cache = {}
+        self._longest = None  # frames of the longest movement (prefix_length)
 
     @staticmethod
     def _check_parameters(parameters, n_sequences):
@@ -438,11 +440,22 @@ class ParametricHMM(ParamsMixin):
         X = check_frames(X, n_dims=self.n_dims)
         if self.n_samples is None:
             return X
-        if complete:
-            return resample(X, self.n_samples)
-        longest = self.global_model_.length_range[1]
-        n_frames = round(len(X) * self.n_samples / float(np.mean(self.exemplar_lengths_)))
-        return resample(X, int(np.clip(n_frames, 2, longest)))
+        return resample(X, self.n_samples if complete else self.prefix_length(len(X)))
+
+    def prefix_length(self, n_frames: int) -> int:
+        """Frames of the time-normalised start of a movement of ``n_frames`` frames.
+
+        The start is resampled by the same factor as a movement of the
+        exemplars' mean original length (:meth:`time_normalise`).
+        """
+        self._check_fitted()
+        if self.n_samples is None:
+            return int(n_frames)
+        if self._longest is None:
+            self._longest = self.global_model_.length_range[1]
+        longest = self._longest
+        scaled = round(n_frames * self.n_samples / float(np.mean(self.exemplar_lengths_)))
+        return int(np.clip(scaled, 2, longest))
 
     def _weight_gradient(
         self, X, indices, weights, observation_noise=0.0, complete=True, with_model=False
@@ -602,6 +615,7 @@ class ParametricHMM(ParamsMixin):
         search: str = "gauss-newton",
         observation_noise: float = 0.0,
         complete: bool = True,
+        max_evaluations: int | None = None,
     ) -> ParameterEstimate:
         """The setting at which X is most likely (docs/design.md §1.5).
 
@@ -626,6 +640,9 @@ class ParametricHMM(ParamsMixin):
             ``False``: X is an unfinished movement (its first frames, at the
             training frame rate); the prefix likelihood (any state at the
             end, :meth:`LeftRightHMM.score_prefix`) is maximised.
+        max_evaluations : int, optional
+            Likelihood passes allowed; the best setting evaluated is returned
+            (``converged=False``) when they run out.
 
         Returns
         -------
@@ -648,6 +665,7 @@ class ParametricHMM(ParamsMixin):
             coarse=self._layout("corners") if search == "hierarchical" and on_grid else None,
             start=start,
             initial_model=self._start_model(X, observation_noise, complete) if grid_start else None,
+            max_evaluations=max_evaluations,
         )
 
     def loglik_surface(self, X, settings, *, observation_noise: float = 0.0) -> np.ndarray:

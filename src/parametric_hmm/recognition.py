@@ -14,7 +14,6 @@ from collections.abc import Mapping
 from typing import NamedTuple
 
 import numpy as np
-from scipy.special import logsumexp
 
 from .arrays import check_frames, check_sequences
 from .estimator import ParamsMixin, fresh_copy
@@ -184,7 +183,7 @@ class MovementRecognizer(ParamsMixin):
 
     # ------------------------------------------------------------ inference
 
-    def _fit_one(self, model, X, complete, start=None):
+    def _fit_one(self, model, X, complete, start=None, max_evaluations=None):
         """(maximised log-likelihood, setting or None, frames it was computed on)."""
         noise = self.observation_noise
         if isinstance(model, ParametricHMM):
@@ -194,17 +193,25 @@ class MovementRecognizer(ParamsMixin):
                 search=self.search,
                 observation_noise=noise,
                 complete=complete,
+                max_evaluations=max_evaluations,
             )
             if complete:
                 n_frames = model.n_samples or len(X)
             else:
-                n_frames = len(model.time_normalise(X, complete=False))
+                n_frames = model.prefix_length(len(X))
             return estimate.log_likelihood, estimate.parameter, n_frames
         noisy = model.with_observation_noise(noise)
         value = noisy.score(X) if complete else noisy.score_prefix(X)
         return value, None, len(X)
 
-    def recognize(self, X, *, complete: bool = True, starts: Mapping | None = None) -> Recognition:
+    def recognize(
+        self,
+        X,
+        *,
+        complete: bool = True,
+        starts: Mapping | None = None,
+        max_evaluations: int | None = None,
+    ) -> Recognition:
         """Classify one movement and estimate its setting.
 
         Parameters
@@ -217,6 +224,9 @@ class MovementRecognizer(ParamsMixin):
             Starting settings of some types' searches (a warm start, e.g.
             the previous estimate of a movement under way); the others
             search from scratch.
+        max_evaluations : int, optional
+            Likelihood passes allowed per type (:meth:`ParametricHMM.estimate`);
+            by default each search runs to convergence.
 
         Returns
         -------
@@ -234,7 +244,9 @@ class MovementRecognizer(ParamsMixin):
                 if model.n_samples not in normalised:
                     normalised[model.n_samples] = model.time_normalise(X)
                 X_model = normalised[model.n_samples]  # estimate keeps a sequence of that length
-            value, parameter, n_frames = self._fit_one(model, X_model, complete, starts.get(label))
+            value, parameter, n_frames = self._fit_one(
+                model, X_model, complete, starts.get(label), max_evaluations
+            )
             log_likelihoods[label] = value
             parameters[label] = parameter
             per_frame[label] = value / n_frames
@@ -243,7 +255,8 @@ class MovementRecognizer(ParamsMixin):
         if np.all(joint == -np.inf):
             probabilities = dict.fromkeys(labels, 0.0)
         else:
-            posterior = np.exp(joint - logsumexp(joint)).tolist()
+            posterior = np.exp(joint - joint.max())  # a few types: no scipy call needed
+            posterior = (posterior / posterior.sum()).tolist()
             probabilities = dict(zip(labels, posterior, strict=True))
         best = labels[int(np.argmax(joint))]
         threshold = self.threshold

@@ -21,7 +21,7 @@ Three strategies (``search=``):
     across a cell face (its gradient jumps there), so a cell is left only
     through a face whose one-sided gradients both point across it; a face
     where they meet is a ridge and the maximum lies on it. A step the model
-    misjudges (less than a quarter of its predicted gain) hands over to the
+    misjudges (less than half of its predicted gain) hands over to the
     projected BFGS search in the cell.
 ``"hierarchical"`` (grids)
     The paper's procedure: BFGS on the coarse layout of the outermost
@@ -82,23 +82,36 @@ class ParameterEstimate(NamedTuple):
     converged: bool
 
 
-class _Counted:
-    """The objective, counting evaluations."""
+class _BudgetSpent(Exception):
+    """The search used every evaluation it was allowed."""
 
-    def __init__(self, objective):
+
+class _Counted:
+    """The objective, counting evaluations, keeping the best one, within an optional budget."""
+
+    def __init__(self, objective, budget=None):
         self.objective = objective
+        self.budget = budget
         self.n_evaluations = 0
+        self.best = None  # (log-likelihood, setting) of the best evaluation so far
+
+    def _call(self, interp, **options):
+        if self.budget is not None and self.n_evaluations >= self.budget:
+            raise _BudgetSpent
+        self.n_evaluations += 1
+        outcome = self.objective(interp, **options)
+        if self.best is None or outcome[0] > self.best[0]:
+            self.best = (outcome[0], interp.setting)
+        return outcome
 
     def at(self, interp):
         """The negative objective and its gradient in layout coordinates (for box_search)."""
-        self.n_evaluations += 1
-        value, gradient = self.objective(interp)
+        value, gradient = self._call(interp)
         return -value, -(interp.jacobian.T @ gradient)
 
     def with_model(self, interp):
         """``(log_likelihood, weight gradient, WeightModel)`` at interp."""
-        self.n_evaluations += 1
-        return self.objective(interp, with_model=True)
+        return self._call(interp, with_model=True)
 
 
 def box_search(
@@ -214,17 +227,9 @@ def _evaluate(objective, grid, g, cell):
 
 def _raster_maximum(grid, model):
     """Grid coordinates of the largest value of a weight model on a raster of the grid."""
-    lower, upper = grid.grid_bounds
-    axes = [
-        np.linspace(lo, hi, round((hi - lo) * _RASTER_PER_CELL) + 1)
-        for lo, hi in zip(lower, upper, strict=True)
-    ]
-    raster = np.stack(np.meshgrid(*axes, indexing="ij"), axis=-1).reshape(-1, grid.n_dims)
-    weights = grid.weight_matrix(raster)
-    values = weights @ model.linear - 0.5 * np.einsum(
-        "ni,ij,nj->n", weights, model.quadratic, weights
-    )
-    return raster[int(np.argmax(values))]
+    points, weights = grid.raster(_RASTER_PER_CELL)
+    values = weights @ model.linear - 0.5 * np.sum((weights @ model.quadratic) * weights, axis=1)
+    return points[int(np.argmax(values))]
 
 
 def _cell_step(point, correction, lower, upper):
@@ -234,7 +239,7 @@ def _cell_step(point, correction, lower, upper):
     so its gradient at the point equals the exact one (:func:`_maximise_in_cell`).
     """
     indices, weights = point.interp.indices, point.interp.weights
-    quadratic = np.ascontiguousarray(point.model.quadratic[np.ix_(indices, indices)])
+    quadratic = point.model.quadratic[indices][:, indices]
     linear = point.model.linear[indices]
     linear = linear + (point.gradient - (linear - quadratic @ weights))
     cell = point.cell
@@ -410,6 +415,31 @@ def _maximise_in_cell(linear, quadratic, correction, u, lower, upper):
     return u, value - start
 
 
+def _step_into(grid, point, neighbour, correction):
+    """The maximum of the point's weight model in a neighbouring cell, or None.
+
+    The exact gradient is known for the exemplars the two cells share (the
+    face's corners); for the others the model's own gradient stands in.
+    """
+    interp = grid.at_grid(point.g, neighbour)
+    model_gradient = point.model.linear - point.model.quadratic @ _dense(point)
+    gradient = model_gradient[interp.indices]
+    shared = np.isin(interp.indices, point.interp.indices)
+    exact = dict(zip(point.interp.indices.tolist(), point.gradient, strict=True))
+    gradient[shared] = [exact[i] for i in interp.indices[shared].tolist()]
+    guess = _Point(point.g, neighbour, interp, point.value, gradient, point.model)
+    lower, upper = grid.cell_box(neighbour)
+    ahead, predicted = _cell_step(guess, correction, lower, upper)
+    return ahead if predicted >= _MIN_GAIN else None
+
+
+def _dense(point):
+    """The point's blend weights over all exemplars."""
+    weights = np.zeros(len(point.model.linear))
+    weights[point.interp.indices] = point.interp.weights
+    return weights
+
+
 def _faces_to_cross(grid, point, lower, upper):
     """Neighbour cells across the faces at which the point's gradient points outward."""
     gradient = point.setting_gradient
@@ -441,7 +471,7 @@ def _secant_update(correction, old, new, curvature_new):
 def _gauss_newton_curvature(point):
     indices = point.interp.indices
     jacobian = point.interp.jacobian
-    return jacobian.T @ point.model.quadratic[np.ix_(indices, indices)] @ jacobian
+    return jacobian.T @ point.model.quadratic[indices][:, indices] @ jacobian
 
 
 def _gauss_newton_on_grid(objective, grid, g, max_iter=50):
@@ -459,6 +489,14 @@ def _gauss_newton_on_grid(objective, grid, g, max_iter=50):
                 face = (k, side, tuple(point.cell), tuple(np.round(point.g, 9)))
                 if face in ridges:
                     continue
+                # First a step into the neighbour by this evaluation's model: an
+                # improvement there settles it for one pass.
+                ahead = _step_into(grid, point, neighbour, correction)
+                if ahead is not None:
+                    new = _evaluate(objective, grid, ahead, neighbour)
+                    if new.value > point.value:
+                        point, crossed = new, True
+                        break
                 beyond = _evaluate(objective, grid, point.g, neighbour)
                 if side * beyond.setting_gradient[k] > 0:  # the value rises into the neighbour
                     point, crossed = beyond, True
@@ -468,8 +506,9 @@ def _gauss_newton_on_grid(objective, grid, g, max_iter=50):
                 return point.g, point.value, True
             continue
         new = _evaluate(objective, grid, proposal, point.cell)
+        # Any two gradients give a secant, whether the step is kept or not.
+        correction = _secant_update(correction, point, new, _gauss_newton_curvature(new))
         if new.value - point.value >= _TRUST * predicted:
-            correction = _secant_update(correction, point, new, _gauss_newton_curvature(new))
             point = new
             continue
         best = new if new.value > point.value else point
@@ -582,6 +621,7 @@ def estimate_setting(
     coarse=None,
     start=None,
     initial_model: WeightModel | None = None,
+    max_evaluations: int | None = None,
 ) -> ParameterEstimate:
     """The setting maximising ``objective`` over ``layout``.
 
@@ -600,6 +640,10 @@ def estimate_setting(
     initial_model : WeightModel, optional
         For ``"gauss-newton"``: where on the grid to start (its raster
         maximum); without it the search starts at the grid's centre.
+    max_evaluations : int, optional
+        Stop after this many evaluations with the best setting evaluated
+        (``converged=False``), e.g. one refinement step per call of a
+        provisional estimate warm-started from the previous one.
 
     Returns
     -------
@@ -607,12 +651,24 @@ def estimate_setting(
     """
     if search not in SEARCHES:
         raise ValueError(f"search must be one of {', '.join(SEARCHES)}, got {search!r}.")
-    counted = _Counted(objective)
+    if max_evaluations is not None and not (int(max_evaluations) == max_evaluations >= 1):
+        raise ValueError(f"max_evaluations must be a positive integer, got {max_evaluations!r}.")
+    counted = _Counted(objective, max_evaluations)
     if start is not None:
         start = np.asarray(start, dtype=float)
+    try:
+        outcome = _search(counted, layout, search, coarse, start, initial_model)
+        p, log_likelihood, converged = outcome
+    except _BudgetSpent:
+        log_likelihood, p = counted.best
+        converged = False
+    return ParameterEstimate(p, log_likelihood, counted.n_evaluations, converged)
+
+
+def _search(counted, layout, search, coarse, start, initial_model):
     if not isinstance(layout, RectilinearGrid):
-        p, log_likelihood, converged = _estimate_scattered(counted, layout, start)
-    elif search == "gauss-newton":
+        return _estimate_scattered(counted, layout, start)
+    if search == "gauss-newton":
         if start is not None:
             g = layout.to_grid(start, clip=True)
         elif initial_model is not None:
@@ -620,10 +676,6 @@ def estimate_setting(
         else:
             g = (np.array(layout.shape, dtype=float) - 1) / 2
         g, log_likelihood, converged = _gauss_newton_on_grid(counted, layout, g)
-        p = layout.to_setting(g)
-    else:
-        coarse = layout.corners() if coarse is None else coarse
-        p, log_likelihood, converged = _estimate_on_grid(
-            counted, layout, coarse, start, search == "hierarchical"
-        )
-    return ParameterEstimate(p, log_likelihood, counted.n_evaluations, converged)
+        return layout.to_setting(g), log_likelihood, converged
+    coarse = layout.corners() if coarse is None else coarse
+    return _estimate_on_grid(counted, layout, coarse, start, search == "hierarchical")

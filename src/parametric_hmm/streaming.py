@@ -67,6 +67,11 @@ class StreamingRecognizer:
     returned : float
         Fraction of the movement's largest distance from rest below which
         the arm counts as back at rest.
+    provisional_evaluations : int or None
+        Likelihood passes per type in one :meth:`current` call. Each call
+        starts from the previous call's setting, so two passes (evaluate,
+        one Gauss-Newton step) track the estimate as the movement unfolds
+        at a fixed cost; ``None`` searches to convergence every call.
     """
 
     def __init__(
@@ -83,6 +88,7 @@ class StreamingRecognizer:
         returned=0.3,
         padding=0.25,
         min_duration=0.6,
+        provisional_evaluations=2,
     ):
         if not rate > 0:
             raise ValueError(f"rate must be a positive frame rate in Hz, got {rate!r}.")
@@ -101,6 +107,14 @@ class StreamingRecognizer:
         self.returned = returned
         self._padding = round(padding * rate)
         self._min_length = round(min_duration * rate)
+        if provisional_evaluations is not None and not (
+            int(provisional_evaluations) == provisional_evaluations >= 1
+        ):
+            raise ValueError(
+                "provisional_evaluations must be a positive integer or None, got "
+                f"{provisional_evaluations!r}."
+            )
+        self.provisional_evaluations = provisional_evaluations
         self.reset()
 
     def reset(self):
@@ -241,14 +255,20 @@ class StreamingRecognizer:
         Uses the frames seen so far as the start of a movement (the prefix
         likelihood: any state at the end); it sharpens as the movement
         proceeds. Each type's search starts from its previous provisional
-        setting of the same movement.
+        setting of the same movement and takes ``provisional_evaluations``
+        likelihood passes (the first call of a movement searches to
+        convergence), so calls are cheap enough for every frame and the
+        estimate follows the maximum of the growing prefix.
         """
         if not self._moving or len(self._frames) < self._min_length:
             return None
         filled = _fill_gaps(np.array(self._frames))
         if filled is None:
             return None
-        result = self.recognizer.recognize(filled, complete=False, starts=self._starts)
+        budget = self.provisional_evaluations if self._starts else None
+        result = self.recognizer.recognize(
+            filled, complete=False, starts=self._starts, max_evaluations=budget
+        )
         self._starts = {k: p for k, p in result.parameters.items() if p is not None}
         return result
 

@@ -5,10 +5,8 @@ Pure functions on (n_frames, n_dims) arrays of stacked point coordinates.
 
 from __future__ import annotations
 
-import functools
-
 import numpy as np
-from scipy.interpolate import CubicSpline
+from scipy.linalg import solve_banded
 
 __all__ = ["center_on", "resample", "trim_rest"]
 
@@ -50,49 +48,57 @@ def resample(X, n):
         source = np.linspace(0.0, 1.0, len(X))
         target = np.linspace(0.0, 1.0, n)
         return np.column_stack([np.interp(target, source, X[:, k]) for k in range(X.shape[1])])
-    if _reuse_operator(len(X), n):
-        out = _spline_operator(len(X), n) @ X
-    else:
-        out = CubicSpline(np.linspace(0.0, 1.0, len(X)), X, axis=0)(np.linspace(0.0, 1.0, n))
+    out = _not_a_knot_spline(X, n)
     out[[0, -1]] = X[[0, -1]]  # exactly, not up to the spline's rounding
     return out
 
 
-_MAX_OPERATOR_SIZE = 250_000
-"""Largest cached spline operator (n_in * n_out entries, 2 MB); longer sequences are
-interpolated directly."""
+def _not_a_knot_spline(Y, n):
+    """The not-a-knot cubic spline through Y at evenly spaced knots, at n evenly spaced times.
 
-_seen_lengths: dict[tuple[int, int], None] = {}
+    Written for uniform knots instead of calling scipy's general CubicSpline,
+    whose set-up cost ~0.35 ms per call: recognition time-normalises every
+    movement (and a stream its growing prefix at every provisional estimate).
+    In Hermite form with knot slopes m (knot spacing h, secants d_i), second
+    derivatives are continuous where ``m_{i-1} + 4 m_i + m_{i+1} = 3 (d_{i-1} + d_i)``
+    and the third derivative is continuous at the second and the
+    second-to-last knot (not-a-knot), ``m_0 - m_2 = 2 (d_0 - d_1)``; eliminating
+    ``m_2`` (``m_{n-3}``) with the first (last) interior equation keeps the
+    system tridiagonal: ``m_0 + 2 m_1 = (5 d_0 + d_1) / 2`` and its mirror image.
 
+    Parameters
+    ----------
+    Y : array of shape (n_knots, n_dims), n_knots >= 4
+    n : int
 
-def _reuse_operator(n_in, n_out):
-    """Whether to resample by the cached operator: a small one for lengths seen before.
-
-    The spline is linear in the data, so resampling is one product with the
-    spline of the identity (:func:`_spline_operator`); recognition resamples
-    recordings of a few lengths to the models' length again and again, and
-    then this costs microseconds instead of a spline set-up. A length seen
-    for the first time (e.g. a stream's growing prefix) is interpolated
-    directly, since building its operator costs more than one spline.
+    Returns
+    -------
+    array of shape (n, n_dims)
     """
-    if n_in * n_out > _MAX_OPERATOR_SIZE:
-        return False
-    key = (n_in, n_out)
-    if key in _seen_lengths:
-        return True
-    if len(_seen_lengths) >= 256:
-        _seen_lengths.clear()
-    _seen_lengths[key] = None
-    return False
-
-
-@functools.lru_cache(maxsize=32)
-def _spline_operator(n_in, n_out):
-    """The not-a-knot cubic spline from n_in to n_out evenly spaced frames, as a matrix."""
-    source, target = np.linspace(0.0, 1.0, n_in), np.linspace(0.0, 1.0, n_out)
-    operator = CubicSpline(source, np.eye(n_in), axis=0)(target)
-    operator.setflags(write=False)
-    return operator
+    n_knots = len(Y)
+    h = 1.0 / (n_knots - 1)
+    secants = np.diff(Y, axis=0) / h  # (n_knots - 1, n_dims)
+    bands = np.zeros((3, n_knots))
+    rhs = np.empty_like(Y)
+    bands[0, 2:] = 1.0  # super-diagonal of rows 1..n-2
+    bands[1, 1:-1] = 4.0
+    bands[2, :-2] = 1.0  # sub-diagonal of rows 1..n-2
+    rhs[1:-1] = 3.0 * (secants[:-1] + secants[1:])
+    bands[1, 0], bands[0, 1] = 1.0, 2.0
+    rhs[0] = 0.5 * (5.0 * secants[0] + secants[1])
+    bands[1, -1], bands[2, -2] = 1.0, 2.0
+    rhs[-1] = 0.5 * (secants[-2] + 5.0 * secants[-1])
+    slopes = solve_banded((1, 1), bands, rhs, check_finite=False)
+    times = np.linspace(0.0, 1.0, n) / h
+    interval = np.minimum(times.astype(np.int64), n_knots - 2)
+    t = (times - interval)[:, None]
+    t2, t3 = t * t, t * t * t
+    return (
+        (2 * t3 - 3 * t2 + 1) * Y[interval]
+        + (t3 - 2 * t2 + t) * h * slopes[interval]
+        + (-2 * t3 + 3 * t2) * Y[interval + 1]
+        + (t3 - t2) * h * slopes[interval + 1]
+    )
 
 
 def center_on(X, point_names, point="sternum"):
