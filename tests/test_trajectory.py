@@ -7,6 +7,7 @@ import parametric_hmm as ph
 from parametric_hmm import trajectory as tr
 from parametric_hmm.evaluation import synthesis_error
 from parametric_hmm.experiments import paper
+from parametric_hmm.minimum_jerk import _monotone_through
 
 
 def random_states(n_states=4, n_dims=3, seed=0):
@@ -371,7 +372,7 @@ def test_monotone_target_is_scipys_pchip(seed):
     n_frames = int(centres[-1]) + 3
     times = np.clip(np.arange(n_frames), centres[0], centres[-1])
     expected = PchipInterpolator(centres, values, axis=0)(times)
-    ours = tr._monotone_through(values, centres, n_frames)
+    ours = _monotone_through(values, centres, n_frames)
     np.testing.assert_allclose(ours, expected, atol=1e-12)
 
 
