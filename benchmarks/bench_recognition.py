@@ -1,17 +1,23 @@
-"""Recognition speed: the setting search against a dense grid search, its steps, and streaming.
+"""Recognition speed: the Gauss-Newton setting search, the previous searches, a dense grid.
 
 The paper setting: two movement types (point, grasp), each a 3x3 ParametricHMM
 with 20 states, durations 4..6, 21-D full covariances, trained on the built-in
 simulator's paper protocol. In one run it times
 
-* ``recognize`` of one test movement against both types (hierarchical
-  gradient search of the setting for each type, then classification), with
-  the compiled blend-to-gradient pass (``_fused``) and with the step-by-step
-  path of the same search (one kernel call per step: the search as it was
-  before the compiled pass; identical evaluations and results);
+* ``recognize`` of one test movement against both types with the setting
+  search of each type by
+
+  - ``search="gauss-newton"`` (the default): Gauss-Newton steps on each
+    pass's weight model from an alignment-free start, with the compiled
+    blend-to-gradient pass (``_fused``);
+  - ``search="hierarchical"``, the previous default (the paper's
+    coarse-to-fine quasi-Newton search), with the compiled pass;
+  - the same hierarchical search step by step (one kernel call per step:
+    the search as it was before the compiled pass);
+
+  with the passes per type, for the movement's own type and the other;
 * the share of each step of one likelihood-and-gradient evaluation
-  (blend, factorisation, emissions, forward-backward, moments and gradient)
-  and of the search around the evaluations;
+  (blend, factorisation, emissions, forward-backward, moments and gradient);
 * the obvious brute force of the same accuracy: for each type, the
   log-likelihood on a 1 cm raster of the extended table region, then on a
   0.5 mm raster of +-1 cm around its best point, keeping the best;
@@ -19,7 +25,8 @@ simulator's paper protocol. In one run it times
 * ``StreamingRecognizer.update`` per frame over a simulated 60 Hz session of
   movements with 3 cm tracker noise (with and without the recognitions at the
   ends of movements), and ``current()`` (a provisional estimate of the
-  movement under way, every 10th frame).
+  movement under way, every 10th frame) with two passes per type and with
+  full searches.
 
 Medians over repeats. Run: ``.venv/bin/python benchmarks/bench_recognition.py [--quick]``.
 """
@@ -82,7 +89,8 @@ def step_shares(model, X, repeats):
     factors = gaussian.factorize(means, covars, "full")
     with np.errstate(divide="ignore"):
         log_d = np.log(probs)
-    log_b = gaussian.log_densities(X, factors)
+    frames = _kernels.occupied_frames(log_d, len(X), True)  # as the search computes them
+    log_b = gaussian.log_densities(X, factors, frames)
     result = _kernels.forward_backward(log_b, log_d)
     steps = {
         "blend": lambda: (
@@ -91,7 +99,7 @@ def step_shares(model, X, repeats):
             blend_duration_probs(model._duration_probs, indices, weights),
         ),
         "factorise": lambda: gaussian.factorize(means, covars, "full"),
-        "emissions": lambda: gaussian.log_densities(X, factors),
+        "emissions": lambda: gaussian.log_densities(X, factors, frames),
         "forward-backward": lambda: _kernels.forward_backward(log_b, log_d),
         "moments + gradient": lambda: gaussian.log_density_gradients(
             X, result.state_posteriors, factors, "full"
@@ -127,8 +135,14 @@ def main(argv=None):
     picks = np.linspace(0, len(test) - 1, n_test).astype(int)
     recognizer.recognize(test.sequences[0])  # compile and warm up
 
-    timings, cpu = {}, {}
-    for name, fused in (("compiled pass", True), ("step by step", False)):
+    variants = {
+        "gauss-newton": ("gauss-newton", True),
+        "hierarchical, compiled": ("hierarchical", True),
+        "hierarchical, step by step": ("hierarchical", False),
+    }
+    timings, cpu, passes = {}, {}, {}
+    for name, (search, fused) in variants.items():
+        recognizer.search = search
         timings[name] = with_path(
             fused,
             lambda: [
@@ -140,17 +154,31 @@ def main(argv=None):
             fused,
             lambda: [cpu_ms(lambda X=test.sequences[k]: recognizer.recognize(X), 1) for k in picks],
         )
-    ours, before = np.median(timings["compiled pass"]), np.median(timings["step by step"])
-    ours_cpu, before_cpu = np.median(cpu["compiled pass"]), np.median(cpu["step by step"])
-    evaluations = [models[kind].estimate(test.sequences[k]).n_evaluations for k in picks
-                   for kind in models]  # fmt: skip
+        passes[name] = {
+            own: np.mean(
+                [
+                    models[kind].estimate(test.sequences[k], search=search).n_evaluations
+                    for k in picks
+                    for kind in models
+                    if (kind == test.labels[k]) == own
+                ]
+            )
+            for own in (True, False)
+        }
+    recognizer.search = "gauss-newton"
+    ours, ours_cpu = np.median(timings["gauss-newton"]), np.median(cpu["gauss-newton"])
     print(
         f"recognize, 2 types x 3x3 PHMM (20 states, 21-D full), median over {n_test} test "
-        f"movements: {ours:.2f} ms with the compiled pass, {before:.2f} ms step by step "
-        f"({before / ours:.2f}x); CPU time {ours_cpu:.2f} ms and {before_cpu:.2f} ms "
-        f"({before_cpu / ours_cpu:.2f}x); {np.mean(evaluations):.1f} evaluations per type "
-        f"(target {TARGETS_MS['recognize']:.0f} ms)"
+        f"movements (target {TARGETS_MS['recognize']:.0f} ms):"
     )
+    for name in variants:
+        wall, used = np.median(timings[name]), np.median(cpu[name])
+        print(
+            f"  {name:<27} {wall:6.2f} ms wall ({wall / ours:4.2f}x), {used:6.2f} ms CPU "
+            f"({used / ours_cpu:4.2f}x); passes per type: {passes[name][True]:.1f} for the "
+            f"movement's own type, {passes[name][False]:.1f} for the other"
+        )
+    evaluations = [passes["gauss-newton"][True], passes["gauss-newton"][False]]
 
     model = models["point"]
     X = model.time_normalise(test.sequences[picks[0]])
@@ -180,7 +208,7 @@ def main(argv=None):
         start = time.perf_counter()
         dense = {kind: dense_search(model, X, region) for kind, model in models.items()}
         brute.append(1e3 * (time.perf_counter() - start))
-        result = recognizer.recognize(X)
+        result = recognizer.recognize(X)  # the Gauss-Newton search
         best = max(dense, key=lambda kind: dense[kind][1])
         agreement.append(
             (
@@ -210,34 +238,40 @@ def main(argv=None):
     )
 
     session = simulate_session(8 if args.quick else 30, tracker_noise=0.03, seed=1)
-    online = ph.StreamingRecognizer(
-        ph.MovementRecognizer(models, observation_noise=0.03), rate=session.rate
-    )
-    update_times, all_updates, current_times, n_events = [], [], [], 0
-    clock = time.process_time
-    for t, frame in enumerate(session.frames):
-        start = clock()
-        events = online.update(frame)
-        elapsed = clock() - start
-        n_events += len(events)
-        all_updates.append(elapsed)
-        if not events:
-            update_times.append(elapsed)
-        if t % 10 == 0:
+    for provisional in (2, None):
+        online = ph.StreamingRecognizer(
+            ph.MovementRecognizer(models, observation_noise=0.03),
+            rate=session.rate,
+            provisional_evaluations=provisional,
+        )
+        update_times, all_updates, current_times, n_events = [], [], [], 0
+        clock = time.process_time
+        for t, frame in enumerate(session.frames):
             start = clock()
-            provisional = online.current()
-            if provisional is not None:
-                current_times.append(clock() - start)
-    total = 1e3 * np.mean(all_updates)
-    print(
-        f"stream update (CPU): {1e3 * np.median(update_times):.3f} ms median per frame without an "
-        f"ending movement, {total:.3f} ms on average with the recognitions ({n_events} events for "
-        f"{len(session.movements)} movements; target {TARGETS_MS['update']} ms)"
-    )
-    print(
-        f"current() mid-movement (CPU): median {1e3 * np.median(current_times):.2f} ms over "
-        f"{len(current_times)} calls (target {TARGETS_MS['current']:.0f} ms)"
-    )
+            events = online.update(frame)
+            elapsed = clock() - start
+            n_events += len(events)
+            all_updates.append(elapsed)
+            if not events:
+                update_times.append(elapsed)
+            if t % 10 == 0:
+                start = clock()
+                provisional_result = online.current()
+                if provisional_result is not None:
+                    current_times.append(clock() - start)
+        if provisional is not None:
+            total = 1e3 * np.mean(all_updates)
+            print(
+                f"stream update (CPU): {1e3 * np.median(update_times):.3f} ms median per frame "
+                f"without an ending movement, {total:.3f} ms on average with the recognitions "
+                f"({n_events} events for {len(session.movements)} movements; target "
+                f"{TARGETS_MS['update']} ms)"
+            )
+        how = f"{provisional} passes per type" if provisional else "full searches"
+        print(
+            f"current() mid-movement, {how} (CPU): median {1e3 * np.median(current_times):.2f} ms "
+            f"over {len(current_times)} calls (target {TARGETS_MS['current']:.0f} ms)"
+        )
     print(f"load average at end: {os.getloadavg()[0]:.1f}")
 
 

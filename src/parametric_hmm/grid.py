@@ -199,6 +199,7 @@ class RectilinearGrid:
         self._offsets = _corner_offsets(settings.shape[1])
         self._rasters = {}
         self._boxes = {}
+        self._corners = {}
 
     @property
     def n_dims(self):
@@ -216,6 +217,7 @@ class RectilinearGrid:
         exemplars = self.node_exemplar[np.ix_(*pick)].ravel()
         coarse = RectilinearGrid(self.settings[exemplars], extrapolation=self.extrapolation)
         coarse.node_exemplar = exemplars[coarse.node_exemplar]
+        coarse._corners = {}
         coarse.settings = self.settings
         return coarse
 
@@ -287,8 +289,15 @@ class RectilinearGrid:
         return dense
 
     def _corner_nodes(self, cell):
-        index = tuple((cell + self._offsets).T)
-        return self.nodes[index], self.node_exemplar[index]
+        """Settings (2^d, d) and exemplars (2^d,) of a cell's corners (cached per cell)."""
+        key = tuple(int(k) for k in cell)
+        if key not in self._corners:
+            index = tuple((np.array(key) + self._offsets).T)
+            corners = self.nodes[index], self.node_exemplar[index]
+            for array in corners:
+                array.setflags(write=False)
+            self._corners[key] = corners
+        return self._corners[key]
 
     def to_setting(self, g):
         """Task-space setting at grid coordinates g (the forward multilinear map)."""
