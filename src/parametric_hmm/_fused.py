@@ -147,18 +147,20 @@ def blended_gradient_full(
                 a = second[i, r, k]
                 for s in range(k + 1):
                     product[r, s] += a * whitening[i, k, s]
-        for k in range(n_dims):  # d_covar = 0.5 W^T product
+        # d_covar = 0.5 W^T product is symmetric, as are the exemplar covariances
+        # it is contracted with: only its lower triangle is formed and used.
+        for k in range(n_dims):
             for r in range(k + 1):
                 a = 0.5 * whitening[i, k, r]
-                for s in range(n_dims):
+                for s in range(r + 1):
                     d_covar[r, s] += a * product[k, s]
         for c in range(m):
             e = indices[c]
             total = 0.0
             for r in range(n_dims):
-                total += means_stack[e, i, r] * d_mean[r]
-                for s in range(n_dims):
-                    total += covars_stack[e, i, r, s] * d_covar[r, s]
+                total += means_stack[e, i, r] * d_mean[r] + covars_stack[e, i, r, r] * d_covar[r, r]
+                for s in range(r):
+                    total += 2.0 * covars_stack[e, i, r, s] * d_covar[r, s]
             gradient[c] += total
     _add_duration_gradient(
         gradient, durations, last, probs, survival, log_probs_stack, indices, complete
