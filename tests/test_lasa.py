@@ -248,7 +248,7 @@ def test_movement_primitives_start_at_the_new_start(method):
     assert np.linalg.norm(trajectory[-1]) < 2.0
 
 
-@pytest.mark.parametrize("method", ["phmm_linear_start", "phmm_average_timing"])
+@pytest.mark.parametrize("method", ["phmm_linear_start", "phmm_average_timing", "phmm_start_goal"])
 def test_start_conditioned_phmms_start_exactly_at_the_new_start(method):
     demos, starts = _demos(6, n_frames=200)
     new_start = np.mean(starts, axis=0) + np.array([3.0, -2.0])
@@ -256,6 +256,9 @@ def test_start_conditioned_phmms_start_exactly_at_the_new_start(method):
     assert trajectory.shape == (150, 2)
     np.testing.assert_allclose(trajectory[0], new_start, atol=1e-9)
     assert np.linalg.norm(trajectory[-1]) < 2.0
+    if method == "phmm_start_goal":  # and ends exactly at the goal the DMP is given
+        goal = np.mean([demo[-1] for demo in demos], axis=0)
+        np.testing.assert_allclose(trajectory[-1], goal, atol=1e-9)
 
 
 @needs_primitives

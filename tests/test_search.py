@@ -9,13 +9,9 @@ from scipy.stats import multivariate_normal
 import parametric_hmm as ph
 from conftest import reach
 from parametric_hmm import _kernels
+from parametric_hmm._cell_model import corner_terms, maximise_in_cell
 from parametric_hmm.grid import RectilinearGrid, multilinear_weights
-from parametric_hmm.search import (
-    WeightModel,
-    _corner_terms,
-    _maximise_in_cell,
-    estimate_setting,
-)
+from parametric_hmm.search import WeightModel, estimate_setting
 
 SETTINGS = np.array([[x, y] for x in (0.0, 0.4, 0.8) for y in (0.2, 0.35, 0.5)])
 
@@ -91,7 +87,7 @@ def test_cell_maximiser_beats_a_raster_of_the_cell(seed):
     linear = rng.normal(scale=3.0, size=4)
     lower, upper = np.array([0.0, -0.1]), np.array([1.0, 1.0])
     start = np.array([0.5, 0.5])
-    u, gain = _maximise_in_cell(linear, quadratic, np.zeros((2, 2)), start.copy(), lower, upper)
+    u, gain = maximise_in_cell(linear, quadratic, np.zeros((2, 2)), start.copy(), lower, upper)
 
     def value(u):
         v = multilinear_weights(u)[0]
@@ -109,7 +105,7 @@ def test_corner_terms_are_the_weights_and_their_finite_difference_derivatives(n_
     u = np.random.default_rng(n_dims).uniform(size=n_dims)
     m = 2**n_dims
     weights, jacobian, hessian = np.empty(m), np.empty((m, n_dims)), np.empty((m, n_dims, n_dims))
-    _corner_terms(u, weights, jacobian, hessian)
+    corner_terms(u, weights, jacobian, hessian)
     expected, expected_jacobian = multilinear_weights(u)
     np.testing.assert_allclose(weights, expected, rtol=1e-14)
     np.testing.assert_allclose(jacobian, expected_jacobian, rtol=1e-14)

@@ -49,6 +49,7 @@ from parametric_hmm.experiments.lasa.methods import (
     phmm_average_timing,
     phmm_linear,
     phmm_linear_start,
+    phmm_start_goal,
     promp,
 )
 from parametric_hmm.experiments.lasa.report import (
@@ -82,6 +83,7 @@ __all__ = [
     "phmm_average_timing",
     "phmm_linear",
     "phmm_linear_start",
+    "phmm_start_goal",
     "plot_examples",
     "plot_rmse_per_shape",
     "promp",

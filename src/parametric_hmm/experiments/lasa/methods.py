@@ -161,6 +161,23 @@ instead of 0.006; chosen on every third shape, see the README).
 """
 
 
+def phmm_start_goal(train_sequences, train_starts, new_start, n_frames, dt):
+    """``phmm_average_timing`` conditioned on the mean training goal as well as the start.
+
+    Every LASA demonstration ends at the shape's attractor; the DMP is given
+    that goal (the mean of the training demonstrations' last frames), and
+    this method conditions the trajectory Gaussian on the same point, so the
+    synthesis runs exactly from the new start to it.
+    """
+    goal = _mean_goal(train_sequences)
+    return _average_timing(train_sequences, train_starts, new_start, n_frames, goal=goal)
+
+
+def _mean_goal(train_sequences):
+    """The mean of the training demonstrations' last frames (the DMP's goal)."""
+    return np.mean([np.asarray(sequence, dtype=float)[-1] for sequence in train_sequences], axis=0)
+
+
 def phmm_average_timing(train_sequences, train_starts, new_start, n_frames, dt):
     """``phmm_linear_start`` with the exemplars' average timing (``timing="average"``).
 
@@ -170,12 +187,18 @@ def phmm_average_timing(train_sequences, train_starts, new_start, n_frames, dt):
     timing scatter on, while their average timing is the same for every
     start (chosen on every third shape, see the README).
     """
+    return _average_timing(train_sequences, train_starts, new_start, n_frames)
+
+
+def _average_timing(train_sequences, train_starts, new_start, n_frames, goal=None):
+    """The linear-layout PHMM at the start, conditioned on it (and on ``goal``), average timing."""
     model = fit_phmm(train_sequences, train_starts, layout="linear")
     start = np.asarray(new_start, dtype=float)
     return np.asarray(
         model.synthesize(
             start,
             start=start,
+            goal=goal,
             n_frames=n_frames,
             clip=True,
             prior=AVERAGE_TIMING_PRIOR,
@@ -189,6 +212,7 @@ METHODS: dict[str, Method] = {
     "phmm_linear": phmm_linear,
     "phmm_linear_start": phmm_linear_start,
     "phmm_average_timing": phmm_average_timing,
+    "phmm_start_goal": phmm_start_goal,
     "promp": promp,
     "dmp": dmp,
     "mean_demo": mean_demo,
@@ -206,6 +230,8 @@ METHOD_SETTINGS: dict[str, str] = {
     "phmm_average_timing": "as phmm_linear_start, with the state durations averaged over the six "
     "demonstrations instead of blended at the start (timing='average'), mean smoothing 0.02 "
     "of the duration",
+    "phmm_start_goal": "as phmm_average_timing, conditioned on the mean training goal as well "
+    "(the goal the DMP is given)",
     "promp": f"movement_primitives 0.9.1 ProMP, {N_WEIGHTS_PER_DIM} weights per dimension, "
     "documented defaults, conditioned exactly on the start at t=0",
     "dmp": f"movement_primitives 0.9.1 DMP, {N_WEIGHTS_PER_DIM} weights per dimension, "
