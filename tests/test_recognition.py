@@ -98,9 +98,9 @@ def test_estimate_recovers_the_setting_of_sampled_movements(toy_point_model):
 
 
 @pytest.mark.parametrize("p_true", [[0.15, 0.25], [0.45, 0.33], [0.7, 0.48]])
-def test_hierarchical_estimate_agrees_with_a_dense_grid_search(toy_point_model, p_true):
+def test_both_grid_searches_agree_with_a_dense_grid_search(toy_point_model, p_true):
     X = reach(p_true, rng=np.random.default_rng(4))
-    estimate = toy_point_model.estimate(X)
+    estimates = [toy_point_model.estimate(X, search=s) for s in ("gauss-newton", "hierarchical")]
     # Exhaustive: 1 cm raster over the whole extended domain, then 0.5 mm around its best.
     xs, ys = np.arange(-0.04, 0.841, 0.01), np.arange(0.185, 0.516, 0.01)
     coarse = np.stack(np.meshgrid(xs, ys, indexing="ij"), axis=-1)
@@ -110,12 +110,13 @@ def test_hierarchical_estimate_agrees_with_a_dense_grid_search(toy_point_model, 
     fine = np.stack(np.meshgrid(*fine_axes, indexing="ij"), axis=-1)
     surface = toy_point_model.loglik_surface(X, fine)
     dense = fine[np.unravel_index(np.nanargmax(surface), surface.shape)]
-    assert np.linalg.norm(estimate.parameter - dense) < 0.001
-    assert estimate.log_likelihood >= np.nanmax(surface) - 1e-6
-    assert estimate.converged
+    for estimate in estimates:
+        assert np.linalg.norm(estimate.parameter - dense) < 0.001
+        assert estimate.log_likelihood >= np.nanmax(surface) - 1e-6
+        assert estimate.converged
 
 
-def test_non_hierarchical_and_started_searches_reach_the_same_optimum(toy_point_model):
+def test_best_exemplar_and_started_searches_reach_the_same_optimum(toy_point_model):
     X = reach([0.55, 0.27], rng=np.random.default_rng(5))
     a = toy_point_model.estimate(X)
     b = toy_point_model.estimate(X, search="best-exemplar")
@@ -215,18 +216,23 @@ def raster_maximum(model, X, axes):
     return raster[index], surface[index]
 
 
-def test_hierarchical_search_finds_the_dense_grid_maximum_on_the_simulator(
+def test_both_grid_searches_find_the_dense_grid_maximum_on_the_simulator(
     paper_data, paper_models
 ):
     test = paper_data["test"]
-    picks = [0, 93, 188, 279]  # both kinds, corners and middle of the 5x7 raster
-    for k in picks:
-        model = paper_models[test.labels[k]]
+    # Both kinds, corners and middle of the 5x7 raster, and twice the other type's
+    # model (a poor fit, whose search takes the quasi-Newton hand-over).
+    other = {"point": "grasp", "grasp": "point"}
+    picks = [(k, test.labels[k]) for k in (0, 93, 188, 279)]
+    picks += [(k, other[test.labels[k]]) for k in (0, 188)]
+    for k, label in picks:
+        model = paper_models[label]
         X = test.sequences[k]
-        estimate = model.estimate(X)
         dense, best = dense_maximum(model, X)
-        assert estimate.log_likelihood >= best - 1e-6
-        assert np.linalg.norm(estimate.parameter - dense) < 0.001, (k, estimate.parameter, dense)
+        for search in ("gauss-newton", "hierarchical"):
+            estimate = model.estimate(X, search=search)
+            assert estimate.log_likelihood >= best - 1e-6, (k, search)
+            assert np.linalg.norm(estimate.parameter - dense) < 0.001, (k, search, dense)
 
 
 def test_streaming_reports_every_movement_once_matching_offline_recognition(paper_models):
