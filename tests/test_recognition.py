@@ -216,9 +216,7 @@ def raster_maximum(model, X, axes):
     return raster[index], surface[index]
 
 
-def test_both_grid_searches_find_the_dense_grid_maximum_on_the_simulator(
-    paper_data, paper_models
-):
+def test_both_grid_searches_find_the_dense_grid_maximum_on_the_simulator(paper_data, paper_models):
     test = paper_data["test"]
     # Both kinds, corners and middle of the 5x7 raster, and twice the other type's
     # model (a poor fit, whose search takes the quasi-Newton hand-over).
