@@ -62,6 +62,32 @@ def test_search_of_an_exact_quadratic_weight_model_reaches_the_raster_maximum(se
     assert estimate.n_evaluations <= 8  # the model is exact: a few steps and face checks
 
 
+@pytest.mark.parametrize(
+    "settings",
+    [
+        np.array([[0.0], [0.4], [0.8], [1.1]]),  # 1-D, four levels
+        np.array(list(itertools.product((0.0, 0.4, 0.8), (0.2, 0.5), (0.0, 1.0)))),  # 3-D
+    ],
+    ids=["1-D", "3-D"],
+)
+def test_search_of_an_exact_weight_model_on_1d_and_3d_grids(settings):
+    rng = np.random.default_rng(len(settings))
+    grid = RectilinearGrid(settings)
+    n = len(settings)
+    factor = rng.normal(size=(n + 3, n))
+    quadratic = factor.T @ factor + 0.1 * np.eye(n)
+    linear = quadratic @ rng.dirichlet(np.ones(n)) + rng.normal(scale=0.5, size=n)
+    calls = []
+    estimate = estimate_setting(
+        quadratic_objective(linear, quadratic, calls),
+        grid,
+        initial_model=WeightModel(linear, quadratic),
+    )
+    best = raster_maximum(grid, linear, quadratic, step=0.002 if grid.n_dims == 1 else 0.02)
+    assert estimate.converged
+    assert estimate.log_likelihood >= best - 1e-9
+
+
 def test_a_maximum_on_a_cell_face_is_found_where_the_gradient_jumps():
     # Weight on the middle column only, pulled towards both sides: the
     # piecewise-linear blend peaks exactly on the face x = 1 (grid units).
