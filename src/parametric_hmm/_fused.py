@@ -11,8 +11,10 @@ through the blend,
 ``d l / d w_c = sum_i mu_i^c . W_i^T f_i + 0.5 < Sigma_i^c, W_i^T (S_i - n_i I) W_i >``
 
 (``f_i``, ``S_i``: posterior-weighted first and second moments of the
-whitened residuals, ``n_i`` the state's posterior mass). The duration term
-of the gradient is left to the caller (it needs no pass over the frames).
+whitened residuals, ``n_i`` the state's posterior mass), computed as
+``sum_t w_ti u_ti`` and ``0.5 (sum_t w_ti u_ti u_ti^T - n_i W_i^T W_i)`` with
+``u = Sigma_i^{-1} (x_t - mu_i)`` (:func:`_state_gradients`). The duration
+term of the gradient is added at the end (it needs no pass over the frames).
 
 Only for the numba backend and full covariances; callers use the
 step-by-step path otherwise (:func:`parametric_hmm.hmm.log_likelihood_gradient`).
@@ -30,7 +32,7 @@ from ._kernels import (
     _segment_posteriors_loops,
     occupied_frames,
 )
-from .gaussian import _FAST, LOG_2PI, _full_loops, _full_moments_loops, _whitening_loops
+from .gaussian import _FAST, LOG_2PI, NEGLIGIBLE, _full_loops, _whitening_loops
 
 __all__ = ["blended_gradient_full"]
 
@@ -121,46 +123,18 @@ def blended_gradient_full(
     posteriors, durations, last = _segment_posteriors_loops(
         log_b, log_durations, log_last, alpha, beta, log_likelihood
     )
-    first, second = _full_moments_loops(X, posteriors, means, whitening)
+    first, d_means, d_covars = _state_gradients(X, posteriors, means, whitening)
     if want_model:
         _weight_model(means_stack, means, whitening, first, posteriors, linear, quadratic)
-    d_mean = np.empty(n_dims)
-    product = np.empty((n_dims, n_dims))
-    d_covar = np.empty((n_dims, n_dims))
     for i in range(n_states):
-        mass = 0.0
-        for t in range(X.shape[0]):
-            mass += posteriors[t, i]
-        for r in range(n_dims):
-            second[i, r, r] -= mass
-        # d_mean = W^T f ; d_covar = 0.5 W^T (S - n I) W, W lower triangular;
-        # loops ordered so the innermost runs over contiguous rows.
-        d_mean[:] = 0.0
-        product[:, :] = 0.0
-        d_covar[:, :] = 0.0
-        for k in range(n_dims):
-            f = first[i, k]
-            for s in range(k + 1):
-                d_mean[s] += whitening[i, k, s] * f
-        for r in range(n_dims):  # product = (S - n I) W
-            for k in range(n_dims):
-                a = second[i, r, k]
-                for s in range(k + 1):
-                    product[r, s] += a * whitening[i, k, s]
-        # d_covar = 0.5 W^T product is symmetric, as are the exemplar covariances
-        # it is contracted with: only its lower triangle is formed and used.
-        for k in range(n_dims):
-            for r in range(k + 1):
-                a = 0.5 * whitening[i, k, r]
-                for s in range(r + 1):
-                    d_covar[r, s] += a * product[k, s]
         for c in range(m):
             e = indices[c]
             total = 0.0
             for r in range(n_dims):
-                total += means_stack[e, i, r] * d_mean[r] + covars_stack[e, i, r, r] * d_covar[r, r]
-                for s in range(r):
-                    total += 2.0 * covars_stack[e, i, r, s] * d_covar[r, s]
+                total += means_stack[e, i, r] * d_means[i, r]
+                total += covars_stack[e, i, r, r] * d_covars[i, r, r]
+                for s in range(r):  # both symmetric: the lower triangle twice
+                    total += 2.0 * covars_stack[e, i, r, s] * d_covars[i, r, s]
             gradient[c] += total
     _add_duration_gradient(
         gradient, durations, last, probs, survival, log_probs_stack, indices, complete
@@ -211,6 +185,61 @@ def _weight_model(means_stack, means, whitening, first, posteriors, linear, quad
                 quadratic[c, d] += mass * total
                 if d != c:
                     quadratic[d, c] += mass * total
+
+
+@compile_kernel(fastmath=_FAST)
+def _state_gradients(X, posteriors, means, whitening):
+    """Whitened first moments and the mean and covariance gradients of every state.
+
+    With whitened residuals ``z = W_i (x_t - mu_i)`` and ``u = W_i^T z =
+    Sigma_i^{-1} (x_t - mu_i)``: ``f_i = sum_t w_ti z``, ``dl/dmu_i = sum_t w_ti u``
+    and ``dl/dSigma_i = 0.5 (sum_t w_ti u u^T - n_i W_i^T W_i)``, the same as
+    ``0.5 W_i^T (S_i - n_i I) W_i`` without its two matrix products per state
+    (lower triangle only; frames of negligible weight skipped as in the moments).
+
+    Returns
+    -------
+    first, d_means : arrays of shape (n_states, n_dims)
+    d_covars : array of shape (n_states, n_dims, n_dims), lower triangle filled
+    """
+    n_frames, n_dims = X.shape
+    n_states = means.shape[0]
+    first = np.zeros((n_states, n_dims))
+    d_means = np.zeros((n_states, n_dims))
+    d_covars = np.zeros((n_states, n_dims, n_dims))
+    residual = np.empty(n_dims)
+    z = np.empty(n_dims)
+    u = np.empty(n_dims)
+    for i in range(n_states):
+        mass = 0.0
+        for t in range(n_frames):
+            weight = posteriors[t, i]
+            mass += weight
+            if weight <= NEGLIGIBLE:
+                continue
+            for c in range(n_dims):
+                residual[c] = X[t, c] - means[i, c]
+            u[:] = 0.0
+            for k in range(n_dims):
+                total = 0.0
+                for c in range(k + 1):
+                    total += whitening[i, k, c] * residual[c]
+                z[k] = total
+                for s in range(k + 1):  # u = W^T z
+                    u[s] += whitening[i, k, s] * total
+            for r in range(n_dims):
+                first[i, r] += weight * z[r]
+                scaled = weight * u[r]
+                d_means[i, r] += scaled
+                for s in range(r + 1):
+                    d_covars[i, r, s] += scaled * u[s]
+        for r in range(n_dims):
+            for s in range(r + 1):
+                total = 0.0
+                for k in range(r, n_dims):  # (W^T W)[r, s], W lower triangular
+                    total += whitening[i, k, r] * whitening[i, k, s]
+                d_covars[i, r, s] = 0.5 * (d_covars[i, r, s] - mass * total)
+    return first, d_means, d_covars
 
 
 @compile_kernel
