@@ -16,10 +16,12 @@ from .blending import blend_covariances, blend_duration_probs, blend_means
 from .gaussian import add_variance, factorize
 from .gradient import (
     blended_gradient,
+    flat_projection,
     log_likelihood_gradient,
     projected_means,
     uniform_segmentation,
-    weight_model,
+    weight_model_linear,
+    weight_model_quadratic,
 )
 from .grid import OutOfRangeError, RectilinearGrid
 from .search import ParameterEstimate, WeightModel, estimate_setting
@@ -118,11 +120,18 @@ class SettingEstimation:
             factors = factorize(means, add_variance(covars, key**2), self.covariance_type)
             durations = np.arange(1, self._duration_probs.shape[2] + 1)
             expected = (self._duration_probs @ durations).mean(axis=0)
-            projected = projected_means(self._means, factors.whitening)
-            self._start_cache[key] = (factors.whitening, projected, expected)
-        whitening, projected, expected = self._start_cache[key]
-        segmentation = uniform_segmentation(len(X), expected, complete=complete)
-        return WeightModel(*weight_model(projected, whitening, X, segmentation))
+            flat = flat_projection(projected_means(self._means, factors.whitening))
+            self._start_cache[key] = (factors.whitening, flat, expected)
+        whitening, flat, expected = self._start_cache[key]
+        # The segmentation and the quadratic depend on the length alone (at most the
+        # longest movement's frames, so the cache stays small).
+        shape = (key, len(X), complete)
+        if shape not in self._start_cache:
+            segmentation = uniform_segmentation(len(X), expected, complete=complete)
+            quadratic = weight_model_quadratic(flat, segmentation.sum(axis=0))
+            self._start_cache[shape] = segmentation, quadratic
+        segmentation, quadratic = self._start_cache[shape]
+        return WeightModel(weight_model_linear(flat, whitening, X, segmentation), quadratic)
 
     def log_likelihood_gradient(
         self,

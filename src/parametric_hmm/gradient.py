@@ -19,11 +19,14 @@ from ._jit import BACKEND
 __all__ = [
     "ScoreGradient",
     "blended_gradient",
+    "flat_projection",
     "gradients",
     "log_likelihood_gradient",
     "projected_means",
     "uniform_segmentation",
     "weight_model",
+    "weight_model_linear",
+    "weight_model_quadratic",
 ]
 
 
@@ -162,17 +165,32 @@ def weight_model(projected, whitening, X, posteriors):
     linear : array of shape (n_exemplars,)
     quadratic : array of shape (n_exemplars, n_exemplars)
     """
+    flat = flat_projection(projected)
+    return weight_model_linear(flat, whitening, X, posteriors), weight_model_quadratic(
+        flat, posteriors.sum(axis=0)
+    )
+
+
+def flat_projection(projected):
+    """:func:`projected_means` as a matrix (n_exemplars, n_states * n_dims)."""
     n_states, n_exemplars, n_dims = projected.shape
-    mass = posteriors.sum(axis=0)
+    return projected.transpose(1, 0, 2).reshape(n_exemplars, n_states * n_dims)
+
+
+def weight_model_linear(flat, whitening, X, posteriors):
+    """The linear term of :func:`weight_model`, ``sum_i (W_i sum_t w_ti x_t) . W_i mu_i^c``."""
     sums = posteriors.T @ X  # (n_states, n_dims)
     if whitening.ndim == 3:
         whitened = (whitening @ sums[:, :, None])[:, :, 0]
     else:
         whitened = whitening * sums
-    flat = projected.transpose(1, 0, 2).reshape(n_exemplars, n_states * n_dims)
-    linear = flat @ whitened.ravel()
-    quadratic = (flat * np.repeat(mass, n_dims)) @ flat.T
-    return linear, quadratic
+    return flat @ whitened.ravel()
+
+
+def weight_model_quadratic(flat, mass):
+    """The quadratic term of :func:`weight_model`, ``sum_i n_i (W_i mu_i^c) . (W_i mu_i^d)``."""
+    n_dims = flat.shape[1] // len(mass)
+    return (flat * np.repeat(mass, n_dims)) @ flat.T
 
 
 def uniform_segmentation(n_frames, expected_durations, *, complete=True):

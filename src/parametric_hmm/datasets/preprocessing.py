@@ -6,7 +6,8 @@ Pure functions on (n_frames, n_dims) arrays of stacked point coordinates.
 from __future__ import annotations
 
 import numpy as np
-from scipy.linalg import solve_banded
+
+from .._jit import compile_kernel
 
 __all__ = ["center_on", "resample", "trim_rest"]
 
@@ -53,6 +54,7 @@ def resample(X, n):
     return out
 
 
+@compile_kernel
 def _not_a_knot_spline(Y, n):
     """The not-a-knot cubic spline through Y at evenly spaced knots, at n evenly spaced times.
 
@@ -65,6 +67,9 @@ def _not_a_knot_spline(Y, n):
     second-to-last knot (not-a-knot), ``m_0 - m_2 = 2 (d_0 - d_1)``; eliminating
     ``m_2`` (``m_{n-3}``) with the first (last) interior equation keeps the
     system tridiagonal: ``m_0 + 2 m_1 = (5 d_0 + d_1) / 2`` and its mirror image.
+    It is solved by elimination without pivoting, safe here: after the first
+    row every pivot is at least 2 (interior rows 1, 4, 1), and the last one
+    1 - 2 / (pivot before) > 0.4.
 
     Parameters
     ----------
@@ -75,30 +80,46 @@ def _not_a_knot_spline(Y, n):
     -------
     array of shape (n, n_dims)
     """
-    n_knots = len(Y)
+    n_knots, n_dims = Y.shape
     h = 1.0 / (n_knots - 1)
-    secants = np.diff(Y, axis=0) / h  # (n_knots - 1, n_dims)
-    bands = np.zeros((3, n_knots))
-    rhs = np.empty_like(Y)
-    bands[0, 2:] = 1.0  # super-diagonal of rows 1..n-2
-    bands[1, 1:-1] = 4.0
-    bands[2, :-2] = 1.0  # sub-diagonal of rows 1..n-2
-    rhs[1:-1] = 3.0 * (secants[:-1] + secants[1:])
-    bands[1, 0], bands[0, 1] = 1.0, 2.0
-    rhs[0] = 0.5 * (5.0 * secants[0] + secants[1])
-    bands[1, -1], bands[2, -2] = 1.0, 2.0
-    rhs[-1] = 0.5 * (secants[-2] + 5.0 * secants[-1])
-    slopes = solve_banded((1, 1), bands, rhs, check_finite=False)
-    times = np.linspace(0.0, 1.0, n) / h
-    interval = np.minimum(times.astype(np.int64), n_knots - 2)
-    t = (times - interval)[:, None]
-    t2, t3 = t * t, t * t * t
-    return (
-        (2 * t3 - 3 * t2 + 1) * Y[interval]
-        + (t3 - 2 * t2 + t) * h * slopes[interval]
-        + (-2 * t3 + 3 * t2) * Y[interval + 1]
-        + (t3 - t2) * h * slopes[interval + 1]
-    )
+    slopes = np.empty((n_knots, n_dims))
+    pivots = np.empty(n_knots)
+    upper = np.empty(n_knots)  # super-diagonal after elimination
+    for d in range(n_dims):
+        first = (Y[1, d] - Y[0, d]) / h
+        second = (Y[2, d] - Y[1, d]) / h
+        slopes[0, d] = 0.5 * (5.0 * first + second)
+        for i in range(1, n_knots - 1):
+            slopes[i, d] = 3.0 * (Y[i + 1, d] - Y[i - 1, d]) / h
+        before = (Y[n_knots - 2, d] - Y[n_knots - 3, d]) / h
+        last = (Y[n_knots - 1, d] - Y[n_knots - 2, d]) / h
+        slopes[n_knots - 1, d] = 0.5 * (before + 5.0 * last)
+    # Forward elimination (the same matrix for every coordinate).
+    pivots[0], upper[0] = 1.0, 2.0
+    for i in range(1, n_knots):
+        lower = 2.0 if i == n_knots - 1 else 1.0
+        diagonal = 1.0 if i == n_knots - 1 else 4.0
+        factor = lower / pivots[i - 1]
+        pivots[i] = diagonal - factor * upper[i - 1]
+        upper[i] = 1.0
+        for d in range(n_dims):
+            slopes[i, d] -= factor * slopes[i - 1, d]
+    for d in range(n_dims):
+        slopes[n_knots - 1, d] /= pivots[n_knots - 1]
+        for i in range(n_knots - 2, -1, -1):
+            slopes[i, d] = (slopes[i, d] - upper[i] * slopes[i + 1, d]) / pivots[i]
+    out = np.empty((n, n_dims))
+    for j in range(n):
+        time = j / (n - 1) / h
+        k = min(int(time), n_knots - 2)
+        t = time - k
+        t2 = t * t
+        t3 = t2 * t
+        a, b = 2 * t3 - 3 * t2 + 1, (t3 - 2 * t2 + t) * h
+        c, e = -2 * t3 + 3 * t2, (t3 - t2) * h
+        for d in range(n_dims):
+            out[j, d] = a * Y[k, d] + b * slopes[k, d] + c * Y[k + 1, d] + e * slopes[k + 1, d]
+    return out
 
 
 def center_on(X, point_names, point="sternum"):
