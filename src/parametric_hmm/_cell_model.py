@@ -13,7 +13,13 @@ import numpy as np
 
 from ._jit import compile_kernel
 
-__all__ = ["corner_terms", "maximise_in_cell"]
+__all__ = [
+    "cell_step",
+    "corner_terms",
+    "gauss_newton_curvature",
+    "maximise_in_cell",
+    "secant_update",
+]
 
 
 @compile_kernel
@@ -180,3 +186,66 @@ def maximise_in_cell(linear, quadratic, correction, u, lower, upper):
         if moved < 1e-10:
             break
     return u, value - start
+
+
+@compile_kernel
+def cell_step(linear, quadratic, indices, weights, gradient, correction, g, cell, lower, upper):
+    """:func:`maximise_in_cell` for one pass's weight model on a cell's corners.
+
+    ``linear`` and ``quadratic`` span all exemplars; ``indices``, ``weights``
+    and ``gradient`` are the cell's corners, their blend weights and the exact
+    log-likelihood gradient there. The model's linear term is shifted so its
+    gradient at the blend equals the exact one. Returns the maximiser in
+    grid coordinates and the model's predicted gain.
+    """
+    m = indices.shape[0]
+    local_quadratic = np.empty((m, m))
+    local_linear = np.empty(m)
+    for a in range(m):
+        modelled = linear[indices[a]]
+        for b in range(m):
+            local_quadratic[a, b] = quadratic[indices[a], indices[b]]
+            modelled -= quadratic[indices[a], indices[b]] * weights[b]
+        local_linear[a] = linear[indices[a]] + gradient[a] - modelled
+    u, gain = maximise_in_cell(
+        local_linear, local_quadratic, correction, g - cell, lower - cell, upper - cell
+    )
+    return cell + u, gain
+
+
+@compile_kernel
+def gauss_newton_curvature(quadratic, indices, jacobian):
+    """``J^T Q J`` of a pass's weight model on a cell's corners, in grid coordinates."""
+    m, n_dims = jacobian.shape
+    out = np.zeros((n_dims, n_dims))
+    for a in range(m):
+        for b in range(m):
+            q = quadratic[indices[a], indices[b]]
+            for k in range(n_dims):
+                for l in range(n_dims):
+                    out[k, l] += jacobian[a, k] * q * jacobian[b, l]
+    return out
+
+
+@compile_kernel
+def secant_update(correction, step, change, curvature):
+    """BFGS update of the curvature correction from one step (Powell's skip rule).
+
+    ``change`` is minus the change of the gradient along ``step``; the full
+    curvature ``curvature + correction`` is updated and the correction
+    returned. Pairs with too little curvature along the step are skipped.
+    """
+    n_dims = step.shape[0]
+    full = curvature + correction
+    product = full @ step
+    along = step @ product
+    secant = step @ change
+    if along <= 0 or secant <= 0.2 * along:
+        return correction.copy()
+    updated = np.empty((n_dims, n_dims))
+    for k in range(n_dims):
+        for l in range(n_dims):
+            updated[k, l] = (
+                full[k, l] - product[k] * product[l] / along + change[k] * change[l] / secant
+            )
+    return updated - curvature

@@ -227,7 +227,7 @@ class RectilinearGrid:
 
     def cell_box(self, cell):
         """(lower, upper) grid coordinates of a cell; the outer faces reach the extended bounds."""
-        key = tuple(int(k) for k in cell)
+        key = tuple(np.asarray(cell).tolist())
         if key not in self._boxes:
             cell = np.array(key, dtype=np.int64)
             lower, upper = self.grid_bounds
@@ -290,7 +290,7 @@ class RectilinearGrid:
 
     def _corner_nodes(self, cell):
         """Settings (2^d, d) and exemplars (2^d,) of a cell's corners (cached per cell)."""
-        key = tuple(int(k) for k in cell)
+        key = tuple(cell.tolist())
         if key not in self._corners:
             index = tuple((np.array(key) + self._offsets).T)
             corners = self.nodes[index], self.node_exemplar[index]

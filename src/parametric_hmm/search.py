@@ -40,7 +40,7 @@ from typing import NamedTuple
 
 import numpy as np
 
-from ._cell_model import maximise_in_cell
+from ._cell_model import cell_step, gauss_newton_curvature, secant_update
 from .grid import Interpolation, RectilinearGrid
 
 __all__ = [
@@ -236,21 +236,16 @@ def _raster_maximum(grid, model):
 
 
 def _cell_step(point, correction, lower, upper):
-    """Maximise the point's weight model over its cell; returns (g, predicted gain).
+    """Maximise the point's weight model over its cell box; returns (g, predicted gain).
 
-    The model ``b . v - 0.5 v^T Q v`` on the cell's corners, with ``b`` shifted
-    so its gradient at the point equals the exact one
-    (:func:`parametric_hmm._cell_model.maximise_in_cell`).
+    The model on the cell's corners, first-order corrected to the exact
+    gradient (:func:`parametric_hmm._cell_model.cell_step`).
     """
-    indices, weights = point.interp.indices, point.interp.weights
-    quadratic = point.model.quadratic[indices][:, indices]
-    linear = point.model.linear[indices]
-    linear = linear + (point.gradient - (linear - quadratic @ weights))
-    cell = point.cell
-    u, gain = maximise_in_cell(
-        linear, quadratic, correction, point.g - cell, lower - cell, upper - cell
-    )
-    return cell + u, gain
+    model, interp = point.model, point.interp
+    return cell_step(
+        model.linear, model.quadratic, interp.indices, interp.weights, point.gradient,
+        correction, point.g, point.cell.astype(float), lower, upper,
+    )  # fmt: skip
 
 
 def _step_into(grid, point, neighbour, correction):
@@ -294,22 +289,15 @@ def _faces_to_cross(grid, point, lower, upper):
 
 
 def _secant_update(correction, old, new, curvature_new):
-    """BFGS update of the curvature correction from one accepted step (Powell's skip rule)."""
-    step = new.g - old.g
+    """BFGS update of the curvature correction from the step between two passes."""
     change = old.setting_gradient - new.setting_gradient  # minus the gradient's change
-    full = curvature_new + correction
-    along = step @ full @ step
-    if step @ change <= 0.2 * along or along <= 0:
-        return correction
-    product = full @ step
-    updated = full - np.outer(product, product) / along + np.outer(change, change) / (step @ change)
-    return updated - curvature_new
+    return secant_update(correction, new.g - old.g, change, curvature_new)
 
 
 def _gauss_newton_curvature(point):
-    indices = point.interp.indices
-    jacobian = point.interp.jacobian
-    return jacobian.T @ point.model.quadratic[indices][:, indices] @ jacobian
+    return gauss_newton_curvature(
+        point.model.quadratic, point.interp.indices, point.interp.jacobian
+    )
 
 
 def _gauss_newton_on_grid(objective, grid, g, max_iter=50):
