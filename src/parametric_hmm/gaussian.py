@@ -145,31 +145,52 @@ def _whitening_loops(covars):
 
     Returns ``ok=False`` (and garbage) if a matrix is not positive definite,
     so the caller can fall back to LAPACK and name the offending states.
+    The states are innermost: each state gets the usual row-by-row
+    Cholesky and forward substitution, but the loops run across the states
+    (one SIMD lane each) instead of state after state through short
+    dependent loops; the setting search factorises a blend of 20 states of
+    21 x 21 at every pass (0.09 -> 0.07 ms).
     """
     n_states, n_dims, _ = covars.shape
-    whitening = np.zeros_like(covars)
-    log_det = np.zeros(n_states)
-    L = np.zeros((n_dims, n_dims))
+    stacked = np.empty((n_dims, n_dims, n_states))  # (row, column, state)
     for i in range(n_states):
         for r in range(n_dims):
             for c in range(r + 1):
-                total = covars[i, r, c]
-                for k in range(c):
-                    total -= L[r, k] * L[c, k]
-                if r == c:
-                    if not total > 0.0:
-                        return whitening, log_det, False
-                    L[r, r] = np.sqrt(total)
-                    log_det[i] += np.log(L[r, r])
-                else:
-                    L[r, c] = total / L[c, c]
-        for c in range(n_dims):
-            whitening[i, c, c] = 1.0 / L[c, c]
-            for r in range(c + 1, n_dims):
-                total = 0.0
-                for k in range(c, r):
-                    total += L[r, k] * whitening[i, k, c]
-                whitening[i, r, c] = -total / L[r, r]
+                stacked[r, c, i] = covars[i, r, c]
+    L = np.zeros((n_dims, n_dims, n_states))
+    total = np.empty(n_states)
+    for r in range(n_dims):
+        for c in range(r + 1):
+            total[:] = stacked[r, c]
+            for k in range(c):
+                for i in range(n_states):
+                    total[i] -= L[r, k, i] * L[c, k, i]
+            if r == c:
+                for i in range(n_states):
+                    if not total[i] > 0.0:
+                        return np.zeros_like(covars), np.zeros(n_states), False
+                    L[r, r, i] = np.sqrt(total[i])
+            else:
+                for i in range(n_states):
+                    L[r, c, i] = total[i] / L[c, c, i]
+    inverse = np.zeros((n_dims, n_dims, n_states))
+    for c in range(n_dims):
+        for i in range(n_states):
+            inverse[c, c, i] = 1.0 / L[c, c, i]
+        for r in range(c + 1, n_dims):
+            total[:] = 0.0
+            for k in range(c, r):
+                for i in range(n_states):
+                    total[i] += L[r, k, i] * inverse[k, c, i]
+            for i in range(n_states):
+                inverse[r, c, i] = -total[i] / L[r, r, i]
+    whitening = np.zeros_like(covars)
+    log_det = np.zeros(n_states)
+    for i in range(n_states):
+        for r in range(n_dims):
+            log_det[i] += np.log(L[r, r, i])
+            for c in range(r + 1):
+                whitening[i, r, c] = inverse[r, c, i]
     return whitening, log_det, True
 
 

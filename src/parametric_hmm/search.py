@@ -165,14 +165,17 @@ def box_search(
         free = ~held
         if np.max(np.abs(gradient[free]), initial=0.0) < gtol:
             return x, -value, True, inverse_hessian
-        direction = np.zeros(n)
-        direction[free] = -inverse_hessian[np.ix_(free, free)] @ gradient[free]
+        if free.all():
+            direction = -(inverse_hessian @ gradient)
+        else:
+            direction = np.zeros(n)
+            direction[free] = -inverse_hessian[np.ix_(free, free)] @ gradient[free]
         if direction @ gradient >= 0:  # not a descent direction: restart from steepest descent
             inverse_hessian = np.eye(n) * min(1.0, 0.25 / np.max(np.abs(gradient[free])))
             direction = np.where(free, -inverse_hessian.diagonal() * gradient, 0.0)
         step = 1.0
         for _ in range(30):
-            candidate = np.clip(x + step * direction, lower, upper)
+            candidate = np.minimum(np.maximum(x + step * direction, lower), upper)
             new_value, new_gradient = function(candidate)
             if new_value <= value + 1e-4 * gradient @ (candidate - x):
                 break
