@@ -24,8 +24,11 @@ Processes come from a pool kept for the rest of the session (starting one
 costs an import of the library, 1-2 s on a loaded 2-core machine), forked
 from a server process where the platform has one (``forkserver``: safe in a
 threaded parent, unlike ``fork``) and spawned elsewhere. The shared object is
-pickled once per call and unpickled once per worker and call; pickle is
-used only for this transport between our own processes, never for files.
+pickled once per call into a temporary file that the tasks name (a pair of
+models is 6 MB: sent with each of a call's chunks it cost more than a
+recognition of 200 movements gained), and unpickled once per worker and
+call; pickle is used only for this transport between our own processes,
+and the file is removed when the call ends.
 A Dask ``client`` sends the work to a cluster instead
 (:mod:`parametric_hmm.distributed`).
 """
@@ -36,6 +39,7 @@ import itertools
 import multiprocessing
 import os
 import pickle
+import tempfile
 import uuid
 from collections.abc import Callable, Sequence
 from concurrent.futures import (
@@ -171,8 +175,11 @@ def map_chunks(
         with ThreadPoolExecutor(n_workers) as executor:
             return _gather(executor, run_chunk, function, shared, items, slices, progress,
                            description)  # fmt: skip
-    call = _SharedInProcess(uuid.uuid4().hex, pickle.dumps(shared, pickle.HIGHEST_PROTOCOL))
+    handle, path = tempfile.mkstemp(prefix="phmm-shared-", suffix=".pickle")
     try:
+        with os.fdopen(handle, "wb") as file:
+            pickle.dump(shared, file, pickle.HIGHEST_PROTOCOL)
+        call = _SharedInProcess(uuid.uuid4().hex, path)
         return _gather(_process_pool(n_workers), _run_chunk_in_process, function, call, items,
                        slices, progress, description)  # fmt: skip
     except BaseException:
@@ -180,6 +187,8 @@ def map_chunks(
         # is not reused.
         _drop_pool(n_workers)
         raise
+    finally:
+        os.unlink(path)
 
 
 class Each:
@@ -276,17 +285,19 @@ def _advance(bar, results, s: slice) -> list:
 
 
 class _SharedInProcess:
-    """The shared object, pickled once in the parent, unpickled once per worker and call."""
+    """Where a call's shared object lies, pickled once by the parent: unpickled once per
+    worker and call (``token`` names the call)."""
 
-    def __init__(self, token: str, payload: bytes):
+    def __init__(self, token: str, path: str):
         self.token = token
-        self.payload = payload
+        self.path = path
 
 
 def _run_chunk_in_process(function, call: _SharedInProcess, chunk):
     global _WORKER_SHARED
     if _WORKER_SHARED is None or _WORKER_SHARED[0] != call.token:
-        _WORKER_SHARED = (call.token, pickle.loads(call.payload))
+        with open(call.path, "rb") as file:
+            _WORKER_SHARED = (call.token, pickle.load(file))
     return function(_WORKER_SHARED[1], chunk)
 
 
