@@ -331,10 +331,11 @@ class RectilinearGrid:
         p = _check_point(p, self.n_dims)
         lower, upper = self.grid_bounds
         guess = self._approximate_grid(p)  # exact on a regular grid: then no cell inversion
-        if np.all((guess >= lower) & (guess <= upper)) and np.allclose(
-            self.to_setting(guess), p, rtol=0, atol=1e-12 * (1 + np.abs(p).max())
-        ):
-            return guess
+        slack = 1e-9  # rounding of a setting computed from grid coordinates on the bounds
+        if np.all((guess >= lower - slack) & (guess <= upper + slack)):
+            guess = np.minimum(np.maximum(guess, lower), upper)
+            if np.max(np.abs(self.to_setting(guess) - p)) <= 1e-12 * (1 + np.abs(p).max()):
+                return guess
         best = None
         cells = itertools.product(*(range(n - 1) for n in self.shape))
         cells = sorted(
@@ -398,13 +399,19 @@ class RectilinearGrid:
         )
         return result.x
 
+    @functools.cached_property
+    def _axis_levels(self):
+        """Mean setting of every level along every axis (list of arrays)."""
+        return [
+            np.array([np.take(self.nodes[..., k], j, axis=k).mean() for j in range(n)])
+            for k, n in enumerate(self.shape)
+        ]
+
     def _approximate_grid(self, p):
         """Per-axis linear guess of the grid coordinates (exact on regular grids)."""
         g = np.empty(self.n_dims)
         for k, n in enumerate(self.shape):
-            axis_levels = np.array(
-                [np.take(self.nodes[..., k], j, axis=k).mean() for j in range(n)]
-            )
+            axis_levels = self._axis_levels[k]
             g[k] = np.interp(p[k], axis_levels, np.arange(n), left=np.nan, right=np.nan)
             if np.isnan(g[k]):
                 spacing = (axis_levels[-1] - axis_levels[0]) / (n - 1)

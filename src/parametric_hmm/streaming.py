@@ -282,6 +282,9 @@ class StreamingRecognizer:
 
 def _fill_gaps(segment):
     """Dropped frames (NaN rows) joined linearly; ``None`` if fewer than two frames are valid."""
-    if np.all(np.isfinite(segment), axis=1).sum() < 2:
+    valid = np.all(np.isfinite(segment), axis=1)
+    if valid.all():
+        return segment  # nothing dropped (the common case): no gap filling
+    if valid.sum() < 2:
         return None
     return fill_gaps(segment, max_gap=None, point_names=["frame"], method="linear")
