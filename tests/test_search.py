@@ -226,7 +226,7 @@ def test_an_evaluation_budget_returns_the_best_setting_evaluated(toy_point_model
         calls += 1
     assert estimate.log_likelihood >= full.log_likelihood - 1e-3
     np.testing.assert_allclose(estimate.parameter, full.parameter, atol=1e-3)
-    for bad in (0, 1.5, -2):
+    for bad in (0, 1.5, -2, "2", True):
         with pytest.raises(ValueError, match="max_evaluations must be a positive integer"):
             toy_point_model.estimate(X, max_evaluations=bad)
 

@@ -81,7 +81,7 @@ class SettingEstimation:
         covars = blend_covariances(
             self._covars, indices, weights, self.covariance_type, self.min_covar
         )
-        gradient = log_likelihood_gradient(
+        outcome = log_likelihood_gradient(
             X,
             blend_means(self._means, indices, weights),
             add_variance(covars, noise) if noise else covars,
@@ -90,16 +90,15 @@ class SettingEstimation:
             complete=complete,
             means_stack=self._means if with_model else None,
         )
-        if with_model:
-            gradient, model = gradient
+        score, model = outcome if with_model else (outcome, None)
         weight_gradient = (
-            self._means[indices].reshape(m, -1) @ gradient.means.ravel()
-            + self._covars[indices].reshape(m, -1) @ gradient.covars.ravel()
-            + log_probs @ gradient.log_durations.ravel()
+            self._means[indices].reshape(m, -1) @ score.means.ravel()
+            + self._covars[indices].reshape(m, -1) @ score.covars.ravel()
+            + log_probs @ score.log_durations.ravel()
         )
         if with_model:
-            return gradient.log_likelihood, weight_gradient, WeightModel(*model)
-        return gradient.log_likelihood, weight_gradient
+            return score.log_likelihood, weight_gradient, WeightModel(*model)
+        return score.log_likelihood, weight_gradient
 
     def _start_model(self, X, observation_noise, complete):
         """The weight model of X under a uniform segmentation: where the search starts.

@@ -12,6 +12,7 @@ import numpy as np
 
 from . import gaussian
 from ._blas import serial_blas
+from .arrays import check_count
 from .blending import weighted_sum
 from .trajectory import (
     DEFAULT_PRIOR,
@@ -208,8 +209,7 @@ class Synthesis:
         -------
         array of shape (n_samples, n_frames, n_dims)
         """
-        if int(n_samples) != n_samples or n_samples < 1:
-            raise ValueError(f"n_samples must be a positive integer, got {n_samples!r}.")
+        n_samples = check_count(n_samples, "n_samples")
         distribution, conditioned = self._conditioned(
             p,
             start,
@@ -223,4 +223,4 @@ class Synthesis:
             timing=timing,
         )
         rng = np.random.default_rng(random_state)
-        return sample(distribution, conditioned, int(n_samples), rng)
+        return sample(distribution, conditioned, n_samples, rng)

@@ -17,7 +17,14 @@ from typing import NamedTuple
 
 import numpy as np
 
-__all__ = ["SettingGroups", "check_frames", "check_sequences", "group_settings"]
+__all__ = ["SettingGroups", "check_count", "check_frames", "check_sequences", "group_settings"]
+
+
+def check_count(value, name: str) -> int:
+    """``value`` as an int if it is a positive integer (not a bool); else a ValueError naming it."""
+    if isinstance(value, (bool, np.bool_)) or not isinstance(value, (int, np.integer)) or value < 1:
+        raise ValueError(f"{name} must be a positive integer, got {value!r}.")
+    return int(value)
 
 
 def check_frames(

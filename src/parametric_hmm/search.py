@@ -41,6 +41,7 @@ from typing import NamedTuple
 import numpy as np
 
 from ._cell_model import cell_step, gauss_newton_curvature, secant_update
+from .arrays import check_count
 from .grid import Interpolation, RectilinearGrid
 
 __all__ = [
@@ -480,8 +481,8 @@ def estimate_setting(
     """
     if search not in SEARCHES:
         raise ValueError(f"search must be one of {', '.join(SEARCHES)}, got {search!r}.")
-    if max_evaluations is not None and not (int(max_evaluations) == max_evaluations >= 1):
-        raise ValueError(f"max_evaluations must be a positive integer, got {max_evaluations!r}.")
+    if max_evaluations is not None:
+        max_evaluations = check_count(max_evaluations, "max_evaluations")
     counted = _Counted(objective, max_evaluations)
     if start is not None:
         start = np.asarray(start, dtype=float)

@@ -14,6 +14,7 @@ from typing import NamedTuple
 
 import numpy as np
 
+from .arrays import check_count
 from .datasets.gaps import fill_gaps
 
 __all__ = ["Event", "StreamingRecognizer"]
@@ -107,12 +108,9 @@ class StreamingRecognizer:
         self.returned = returned
         self._padding = round(padding * rate)
         self._min_length = round(min_duration * rate)
-        if provisional_evaluations is not None and not (
-            int(provisional_evaluations) == provisional_evaluations >= 1
-        ):
-            raise ValueError(
-                "provisional_evaluations must be a positive integer or None, got "
-                f"{provisional_evaluations!r}."
+        if provisional_evaluations is not None:
+            provisional_evaluations = check_count(
+                provisional_evaluations, "provisional_evaluations"
             )
         self.provisional_evaluations = provisional_evaluations
         self.reset()
