@@ -389,6 +389,10 @@ def test_linear_gap_filling_is_interpolation_between_valid_frames_with_no_limit(
     for k in range(5):  # np.interp holds the ends, as the nearest valid frame does
         expected = np.interp(frames, frames[~dropped], X[~dropped, k])
         np.testing.assert_allclose(filled[:, k], expected, atol=1e-15)
+    # The stream's path (whole dropped frames, no validation) is the same fill.
+    np.testing.assert_array_equal(
+        ph.datasets.gaps.fill_frames(holed, dropped, method="linear"), filled
+    )
     with pytest.raises(ValueError, match="method must be one of spline, linear"):
         fill_gaps(holed, rate=60.0, method="cubic")
     with pytest.raises(ValueError, match="rate must be a positive frame rate"):

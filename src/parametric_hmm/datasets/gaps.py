@@ -17,7 +17,7 @@ import numbers
 import numpy as np
 from scipy.interpolate import CubicSpline, make_smoothing_spline
 
-__all__ = ["fill_gaps", "missing_frames"]
+__all__ = ["fill_frames", "fill_gaps", "missing_frames"]
 
 
 def missing_frames(X, n_points: int, *, zero_is_gap: bool = False) -> np.ndarray:
@@ -120,7 +120,6 @@ def fill_gaps(
         raise ValueError(f"{source} has infinite coordinates; mark missing values with NaN")
     missing = missing_frames(X, len(names), zero_is_gap=zero_is_gap)
     limit = len(X) if max_gap is None else round(max_gap * rate)
-    frames = np.arange(len(X))
     for k, name in enumerate(names):
         gone = missing[:, k]
         if not gone.any():
@@ -136,12 +135,30 @@ def fill_gaps(
                     f"max_gap={max_gap} s ({limit} frames); raise max_gap or cut the trial"
                 )
         columns = slice(n_axes * k, n_axes * (k + 1))
-        seen = frames[~gone]
-        inside = gone & (frames > seen[0]) & (frames < seen[-1])
-        if inside.any():
-            X[inside, columns] = _CURVES[method](seen, X[seen, columns])(frames[inside])
-        X[frames < seen[0], columns] = X[seen[0], columns]
-        X[frames > seen[-1], columns] = X[seen[-1], columns]
+        X[:, columns] = fill_frames(X[:, columns], gone, method=method)
+    return X
+
+
+def fill_frames(X: np.ndarray, gone: np.ndarray, *, method: str = "spline") -> np.ndarray:
+    """Rows of X where ``gone`` is True refilled from the others: the core of :func:`fill_gaps`.
+
+    No validation: ``X`` (n_frames, n_cols) float, ``gone`` (n_frames,)
+    bool with at least one False row. Interior rows follow the curve
+    through the other rows; rows before the first or after the last kept
+    row hold it. The streaming recognizer calls it on whole dropped frames.
+
+    Returns
+    -------
+    ndarray of shape (n_frames, n_cols), a copy
+    """
+    X = np.array(X, dtype=float)
+    frames = np.arange(len(X))
+    seen = frames[~gone]
+    inside = gone & (frames > seen[0]) & (frames < seen[-1])
+    if inside.any():
+        X[inside] = _CURVES[method](seen, X[seen])(frames[inside])
+    X[: seen[0]] = X[seen[0]]
+    X[seen[-1] + 1 :] = X[seen[-1]]
     return X
 
 
@@ -154,10 +171,19 @@ def _spline(t: np.ndarray, values: np.ndarray):
 
 
 def _line(t: np.ndarray, values: np.ndarray):
-    """Straight lines through values (n, n_axes) over frames t."""
-    return lambda query: np.column_stack(
-        [np.interp(query, t, values[:, k]) for k in range(values.shape[1])]
-    )
+    """Straight lines through values (n, n_axes) over increasing frames t.
+
+    All columns at once, by ``np.interp``'s formula (slope times the offset
+    from the segment's left end), for query frames strictly inside t.
+    """
+
+    def line(query):
+        right = np.searchsorted(t, query)
+        left = right - 1
+        slope = (values[right] - values[left]) / (t[right] - t[left])[:, None]
+        return slope * (query - t[left])[:, None] + values[left]
+
+    return line
 
 
 _CURVES = {"spline": _spline, "linear": _line}
