@@ -222,8 +222,13 @@ class RectilinearGrid:
         return coarse
 
     def _cell(self, g):
-        upper = np.array(self.shape) - 2
-        return np.clip(np.floor(g).astype(np.int64), 0, upper)
+        # minimum/maximum, not np.clip: a third of the cost on 2-3 element arrays
+        return np.minimum(np.maximum(np.floor(g).astype(np.int64), 0), self._last_cell)
+
+    @functools.cached_property
+    def _last_cell(self):
+        """(d,) int index of the last cell along every axis."""
+        return np.array(self.shape, dtype=np.int64) - 2
 
     def cell_box(self, cell):
         """(lower, upper) grid coordinates of a cell; the outer faces reach the extended bounds."""

@@ -134,7 +134,7 @@ class ParametricHMM(SettingEstimation, Synthesis, ParamsMixin):
         self._corner_layout = None
         self._roots = None
         self._start_cache = {}
-        self._longest = None  # frames of the longest movement (prefix_length)
+        self._prefix_scale = None  # (mean exemplar length, longest movement) of prefix_length
 
     # -------------------------------------------------------------- training
 
@@ -317,7 +317,7 @@ class ParametricHMM(SettingEstimation, Synthesis, ParamsMixin):
         self._corner_layout = None
         self._roots = None
         self._start_cache = {}
-        self._longest = None  # frames of the longest movement (prefix_length)
+        self._prefix_scale = None  # (mean exemplar length, longest movement) of prefix_length
 
     @staticmethod
     def _check_parameters(parameters, n_sequences):
@@ -438,11 +438,11 @@ class ParametricHMM(SettingEstimation, Synthesis, ParamsMixin):
         self._check_fitted()
         if self.n_samples is None:
             return int(n_frames)
-        if self._longest is None:
-            self._longest = self.global_model_.length_range[1]
-        longest = self._longest
-        scaled = round(n_frames * self.n_samples / float(np.mean(self.exemplar_lengths_)))
-        return int(np.clip(scaled, 2, longest))
+        if self._prefix_scale is None:
+            mean_length = float(np.mean(self.exemplar_lengths_))
+            self._prefix_scale = mean_length, int(self.global_model_.length_range[1])
+        mean_length, longest = self._prefix_scale
+        return min(max(round(n_frames * self.n_samples / mean_length), 2), longest)
 
     def model_at(self, p, *, clip: bool = False, layout: str = "full") -> LeftRightHMM:
         """The LeftRightHMM interpolated at setting p (docs/design.md §1.3).
