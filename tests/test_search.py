@@ -218,14 +218,18 @@ def test_an_evaluation_budget_returns_the_best_setting_evaluated(toy_point_model
     assert one.log_likelihood == pytest.approx(
         toy_point_model.model_at(start).score(toy_point_model.time_normalise(X)), rel=1e-12
     )
-    # Warm-starting each budgeted call from the last reaches the full search's optimum.
+    # Each one-pass call started where the last would have gone on reaches the
+    # full search's optimum.
     estimate, calls = one, 0
-    while not estimate.converged and calls < 20:
-        estimate = toy_point_model.estimate(X, start=estimate.parameter, max_evaluations=2)
-        assert estimate.n_evaluations <= 2
+    while not estimate.converged and calls < 30:
+        assert estimate.next_setting is not None
+        estimate = toy_point_model.estimate(X, start=estimate.next_setting, max_evaluations=1)
+        assert estimate.n_evaluations == 1
         calls += 1
+    assert estimate.converged and estimate.next_setting is None
     assert estimate.log_likelihood >= full.log_likelihood - 1e-3
     np.testing.assert_allclose(estimate.parameter, full.parameter, atol=1e-3)
+    assert full.next_setting is None
     for bad in (0, 1.5, -2, "2", True):
         with pytest.raises(ValueError, match="max_evaluations must be a positive integer"):
             toy_point_model.estimate(X, max_evaluations=bad)
@@ -234,32 +238,35 @@ def test_an_evaluation_budget_returns_the_best_setting_evaluated(toy_point_model
 def test_provisional_estimates_track_the_prefix_at_a_fixed_cost(paper_models):
     session = ph.datasets.simulate_session(3, tracker_noise=0.02, drop_rate=0.0, seed=21)
     recognizer = ph.MovementRecognizer(paper_models, observation_noise=0.02)
-    online = ph.StreamingRecognizer(recognizer, rate=session.rate, provisional_evaluations=2)
-    budgets, checked = [], 0
-    original = recognizer.recognize
+    online = ph.StreamingRecognizer(recognizer, rate=session.rate)
+    budgets, gaps = [], []
+    original = recognizer._recognize
 
-    def spy(X, **options):
-        budgets.append(options.get("max_evaluations"))
-        return original(X, **options)
+    def spy(X, complete, starts, max_evaluations):
+        budgets.append(max_evaluations)
+        return original(X, complete, starts, max_evaluations)
 
-    recognizer.recognize = spy
+    recognizer._recognize = spy
     for t, frame in enumerate(session.frames):
         online.update(frame)
-        if t % 5 or (provisional := online.current()) is None:
-            continue
-        if budgets[-1] is None:
+        if (provisional := online.current()) is None or budgets[-1] is None or t % 5:
             continue  # the first call of a movement searches to convergence
-        checked += 1
-        # Within two passes per type the estimate is a point the model was evaluated at.
-        label = max(provisional.log_likelihoods, key=provisional.log_likelihoods.get)
         X = np.array(online._frames)
-        model = paper_models[label]
-        assert provisional.log_likelihoods[label] == pytest.approx(
-            model.model_at(provisional.parameters[label], clip=True)
-            .with_observation_noise(0.02)
-            .score_prefix(model.time_normalise(X, complete=False)),
-            rel=1e-9,
-        )
-    assert checked > 10 and set(budgets[1:]) <= {None, 2}
+        full = original(X, False, None, None)[0]
+        assert provisional.label == full.label
+        for label, model in paper_models.items():
+            # Within one pass per type the estimate is a point the model was evaluated at,
+            assert provisional.log_likelihoods[label] == pytest.approx(
+                model.model_at(provisional.parameters[label], clip=True)
+                .with_observation_noise(0.02)
+                .score_prefix(model.time_normalise(X, complete=False)),
+                rel=1e-9,
+            )
+            gaps.append(full.log_likelihoods[label] - provisional.log_likelihoods[label])
+    assert len(gaps) > 100 and set(budgets) == {None, 1}
+    # ... that follows the growing prefix's maximum a Gauss-Newton step behind:
+    # mostly within hundredths of a nat of a fresh full search (which now and
+    # then lands on a lower local maximum, so some gaps are negative).
+    assert np.median(gaps) < 0.05 and np.quantile(gaps, 0.8) < 1.0
     with pytest.raises(ValueError, match="provisional_evaluations must be a positive integer"):
         ph.StreamingRecognizer(recognizer, rate=60.0, provisional_evaluations=0)

@@ -201,7 +201,9 @@ class SettingEstimation:
             end, :meth:`LeftRightHMM.score_prefix`) is maximised.
         max_evaluations : int, optional
             Likelihood passes allowed; the best setting evaluated is returned
-            (``converged=False``) when they run out.
+            (``converged=False``) when they run out, with the setting the
+            search would have tried next (``next_setting``, a ``start`` that
+            continues it).
 
         Returns
         -------

@@ -184,7 +184,11 @@ class MovementRecognizer(ParamsMixin):
     # ------------------------------------------------------------ inference
 
     def _fit_one(self, model, X, complete, start=None, max_evaluations=None):
-        """(maximised log-likelihood, setting or None, frames it was computed on)."""
+        """(maximised log-likelihood, setting or None, frames it was computed on, next setting).
+
+        The next setting is where a search cut short by ``max_evaluations``
+        would have gone on (``None`` otherwise).
+        """
         noise = self.observation_noise
         if isinstance(model, ParametricHMM):
             estimate = model.estimate(
@@ -199,10 +203,10 @@ class MovementRecognizer(ParamsMixin):
                 n_frames = model.n_samples or len(X)
             else:
                 n_frames = model.prefix_length(len(X))
-            return estimate.log_likelihood, estimate.parameter, n_frames
+            return estimate.log_likelihood, estimate.parameter, n_frames, estimate.next_setting
         noisy = model.with_observation_noise(noise)
         value = noisy.score(X) if complete else noisy.score_prefix(X)
-        return value, None, len(X)
+        return value, None, len(X), None
 
     def recognize(
         self,
@@ -232,10 +236,19 @@ class MovementRecognizer(ParamsMixin):
         -------
         Recognition
         """
+        return self._recognize(X, complete, starts, max_evaluations)[0]
+
+    def _recognize(self, X, complete=True, starts=None, max_evaluations=None):
+        """:meth:`recognize`, and label -> the setting a budgeted search would try next.
+
+        The settings continue each type's search in the next call
+        (:class:`~parametric_hmm.streaming.StreamingRecognizer`); a type
+        whose search converged, or a plain HMM, has none.
+        """
         models = self._fitted_models()
         priors = self._check_configuration()
         X = check_frames(X, n_dims=self.n_dims)
-        log_likelihoods, parameters, per_frame = {}, {}, {}
+        log_likelihoods, parameters, per_frame, next_settings = {}, {}, {}, {}
         starts = starts or {}
         normalised = {}  # one time normalisation per length, shared by the types
         for label, model in models.items():
@@ -244,9 +257,11 @@ class MovementRecognizer(ParamsMixin):
                 if model.n_samples not in normalised:
                     normalised[model.n_samples] = model.time_normalise(X)
                 X_model = normalised[model.n_samples]  # estimate keeps a sequence of that length
-            value, parameter, n_frames = self._fit_one(
+            value, parameter, n_frames, next_setting = self._fit_one(
                 model, X_model, complete, starts.get(label), max_evaluations
             )
+            if next_setting is not None:
+                next_settings[label] = next_setting
             log_likelihoods[label] = value
             parameters[label] = parameter
             per_frame[label] = value / n_frames
@@ -261,8 +276,10 @@ class MovementRecognizer(ParamsMixin):
         best = labels[int(np.argmax(joint))]
         threshold = self.threshold
         if threshold is not None and per_frame[best] < threshold:
-            return Recognition(None, None, log_likelihoods, parameters, probabilities)
-        return Recognition(best, parameters[best], log_likelihoods, parameters, probabilities)
+            result = Recognition(None, None, log_likelihoods, parameters, probabilities)
+        else:
+            result = Recognition(best, parameters[best], log_likelihoods, parameters, probabilities)
+        return result, next_settings
 
     def recognize_many(
         self,
@@ -347,7 +364,7 @@ class MovementRecognizer(ParamsMixin):
         per_frame = []
         for X, label in zip(sequences, labels, strict=True):
             X = check_frames(X, n_dims=self.n_dims)
-            value, _, n_frames = self._fit_one(models[label], X, True)
+            value, _, n_frames, _ = self._fit_one(models[label], X, True)
             per_frame.append(value / n_frames)
         if margin is None:
             margin = float(self.n_dims)

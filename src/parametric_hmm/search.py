@@ -81,6 +81,9 @@ class ParameterEstimate(NamedTuple):
     n_evaluations: int
     """Objective evaluations (forward-backward passes) spent."""
     converged: bool
+    next_setting: np.ndarray | None = None
+    """(d,) where the search would have evaluated next when its budget ran out,
+    else ``None``: the ``start`` of a call that continues it."""
 
 
 class _BudgetSpent(Exception):
@@ -95,9 +98,11 @@ class _Counted:
         self.budget = budget
         self.n_evaluations = 0
         self.best = None  # (log-likelihood, setting) of the best evaluation so far
+        self.pending = None  # the setting refused for want of budget
 
     def _call(self, interp, **options):
         if self.budget is not None and self.n_evaluations >= self.budget:
+            self.pending = interp.setting
             raise _BudgetSpent
         self.n_evaluations += 1
         outcome = self.objective(interp, **options)
@@ -126,6 +131,7 @@ def box_search(
     max_iter=100,
     gtol=0.5,
     xtol=1e-4,
+    min_gain=None,
 ):
     """Minimise ``function`` (returning value and gradient) over a box.
 
@@ -145,6 +151,9 @@ def box_search(
     stage); without one the first step is a short steepest-descent step and
     the estimate is scaled to the curvature it observes. ``initial`` is
     ``function(start)`` when the caller has it already (start inside the box).
+    With ``min_gain`` (in units of the function) the search also stops, before
+    evaluating it, at a quasi-Newton step that predicts less decrease than
+    that, once the curvature estimate is informed (given, or updated once).
 
     Returns
     -------
@@ -171,6 +180,9 @@ def box_search(
         else:
             direction = np.zeros(n)
             direction[free] = -inverse_hessian[np.ix_(free, free)] @ gradient[free]
+        predicted = -0.5 * (direction @ gradient)  # the quasi-Newton model's decrease
+        if min_gain is not None and not first_update and 0 < predicted < min_gain:
+            return x, -value, True, inverse_hessian
         if direction @ gradient >= 0:  # not a descent direction: restart from steepest descent
             inverse_hessian = np.eye(n) * min(1.0, 0.25 / np.max(np.abs(gradient[free])))
             direction = np.where(free, -inverse_hessian.diagonal() * gradient, 0.0)
@@ -369,6 +381,7 @@ def _quasi_newton_in_cell(objective, grid, point, correction, lower, upper):
         upper,
         inverse_hessian=inverse,
         initial=(-point.value, -point.setting_gradient),
+        min_gain=None if inverse is None else _MIN_GAIN,
     )
     outer_lower, outer_upper = grid.grid_bounds
     inner_lower, inner_upper = lower > outer_lower, upper < outer_upper
@@ -472,8 +485,10 @@ def estimate_setting(
         maximum); without it the search starts at the grid's centre.
     max_evaluations : int, optional
         Stop after this many evaluations with the best setting evaluated
-        (``converged=False``), e.g. one refinement step per call of a
-        provisional estimate warm-started from the previous one.
+        (``converged=False``) and the one the search would have evaluated
+        next (``next_setting``). Started there, the next call continues the
+        search: a provisional estimate of a growing prefix spends one pass
+        per call this way.
 
     Returns
     -------
@@ -492,7 +507,7 @@ def estimate_setting(
     except _BudgetSpent:
         log_likelihood, p = counted.best
         converged = False
-    return ParameterEstimate(p, log_likelihood, counted.n_evaluations, converged)
+    return ParameterEstimate(p, log_likelihood, counted.n_evaluations, converged, counted.pending)
 
 
 def _search(counted, layout, search, coarse, start, initial_model):

@@ -15,7 +15,7 @@ from typing import NamedTuple
 import numpy as np
 
 from .arrays import check_count
-from .datasets.gaps import fill_gaps
+from .datasets.gaps import fill_frames
 
 __all__ = ["Event", "StreamingRecognizer"]
 
@@ -70,9 +70,10 @@ class StreamingRecognizer:
         the arm counts as back at rest.
     provisional_evaluations : int or None
         Likelihood passes per type in one :meth:`current` call. Each call
-        starts from the previous call's setting, so two passes (evaluate,
-        one Gauss-Newton step) track the estimate as the movement unfolds
-        at a fixed cost; ``None`` searches to convergence every call.
+        evaluates the setting the previous call's search would have tried
+        next, so one pass per type (the evaluation whose Gauss-Newton step
+        the following call takes) follows the maximum as the movement
+        unfolds at a fixed cost; ``None`` searches to convergence every call.
     """
 
     def __init__(
@@ -89,7 +90,7 @@ class StreamingRecognizer:
         returned=0.3,
         padding=0.25,
         min_duration=0.6,
-        provisional_evaluations=2,
+        provisional_evaluations=1,
     ):
         if not rate > 0:
             raise ValueError(f"rate must be a positive frame rate in Hz, got {rate!r}.")
@@ -127,7 +128,7 @@ class StreamingRecognizer:
         self._start = 0
         self._quiet = 0
         self._peak = 0.0
-        self._starts = {}  # the latest provisional settings, warm starts for current()
+        self._starts = {}  # where each type's provisional search goes on in current()
 
     def _average(self, n, end=0):
         """Mean of the valid frames among the n before the last ``end`` frames."""
@@ -252,11 +253,12 @@ class StreamingRecognizer:
 
         Uses the frames seen so far as the start of a movement (the prefix
         likelihood: any state at the end); it sharpens as the movement
-        proceeds. Each type's search starts from its previous provisional
-        setting of the same movement and takes ``provisional_evaluations``
+        proceeds. Each type's search goes on where its previous call of the
+        same movement stopped and takes ``provisional_evaluations``
         likelihood passes (the first call of a movement searches to
         convergence), so calls are cheap enough for every frame and the
-        estimate follows the maximum of the growing prefix.
+        estimate follows the maximum of the growing prefix, a Gauss-Newton
+        step behind it.
         """
         if not self._moving or len(self._frames) < self._min_length:
             return None
@@ -264,10 +266,11 @@ class StreamingRecognizer:
         if filled is None:
             return None
         budget = self.provisional_evaluations if self._starts else None
-        result = self.recognizer.recognize(
+        result, next_settings = self.recognizer._recognize(
             filled, complete=False, starts=self._starts, max_evaluations=budget
         )
-        self._starts = {k: p for k, p in result.parameters.items() if p is not None}
+        evaluated = {k: p for k, p in result.parameters.items() if p is not None}
+        self._starts = evaluated | next_settings
         return result
 
     def feed(self, frames):
@@ -285,4 +288,4 @@ def _fill_gaps(segment):
         return segment  # nothing dropped (the common case): no gap filling
     if valid.sum() < 2:
         return None
-    return fill_gaps(segment, max_gap=None, point_names=["frame"], method="linear")
+    return fill_frames(segment, ~valid, method="linear")
