@@ -12,6 +12,7 @@ from parametric_hmm.grid import (
     OutOfRangeError,
     RectilinearGrid,
     ScatteredLayout,
+    loo_ridge,
     make_layout,
     multilinear_weights,
 )
@@ -188,6 +189,66 @@ def test_linear_layout_weights_are_the_least_squares_hat_matrix():
     coefficients = np.linalg.lstsq(design, values, rcond=None)[0]
     assert interp.weights @ values == pytest.approx(coefficients @ [1.0, *p])
     np.testing.assert_allclose(interp.jacobian.T @ settings, np.eye(2), atol=1e-12)
+
+
+def test_ridge_linear_layout_shrinks_the_slope_toward_the_mean():
+    rng = np.random.default_rng(6)
+    settings = rng.uniform(-1, 1, (6, 2))
+    p = np.array([0.4, -0.7])
+    plain = LinearLayout(settings).interpolate(p).weights
+    np.testing.assert_allclose(LinearLayout(settings, ridge=0.0).interpolate(p).weights, plain)
+    np.testing.assert_allclose(
+        LinearLayout(settings, ridge=1e-12).interpolate(p).weights, plain, atol=1e-9
+    )
+    # The penalised least-squares prediction, written out, with an unpenalised intercept.
+    ridge = 0.5
+    centred = settings - settings.mean(axis=0)
+    scatter = centred.T @ centred
+    values = rng.normal(size=6)
+    slope = np.linalg.solve(scatter + ridge * np.trace(scatter) / 2 * np.eye(2), centred.T @ values)
+    interp = LinearLayout(settings, ridge=ridge).interpolate(p)
+    assert interp.weights.sum() == pytest.approx(1.0)
+    assert interp.weights @ values == pytest.approx(
+        values.mean() + slope @ (p - settings.mean(axis=0))
+    )
+    np.testing.assert_allclose(interp.jacobian.T @ values, slope, atol=1e-12)
+    # A huge penalty leaves the mean of the exemplars.
+    np.testing.assert_allclose(
+        LinearLayout(settings, ridge=1e12).interpolate(p).weights, np.full(6, 1 / 6), atol=1e-9
+    )
+    with pytest.raises(ValueError, match="ridge must be >= 0"):
+        LinearLayout(settings, ridge=-1.0)
+
+
+def test_loo_ridge_uses_exact_leave_one_out_residuals():
+    rng = np.random.default_rng(7)
+    settings = rng.uniform(-1, 1, (7, 2))
+    # Responses exactly affine in the setting: no penalty predicts them better than none.
+    affine = np.column_stack([np.ones(7), settings]) @ rng.normal(size=(3, 4))
+    assert loo_ridge(settings, affine) == 0.0
+    # Responses that do not depend on the setting: the slope only adds variance.
+    noise = rng.normal(size=(7, 4, 2))
+    assert loo_ridge(settings, noise) > 1.0
+    # The chosen penalty minimises the refitted leave-one-out error among the candidates.
+    responses = settings @ rng.normal(size=(2, 3)) + 2.0 * rng.normal(size=(7, 3))
+    candidates = [0.0, 0.1, 1.0, 10.0]
+
+    def spread(x):
+        return np.sum((x - x.mean(axis=0)) ** 2)
+
+    def refitted(ridge):
+        # Left out, the fit keeps the full set's absolute penalty.
+        error = 0.0
+        for i in range(7):
+            rest = np.arange(7) != i
+            kept = ridge * spread(settings) / spread(settings[rest])
+            layout = LinearLayout(settings[rest], ridge=kept, extrapolation=10.0)
+            weights = layout.interpolate(settings[i]).weights
+            error += np.sum((weights @ responses[rest] - responses[i]) ** 2)
+        return error
+
+    errors = [refitted(ridge) for ridge in candidates]
+    assert loo_ridge(settings, responses, candidates) == candidates[int(np.argmin(errors))]
 
 
 def test_linear_layout_range_and_degenerate_settings():
