@@ -49,6 +49,7 @@ from parametric_hmm.experiments.lasa.methods import (
     phmm_average_timing,
     phmm_linear,
     phmm_linear_start,
+    phmm_ridge,
     phmm_start_goal,
     promp,
 )
@@ -83,6 +84,7 @@ __all__ = [
     "phmm_average_timing",
     "phmm_linear",
     "phmm_linear_start",
+    "phmm_ridge",
     "phmm_start_goal",
     "plot_examples",
     "plot_rmse_per_shape",
