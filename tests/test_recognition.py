@@ -233,6 +233,35 @@ def test_both_grid_searches_find_the_dense_grid_maximum_on_the_simulator(paper_d
             assert np.linalg.norm(estimate.parameter - dense) < 0.001, (k, search, dense)
 
 
+def test_pruning_changes_no_label_setting_or_probability(paper_data, paper_models):
+    test = paper_data["test"]
+    pruning = ph.MovementRecognizer(paper_models)
+    searching = ph.MovementRecognizer(paper_models, prune=False)
+    budgets, original = [], pruning._fit_one
+
+    def spy(model, X, complete, start=None, max_evaluations=None):
+        budgets.append(max_evaluations)
+        return original(model, X, complete, start, max_evaluations)
+
+    pruning._fit_one = spy
+    picks = range(0, len(test), 9)
+    for k in picks:
+        pruned, full = pruning.recognize(test.sequences[k]), searching.recognize(test.sequences[k])
+        assert pruned.label == full.label == test.labels[k]
+        assert pruned.probabilities == full.probabilities  # exactly: 0 stays 0
+        np.testing.assert_array_equal(pruned.parameter, full.parameter)
+        assert pruned.log_likelihoods[pruned.label] == full.log_likelihoods[full.label]
+        for label, value in pruned.log_likelihoods.items():
+            assert value <= full.log_likelihoods[label] + 1e-9  # a start, not the maximum
+        assert list(pruned.log_likelihoods) == list(paper_models)
+    # On the noise-free simulator the other type is nearly always provably hopeless
+    # (31 of these 32 movements): one pass for it instead of a search.
+    assert budgets.count(1) > 0.8 * len(picks)
+    assert budgets.count(None) + budgets.count(1) == 2 * len(picks)
+    with pytest.raises(TypeError, match="prune must be True or False"):
+        ph.MovementRecognizer(paper_models, prune="yes").recognize(test.sequences[0])
+
+
 def test_streaming_reports_every_movement_once_matching_offline_recognition(paper_models):
     session = ph.datasets.simulate_session(30, tracker_noise=0.03, drop_rate=0.02, seed=11)
     recognizer = ph.MovementRecognizer(paper_models, observation_noise=0.03)

@@ -24,6 +24,7 @@ from .gradient import (
     weight_model_quadratic,
 )
 from .grid import OutOfRangeError, RectilinearGrid
+from .likelihood_bound import bound_terms, log_likelihood_bound
 from .search import ParameterEstimate, WeightModel, estimate_setting
 
 __all__ = ["SettingEstimation"]
@@ -109,7 +110,7 @@ class SettingEstimation:
         over the chain is needed.
         """
         key = float(observation_noise)
-        if key not in self._start_cache:
+        if key not in self._estimation_cache:
             layout = self._layout("full")
             centre = layout.at_grid((np.array(layout.shape, dtype=float) - 1) / 2)
             covars = blend_covariances(
@@ -120,17 +121,49 @@ class SettingEstimation:
             durations = np.arange(1, self._duration_probs.shape[2] + 1)
             expected = (self._duration_probs @ durations).mean(axis=0)
             flat = flat_projection(projected_means(self._means, factors.whitening))
-            self._start_cache[key] = (factors.whitening, flat, expected)
-        whitening, flat, expected = self._start_cache[key]
+            self._estimation_cache[key] = (factors.whitening, flat, expected)
+        whitening, flat, expected = self._estimation_cache[key]
         # The segmentation and the quadratic depend on the length alone (at most the
         # longest movement's frames, so the cache stays small).
         shape = (key, len(X), complete)
-        if shape not in self._start_cache:
+        if shape not in self._estimation_cache:
             segmentation = uniform_segmentation(len(X), expected, complete=complete)
             quadratic = weight_model_quadratic(flat, segmentation.sum(axis=0))
-            self._start_cache[shape] = segmentation, quadratic
-        segmentation, quadratic = self._start_cache[shape]
+            self._estimation_cache[shape] = segmentation, quadratic
+        segmentation, quadratic = self._estimation_cache[shape]
         return WeightModel(weight_model_linear(flat, whitening, X, segmentation), quadratic)
+
+    def log_likelihood_bound(
+        self, X, *, observation_noise: float = 0.0, complete: bool = True
+    ) -> float:
+        """An upper bound on ``log P(X | model_at(p))`` over every setting the grid allows.
+
+        No setting search can find more (:mod:`parametric_hmm.likelihood_bound`):
+        :class:`~parametric_hmm.MovementRecognizer` skips the search of a
+        type whose bound cannot win. It costs about one likelihood pass.
+
+        Parameters
+        ----------
+        X : array of shape (n_frames, n_dims)
+            A raw sequence; it is time-normalised first.
+        observation_noise : float
+            Tracker noise standard deviation (data units), see :meth:`estimate`.
+        complete : bool
+            ``False``: X is the start of a movement (prefix likelihood).
+
+        Returns
+        -------
+        float
+            ``inf`` for layouts other than grids, and where no finite bound
+            exists (a blended covariance that can become singular).
+        """
+        X = self.time_normalise(X, complete=complete)
+        if not isinstance(self._layout("full"), RectilinearGrid):
+            return np.inf
+        key = ("bound", float(observation_noise))
+        if key not in self._estimation_cache:
+            self._estimation_cache[key] = bound_terms(self, float(observation_noise) ** 2)
+        return log_likelihood_bound(self._estimation_cache[key], X, complete)
 
     def log_likelihood_gradient(
         self,

@@ -133,7 +133,7 @@ class ParametricHMM(SettingEstimation, Synthesis, ParamsMixin):
         self._duration_support = self._log_duration_probs = None
         self._corner_layout = None
         self._roots = None
-        self._start_cache = {}
+        self._estimation_cache = {}  # start models and bound terms, per noise level
         self._prefix_scale = None  # (mean exemplar length, longest movement) of prefix_length
 
     # -------------------------------------------------------------- training
@@ -316,7 +316,7 @@ class ParametricHMM(SettingEstimation, Synthesis, ParamsMixin):
         )
         self._corner_layout = None
         self._roots = None
-        self._start_cache = {}
+        self._estimation_cache = {}
         self._prefix_scale = None  # (mean exemplar length, longest movement) of prefix_length
 
     @staticmethod

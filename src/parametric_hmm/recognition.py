@@ -25,6 +25,11 @@ from .search import SEARCHES
 __all__ = ["MovementRecognizer", "Recognition"]
 
 
+PRUNE_MARGIN = 750.0
+"""Nats below the best type's maximum beyond which a type's bound lets it be pruned:
+``exp(-745.2)`` is the smallest positive double, so its posterior is exactly 0."""
+
+
 class Recognition(NamedTuple):
     """Result of :meth:`MovementRecognizer.recognize`."""
 
@@ -64,6 +69,17 @@ class MovementRecognizer(ParamsMixin):
         Tracker noise standard deviation assumed on every coordinate (data units).
     search : {"gauss-newton", "hierarchical", "best-exemplar"}
         The setting search, passed to :meth:`ParametricHMM.estimate`.
+    prune : bool
+        Skip the setting search of a type that provably cannot win: the
+        types are searched in the order of an upper bound on their
+        likelihood (:meth:`ParametricHMM.log_likelihood_bound`), and a type
+        whose bound lies more than ``PRUNE_MARGIN`` (750) nats below the
+        best maximum found is evaluated only at its search's start. Its
+        posterior probability is exactly 0 either way (``exp(-745)`` is the
+        smallest double), so the label, the winner's setting and every
+        probability are those of a full search; that type's
+        ``log_likelihoods`` and ``parameters`` entry is the start, below its
+        maximum. ``False`` maximises every type.
 
     Attributes
     ----------
@@ -84,12 +100,14 @@ class MovementRecognizer(ParamsMixin):
         reject_below: float | None = None,
         observation_noise: float = 0.0,
         search: str = "gauss-newton",
+        prune: bool = True,
     ):
         self.models = models
         self.priors = priors
         self.reject_below = reject_below
         self.observation_noise = observation_noise
         self.search = search
+        self.prune = prune
         self.models_ = None
         self.reject_below_ = None
 
@@ -113,6 +131,8 @@ class MovementRecognizer(ParamsMixin):
             raise ValueError("priors must give a positive probability for every model label.")
         if not self.observation_noise >= 0:
             raise ValueError(f"observation_noise must be >= 0, got {self.observation_noise!r}.")
+        if not isinstance(self.prune, (bool, np.bool_)):
+            raise TypeError(f"prune must be True or False, got {self.prune!r}.")
         if self.search not in SEARCHES:
             raise ValueError(f"search must be one of {', '.join(SEARCHES)}, got {self.search!r}.")
         total = sum(priors.values())
@@ -250,23 +270,34 @@ class MovementRecognizer(ParamsMixin):
         X = check_frames(X, n_dims=self.n_dims)
         log_likelihoods, parameters, per_frame, next_settings = {}, {}, {}, {}
         starts = starts or {}
+        inputs = {}
         normalised = {}  # one time normalisation per length, shared by the types
         for label, model in models.items():
-            X_model = X
+            inputs[label] = X
             if complete and isinstance(model, ParametricHMM) and model.n_samples is not None:
                 if model.n_samples not in normalised:
                     normalised[model.n_samples] = model.time_normalise(X)
-                X_model = normalised[model.n_samples]  # estimate keeps a sequence of that length
+                inputs[label] = normalised[model.n_samples]  # estimate keeps that length
+        log_priors = {label: float(np.log(priors[label])) for label in models}
+        bounds = self._joint_bounds(models, inputs, complete, log_priors, max_evaluations)
+        best_joint = -np.inf
+        for label in sorted(models, key=lambda k: -bounds[k]):  # likeliest winners first
+            budget = max_evaluations
+            if bounds[label] < best_joint - PRUNE_MARGIN:
+                budget = 1  # cannot win: evaluated at its search's start only
             value, parameter, n_frames, next_setting = self._fit_one(
-                model, X_model, complete, starts.get(label), max_evaluations
+                models[label], inputs[label], complete, starts.get(label), budget
             )
             if next_setting is not None:
                 next_settings[label] = next_setting
             log_likelihoods[label] = value
             parameters[label] = parameter
             per_frame[label] = value / n_frames
+            best_joint = max(best_joint, value + log_priors[label])
         labels = list(models)
-        joint = np.array([log_likelihoods[k] + np.log(priors[k]) for k in labels])
+        log_likelihoods = {k: log_likelihoods[k] for k in labels}  # in the models' order
+        parameters = {k: parameters[k] for k in labels}
+        joint = np.array([log_likelihoods[k] + log_priors[k] for k in labels])
         if np.all(joint == -np.inf):
             probabilities = dict.fromkeys(labels, 0.0)
         else:
@@ -280,6 +311,23 @@ class MovementRecognizer(ParamsMixin):
         else:
             result = Recognition(best, parameters[best], log_likelihoods, parameters, probabilities)
         return result, next_settings
+
+    def _joint_bounds(self, models, inputs, complete, log_priors, max_evaluations):
+        """label -> upper bound on its maximised log-likelihood plus log prior (inf: none).
+
+        Only for full searches with ``prune``: a budgeted search (a stream's
+        provisional estimate) is cheaper than the bound.
+        """
+        bounds = dict.fromkeys(models, np.inf)
+        if not self.prune or max_evaluations is not None:
+            return bounds
+        for label, model in models.items():
+            if isinstance(model, ParametricHMM):
+                bound = model.log_likelihood_bound(
+                    inputs[label], observation_noise=self.observation_noise, complete=complete
+                )
+                bounds[label] = bound + log_priors[label]
+        return bounds
 
     def recognize_many(
         self,
