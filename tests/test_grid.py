@@ -261,3 +261,13 @@ def test_linear_layout_range_and_degenerate_settings():
     np.testing.assert_allclose(layout.interpolate([1.5, 0.5], clip=True).setting, [1.1, 0.5])
     with pytest.raises(ValueError, match="at least d \\+ 1 settings"):
         LinearLayout(np.array([[0.0, 0.0], [1.0, 1.0], [2.0, 2.0]]))
+
+
+def test_make_layout_passes_the_ridge_to_the_linear_layout_only():
+    settings = regular((3, 3))
+    assert make_layout(settings, "linear", ridge=0.5).ridge == 0.5
+    assert make_layout(settings, "linear").ridge == 0.0
+    for layout in ("auto", "grid", "scattered"):
+        assert not isinstance(make_layout(settings, layout, ridge=0.0), LinearLayout)
+        with pytest.raises(ValueError, match=rf"layout='{layout}' has none: pass layout='linear'"):
+            make_layout(settings, layout, ridge=0.5)

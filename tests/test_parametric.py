@@ -6,6 +6,7 @@ import pytest
 import parametric_hmm as ph
 from conftest import GRID, reach, training_set
 from parametric_hmm.blending import blend_covariances, blend_duration_probs
+from parametric_hmm.grid import LinearLayout, loo_ridge
 
 
 def test_model_at_an_exemplar_setting_is_that_exemplars_model(toy_point_model):
@@ -174,6 +175,57 @@ def test_scattered_settings_train_and_interpolate():
     p = settings[:3].mean(axis=0)
     assert type(model.layout_).__name__ == "ScatteredLayout"
     assert np.sqrt(np.mean((model.synthesize(p) - reach(p, noise=0)) ** 2)) < 0.02
+
+
+def linear_model(ridge, noise=0.03):
+    """A linear-layout model of seven scattered single reaches (noisy enough for a ridge)."""
+    rng = np.random.default_rng(7)
+    settings = rng.uniform([0.0, 0.2], [0.8, 0.5], (7, 2))
+    sequences = [reach(p, rng=rng, noise=noise) for p in settings]
+    model = ph.ParametricHMM(
+        n_states=10, min_duration=8, max_duration=12, n_samples=None, layout="linear", ridge=ridge
+    )
+    return model.fit(sequences, settings)
+
+
+SETTINGS_TO_CHECK = ([0.4, 0.35], [0.1, 0.3], [0.65, 0.45])
+
+
+def test_ridge_loo_is_the_linear_layout_with_the_leave_one_out_ridge():
+    model = linear_model("loo")
+    means = np.stack([exemplar.means_ for exemplar in model.exemplar_models_])
+    chosen = loo_ridge(model.exemplar_settings_, means)
+    assert model.ridge == "loo"  # the hyperparameter is kept as given
+    assert model.ridge_ == chosen > 0  # a ridge-0 choice would not tell the layouts apart
+    assert type(model.layout_) is LinearLayout and model.layout_.ridge == chosen
+    by_hand = LinearLayout(model.exemplar_settings_, extrapolation=0.1, ridge=chosen)
+    plain = LinearLayout(model.exemplar_settings_, extrapolation=0.1)
+    for p in SETTINGS_TO_CHECK:
+        interp, expected = model.interpolation(p), by_hand.interpolate(p)
+        np.testing.assert_array_equal(interp.indices, expected.indices)
+        np.testing.assert_array_equal(interp.weights, expected.weights)
+        np.testing.assert_array_equal(interp.jacobian, expected.jacobian)
+        assert not np.allclose(interp.weights, plain.interpolate(p).weights, rtol=0, atol=1e-9)
+        np.testing.assert_array_equal(
+            model.model_at(p).means_, model.blend(expected.indices, expected.weights).means_
+        )
+
+
+def test_a_fixed_ridge_is_used_as_given_and_zero_is_the_plain_linear_layout():
+    model = linear_model(0.5)
+    assert model.ridge_ == 0.5 and model.layout_.ridge == 0.5
+    by_hand = LinearLayout(model.exemplar_settings_, ridge=0.5)
+    for p in SETTINGS_TO_CHECK:
+        np.testing.assert_array_equal(
+            model.interpolation(p).weights, by_hand.interpolate(p).weights
+        )
+    plain = linear_model(0.0)
+    assert plain.ridge_ == 0.0
+    for p in SETTINGS_TO_CHECK:
+        np.testing.assert_array_equal(
+            plain.interpolation(p).weights,
+            LinearLayout(plain.exemplar_settings_).interpolate(p).weights,
+        )
 
 
 @pytest.mark.parametrize(

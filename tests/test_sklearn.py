@@ -18,13 +18,14 @@ TOY = dict(min_duration=5, max_duration=25, n_samples=None)
     [
         ph.LeftRightHMM(n_states=4, covariance_type="diag", min_duration=[1, 2, 3, 4]),
         ph.ParametricHMM(n_states=7, layout="linear", extrapolation=0.2),
+        ph.ParametricHMM(layout="linear", ridge="loo"),
         ph.MovementRecognizer(
             {"point": ph.ParametricHMM(n_states=7), "grasp": ph.LeftRightHMM()},
             priors={"point": 0.3, "grasp": 0.7},
             observation_noise=0.01,
         ),
     ],
-    ids=["LeftRightHMM", "ParametricHMM", "MovementRecognizer"],
+    ids=["LeftRightHMM", "ParametricHMM", "ParametricHMM-ridge", "MovementRecognizer"],
 )
 def test_clone_gives_an_unfitted_estimator_with_equal_hyperparameters(estimator):
     copy = clone(estimator)
@@ -43,6 +44,9 @@ def test_set_params_changes_hyperparameters_and_names_the_valid_ones():
     model = ph.ParametricHMM()
     assert model.set_params(n_states=12, local_iter=0) is model
     assert model.get_params()["n_states"] == 12 and model.local_iter == 0
+    assert model.get_params()["ridge"] == 0.0
+    model.set_params(layout="linear", ridge="loo")
+    assert model.get_params()["ridge"] == "loo" and "ridge='loo'" in repr(model)
     with pytest.raises(ValueError, match=r"'n_state' is not a hyperparameter of ParametricHMM"):
         model.set_params(n_state=3)
     recognizer = ph.MovementRecognizer({"a": ph.LeftRightHMM()}, observation_noise=0.0)
@@ -60,6 +64,18 @@ def test_set_params_changes_hyperparameters_and_names_the_valid_ones():
         ({"n_samples": 30}, r"n_samples must be None or an integer the model can produce"),
         ({"duration_floor": 1.0}, r"duration_floor must lie in \[0, 1\)"),
         ({"n_iter": 0}, "n_iter must be a positive integer"),
+        ({"layout": "linear", "ridge": -0.5}, r"ridge must be a finite number >= 0 or 'loo'"),
+        ({"layout": "linear", "ridge": float("nan")}, r"ridge must be a finite number >= 0"),
+        ({"layout": "linear", "ridge": float("inf")}, r"ridge must be a finite number >= 0"),
+        ({"layout": "linear", "ridge": "LOO"}, r"ridge must be .* or 'loo', got 'LOO'"),
+        ({"layout": "linear", "ridge": True}, r"ridge must be .* or 'loo', got True"),
+        ({"layout": "linear", "ridge": [0.1]}, r"ridge must be .* or 'loo', got \[0.1\]"),
+        (
+            {"layout": "grid", "ridge": 0.5},
+            r"ridge=0.5 penalises the slope of the linear layout, but layout='grid': "
+            r"pass layout='linear'",
+        ),
+        ({"ridge": "loo"}, r"ridge='loo' .* but layout='auto': pass layout='linear'"),
     ],
 )
 def test_bad_hyperparameters_fail_before_any_training(monkeypatch, kwargs, message):

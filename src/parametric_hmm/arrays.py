@@ -17,7 +17,14 @@ from typing import NamedTuple
 
 import numpy as np
 
-__all__ = ["SettingGroups", "check_count", "check_frames", "check_sequences", "group_settings"]
+__all__ = [
+    "SettingGroups",
+    "check_count",
+    "check_frames",
+    "check_nonnegative",
+    "check_sequences",
+    "group_settings",
+]
 
 
 def check_count(value, name: str) -> int:
@@ -25,6 +32,22 @@ def check_count(value, name: str) -> int:
     if isinstance(value, (bool, np.bool_)) or not isinstance(value, (int, np.integer)) or value < 1:
         raise ValueError(f"{name} must be a positive integer, got {value!r}.")
     return int(value)
+
+
+def check_nonnegative(value, name: str, *, alternative: str | None = None) -> float:
+    """``value`` as a float if it is a finite real number >= 0 (not a bool); else a ValueError.
+
+    ``alternative`` names what else the caller accepts, for the message (``"'loo'"``).
+    """
+    if (
+        isinstance(value, (bool, np.bool_))
+        or not isinstance(value, (int, float, np.integer, np.floating))
+        or not np.isfinite(value)
+        or value < 0
+    ):
+        also = "" if alternative is None else f" or {alternative}"
+        raise ValueError(f"{name} must be a finite number >= 0{also}, got {value!r}.")
+    return float(value)
 
 
 def check_frames(

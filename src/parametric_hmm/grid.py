@@ -709,7 +709,7 @@ def loo_ridge(settings, responses, candidates=RIDGE_CANDIDATES):
     return best
 
 
-def make_layout(settings, layout="auto", *, extrapolation=0.1):
+def make_layout(settings, layout="auto", *, extrapolation=0.1, ridge=0.0):
     """Build the layout of exemplar settings.
 
     Parameters
@@ -718,11 +718,20 @@ def make_layout(settings, layout="auto", *, extrapolation=0.1):
     layout : {"auto", "grid", "scattered", "linear"}
         ``"auto"`` uses a grid when the settings form one, scattered otherwise;
         ``"linear"`` is the affine least-squares blend of :class:`LinearLayout`.
+    extrapolation : float
+    ridge : float, default 0
+        Slope penalty of :class:`LinearLayout` (relative, no units); only
+        ``layout="linear"`` has one.
     """
     if layout not in ("auto", "grid", "scattered", "linear"):
         raise ValueError(f"layout must be 'auto', 'grid', 'scattered' or 'linear', got {layout!r}.")
     if layout == "linear":
-        return LinearLayout(settings, extrapolation=extrapolation)
+        return LinearLayout(settings, extrapolation=extrapolation, ridge=ridge)
+    if ridge != 0:
+        raise ValueError(
+            f"ridge={ridge!r} penalises the slope of the linear layout; layout={layout!r} has "
+            "none: pass layout='linear' or ridge=0."
+        )
     settings = np.asarray(settings, dtype=float)
     if layout == "grid" or (layout == "auto" and settings.shape[1] == 1):
         return RectilinearGrid(settings, extrapolation=extrapolation)

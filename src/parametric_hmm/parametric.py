@@ -16,7 +16,7 @@ import numpy as np
 
 from ._estimation import SettingEstimation
 from ._synthesis import Synthesis
-from .arrays import check_frames, check_sequences, group_settings
+from .arrays import check_frames, check_nonnegative, check_sequences, group_settings
 from .blending import (
     blend_covariances,
     blend_duration_probs,
@@ -26,7 +26,7 @@ from .blending import (
 )
 from .datasets.preprocessing import resample
 from .estimator import ParamsMixin
-from .grid import make_layout
+from .grid import loo_ridge, make_layout
 from .hmm import LeftRightHMM
 from .parallel import Each, map_chunks
 from .search import ParameterEstimate
@@ -67,6 +67,16 @@ class ParametricHMM(SettingEstimation, Synthesis, ParamsMixin):
         scattered settings, or an affine least-squares blend of all exemplars
         (``"linear"``: no exact interpolation, but it averages the scatter of
         single demonstrations; best on the LASA benchmark).
+    ridge : float >= 0 or "loo"
+        Only with ``layout="linear"``: penalty on the slope of its affine fit
+        (:class:`~parametric_hmm.grid.LinearLayout`), relative to the spread
+        of the exemplar settings, so it has no units. It shrinks the slope
+        toward the exemplars' mean (the weights still sum to one), which
+        lowers the variance of a regression on a few noisy exemplars; 0 is
+        the plain least-squares fit. ``"loo"`` chooses it at fit time: the
+        candidate of :func:`~parametric_hmm.grid.loo_ridge` (0 and 1e-3..1e3)
+        that best predicts each exemplar model's state means from the
+        others' by exact leave-one-out (best on the LASA benchmark).
     extrapolation : float
         Allowed extrapolation beyond the exemplars (a fraction of a cell).
     duration_floor : float
@@ -86,7 +96,10 @@ class ParametricHMM(SettingEstimation, Synthesis, ParamsMixin):
         Mean original length of each exemplar's sequences, in frames.
     rate_ : float or None
         Frame rate of the training data (Hz), if known.
-    layout_ : RectilinearGrid or ScatteredLayout
+    layout_ : RectilinearGrid, ScatteredLayout or LinearLayout
+    ridge_ : float
+        The slope penalty ``layout_`` uses: ``ridge``, or the value ``"loo"``
+        chose (0 for the other layouts).
     point_names_ : list of str or None
     """
 
@@ -104,6 +117,7 @@ class ParametricHMM(SettingEstimation, Synthesis, ParamsMixin):
         local_iter: int = 3,
         covariance_shrinkage: float = 0.5,
         layout: str = "auto",
+        ridge: float | str = 0.0,
         extrapolation: float = 0.1,
         duration_floor: float = 1e-4,
         setting_tol: float = 1e-3,
@@ -119,6 +133,7 @@ class ParametricHMM(SettingEstimation, Synthesis, ParamsMixin):
         self.local_iter = local_iter
         self.covariance_shrinkage = covariance_shrinkage
         self.layout = layout
+        self.ridge = ridge
         self.extrapolation = extrapolation
         self.duration_floor = duration_floor
         self.setting_tol = setting_tol
@@ -128,6 +143,7 @@ class ParametricHMM(SettingEstimation, Synthesis, ParamsMixin):
         self.exemplar_lengths_ = None
         self.rate_ = None
         self.layout_ = None
+        self.ridge_ = None
         self.point_names_ = None
         self._means = self._covars = self._duration_probs = None
         self._duration_support = self._log_duration_probs = None
@@ -170,12 +186,31 @@ class ParametricHMM(SettingEstimation, Synthesis, ParamsMixin):
             )
         if self.layout not in LAYOUTS:
             raise ValueError(f"layout must be one of {LAYOUTS}, got {self.layout!r}.")
+        if self._check_ridge() != 0 and self.layout != "linear":
+            raise ValueError(
+                f"ridge={self.ridge!r} penalises the slope of the linear layout, but "
+                f"layout={self.layout!r}: pass layout='linear' to use it, or leave ridge at 0."
+            )
         if not self.extrapolation >= 0:
             raise ValueError(f"extrapolation must be >= 0, got {self.extrapolation!r}.")
         if not 0.0 <= self.duration_floor < 1.0:
             raise ValueError(f"duration_floor must lie in [0, 1), got {self.duration_floor!r}.")
         if not self.setting_tol >= 0:
             raise ValueError(f"setting_tol must be >= 0, got {self.setting_tol!r}.")
+
+    def _check_ridge(self):
+        """``ridge`` as ``"loo"`` or a float >= 0, or a ValueError saying what it may be."""
+        if isinstance(self.ridge, str) and self.ridge == "loo":
+            return "loo"
+        return check_nonnegative(self.ridge, "ridge", alternative="'loo'")
+
+    def _choose_ridge(self):
+        """The layout's slope penalty for the fitted exemplars (``ridge_``)."""
+        ridge = self._check_ridge()
+        if ridge != "loo":
+            return ridge
+        means = np.stack([m.means_ for m in self.exemplar_models_])
+        return loo_ridge(self.exemplar_settings_, means)
 
     def fit(
         self,
@@ -255,6 +290,7 @@ class ParametricHMM(SettingEstimation, Synthesis, ParamsMixin):
         self.exemplar_lengths_ = np.array([lengths[rows].mean() for rows in members])
         self.rate_ = None if rate is None else float(rate)
         self.point_names_ = point_names
+        self.ridge_ = self._choose_ridge()
         self._build()
         return self
 
@@ -305,14 +341,17 @@ class ParametricHMM(SettingEstimation, Synthesis, ParamsMixin):
         return local
 
     def _build(self):
-        """Stack exemplar parameters and build the layout (after fit or load)."""
+        """Stack exemplar parameters and build the layout from ``ridge_`` (after fit or load)."""
         self._means = np.stack([m.means_ for m in self.exemplar_models_])
         self._covars = np.stack([m.covars_ for m in self.exemplar_models_])
         self._duration_probs = np.stack([m.duration_probs_ for m in self.exemplar_models_])
         self._duration_support = self._duration_probs > 0
         self._log_duration_probs = np.log(np.where(self._duration_support, self._duration_probs, 1))
         self.layout_ = make_layout(
-            self.exemplar_settings_, self.layout, extrapolation=self.extrapolation
+            self.exemplar_settings_,
+            self.layout,
+            extrapolation=self.extrapolation,
+            ridge=self.ridge_,
         )
         self._corner_layout = None
         self._roots = None
