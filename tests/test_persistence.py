@@ -69,7 +69,7 @@ GRID = [(x, y) for x in (0.0, 0.5, 1.0) for y in (0.0, 1.0)]
 SCATTERED = [(0.0, 0.0), (1.0, 0.1), (0.2, 0.9), (0.9, 1.0), (0.5, 0.45)]
 
 
-def fitted_parametric(settings, layout, covariance_type="full"):
+def fitted_parametric(settings, layout, covariance_type="full", ridge=0.0):
     sequences, parameters = parametric_data(settings)
     model = ph.ParametricHMM(
         n_states=4,
@@ -78,6 +78,7 @@ def fitted_parametric(settings, layout, covariance_type="full"):
         n_samples=None,
         covariance_type=covariance_type,
         layout=layout,
+        ridge=ridge,
     )
     with warnings.catch_warnings():
         warnings.simplefilter("ignore", ph.ConvergenceWarning)
@@ -189,6 +190,103 @@ def test_parametric_round_trip_gives_identical_models_scores_and_synthesis(
     )
 
 
+@pytest.fixture(scope="module")
+def loo_model():
+    return fitted_parametric(SCATTERED, "linear", ridge="loo")
+
+
+def assert_same_synthesis(loaded, model, settings):
+    for p in settings:
+        a, b = loaded.interpolation(p), model.interpolation(p)
+        assert np.array_equal(a.weights, b.weights) and np.array_equal(a.jacobian, b.jacobian)
+        for x, y in zip(
+            loaded.synthesize(p, return_std=True), model.synthesize(p, return_std=True), strict=True
+        ):
+            assert np.array_equal(x, y)
+
+
+def test_the_linear_layouts_ridge_chosen_by_loo_round_trips(tmp_path, loo_model):
+    assert loo_model.ridge_ > 0  # at 0 a file that lost the ridge would load the same
+    path = ph.save(loo_model, tmp_path / "ridge.phmm")
+    with np.load(path, allow_pickle=False) as archive:
+        header = json.loads(str(archive["header"]))
+    assert header["hyperparameters"]["ridge"] == "loo"
+    assert header["fitted"]["ridge"] == loo_model.ridge_
+    loaded = ph.load(path)
+    assert loaded.ridge == "loo" and loaded.ridge_ == loo_model.ridge_
+    assert type(loaded.layout_).__name__ == "LinearLayout"
+    assert loaded.layout_.ridge == loo_model.layout_.ridge == loo_model.ridge_
+    assert_same_synthesis(loaded, loo_model, [(0.3, 0.6), (0.7, 0.2), (1.05, -0.05)])
+    fixed = fitted_parametric(SCATTERED, "linear", ridge=0.25)
+    loaded = ph.load(ph.save(fixed, tmp_path / "fixed.phmm"))
+    assert loaded.ridge == loaded.ridge_ == loaded.layout_.ridge == 0.25
+    assert_same_synthesis(loaded, fixed, [(0.3, 0.6), (0.7, 0.2)])
+
+
+def drop_ridge(header):
+    """A header as files written before the ridge existed have it."""
+    del header["hyperparameters"]["ridge"], header["fitted"]["ridge"]
+
+
+@pytest.mark.parametrize(("settings", "layout"), [(SCATTERED, "linear"), (GRID, "grid")])
+def test_files_without_a_ridge_load_with_ridge_zero(tmp_path, settings, layout):
+    model = fitted_parametric(settings, layout)
+    path = rewrite(ph.save(model, tmp_path / "new.phmm"), tmp_path / "old.phmm", drop_ridge)
+    with np.load(path, allow_pickle=False) as archive:
+        header = json.loads(str(archive["header"]))
+    assert "ridge" not in header["hyperparameters"] and "ridge" not in header["fitted"]
+    loaded = ph.load(path)
+    assert loaded.ridge == 0.0 and loaded.ridge_ == 0.0
+    if layout == "linear":
+        assert loaded.layout_.ridge == 0.0
+    assert_same_synthesis(loaded, model, [(0.3, 0.6), (0.7, 0.2)])
+
+
+@pytest.mark.parametrize(
+    ("change", "message"),
+    [
+        (lambda h: h["fitted"].update(ridge=-0.5), r"ridge must be a finite number >= 0, got -0.5"),
+        (
+            lambda h: h["fitted"].update(ridge="loo"),
+            r"ridge must be a finite number >= 0, got 'loo'",
+        ),
+        (lambda h: h["fitted"].update(ridge=None), r"ridge must be a finite number >= 0, got None"),
+        (lambda h: h["fitted"].update(ridge=True), r"ridge must be a finite number >= 0, got True"),
+        (
+            lambda h: h["fitted"].update(ridge=float("nan")),
+            r"ridge must be a finite number >= 0, got nan",
+        ),
+        (
+            lambda h: h["hyperparameters"].update(ridge=-1),
+            r"ridge must be a finite number >= 0 or 'loo', got -1",
+        ),
+        (
+            lambda h: h["hyperparameters"].update(ridge=0.5),
+            r"ridge 0.01\d* differs from the ridge=0.5 it was fitted with",
+        ),
+    ],
+)
+def test_a_corrupt_ridge_is_reported_as_damage(tmp_path, loo_model, change, message):
+    path = rewrite(ph.save(loo_model, tmp_path / "ridge.phmm"), tmp_path / "bad.phmm", change)
+    with pytest.raises(ValueError, match=r"damaged ParametricHMM file: its layout's " + message):
+        ph.load(path)
+
+
+def test_a_ridge_on_another_layout_is_reported_as_damage(tmp_path, grid_model):
+    path = rewrite(
+        ph.save(grid_model, tmp_path / "grid.phmm"),
+        tmp_path / "bad.phmm",
+        lambda h: h["fitted"].update(ridge=0.5),
+    )
+    with pytest.raises(ValueError, match=r"damaged ParametricHMM file: .*differs from the ridge=0"):
+        ph.load(path)
+    path = rewrite(path, tmp_path / "both.phmm", lambda h: h["hyperparameters"].update(ridge=0.5))
+    with pytest.raises(
+        ValueError, match=r"damaged ParametricHMM file: ridge=0.5 .* layout='grid' has none"
+    ):
+        ph.load(path)
+
+
 def test_point_names_of_the_training_set_survive(tmp_path, grid_model):
     named = fitted_parametric(GRID, "grid")
     named.point_names_ = ["hand"]  # as fit(movement_set) sets them: 3 columns per point
@@ -221,6 +319,7 @@ def test_the_file_holds_only_plain_arrays_readable_without_pickle(tmp_path, grid
     assert header["hyperparameters"]["n_states"] == 4
     assert header["fitted"]["layout"] == "RectilinearGrid"
     assert header["fitted"]["rate"] == 50.0
+    assert header["fitted"]["ridge"] == 0.0
 
 
 # --------------------------------------------------------------------------

@@ -6,7 +6,7 @@ plain numeric arrays plus ``header``, a 0-d string array holding JSON::
     {"format": "parametric-hmm/model", "format_version": 1,
      "library_version": "0.1.0", "kind": "ParametricHMM",
      "hyperparameters": {...every constructor argument...},
-     "fitted": {...kind-specific facts: rate, point names, layout...}}
+     "fitted": {...kind-specific facts: rate, point names, layout, ridge...}}
 
 Arrays, by kind:
 
@@ -19,6 +19,9 @@ Arrays, by kind:
     arrays stacked, prefixed ``exemplar_`` (``exemplar_means`` (E, N, D),
     ...; their histories concatenated with ``exemplar_history_lengths``
     (E,)); ``exemplar_settings`` (E, d) and ``exemplar_lengths`` (E,).
+    Its fitted facts hold ``ridge``, the linear layout's slope penalty
+    (``ridge_``, the value ``ridge="loo"`` chose); files written before it
+    existed have none and load with ridge 0, the layout they were fitted with.
 
 Floats are stored as float64 arrays (or JSON numbers, which round-trip
 exactly), so a loaded model scores and synthesizes bit for bit like the
@@ -39,6 +42,7 @@ import numpy as np
 
 from . import gaussian
 from ._version import __version__
+from .arrays import check_nonnegative
 from .hmm import LeftRightHMM
 from .parametric import ParametricHMM
 
@@ -183,6 +187,7 @@ def _encode(model):
         "rate": model.rate_,
         "point_names": model.point_names_,
         "layout": type(model.layout_).__name__,
+        "ridge": model.ridge_,
     }
     return fitted, arrays
 
@@ -227,6 +232,7 @@ def _decode_parametric(header, archive):
     model.exemplar_lengths_ = np.array(archive["exemplar_lengths"], dtype=float)
     model.rate_ = None if fitted["rate"] is None else float(fitted["rate"])
     model.point_names_ = None if fitted["point_names"] is None else list(fitted["point_names"])
+    model.ridge_ = _fitted_ridge(model, fitted)
     model._build()
     if type(model.layout_).__name__ != fitted["layout"]:
         raise _DamagedFile(
@@ -235,6 +241,22 @@ def _decode_parametric(header, archive):
             f"({header.get('library_version')})"
         )
     return model
+
+
+def _fitted_ridge(model, fitted):
+    """The stored ``ridge_``: 0 in files written before it was stored, else checked."""
+    if "ridge" not in fitted:
+        return 0.0
+    try:
+        ridge = check_nonnegative(fitted["ridge"], "ridge")
+        requested = model._check_ridge()
+    except ValueError as error:
+        raise _DamagedFile(f"its layout's {error}".rstrip(".")) from None
+    if requested != "loo" and ridge != requested:
+        raise _DamagedFile(
+            f"its layout's ridge {ridge!r} differs from the ridge={requested!r} it was fitted with"
+        )
+    return ridge
 
 
 _DECODERS = {"LeftRightHMM": _decode_hmm, "ParametricHMM": _decode_parametric}
