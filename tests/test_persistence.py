@@ -264,6 +264,10 @@ def test_files_without_a_ridge_load_with_ridge_zero(tmp_path, settings, layout):
             lambda h: h["hyperparameters"].update(ridge=0.5),
             r"ridge 0.01\d* differs from the ridge=0.5 it was fitted with",
         ),
+        (
+            lambda h: (h["hyperparameters"].update(ridge=0.5), h["fitted"].pop("ridge")),
+            r"ridge 0.0 differs from the ridge=0.5 it was fitted with",
+        ),
     ],
 )
 def test_a_corrupt_ridge_is_reported_as_damage(tmp_path, loo_model, change, message):

@@ -244,11 +244,9 @@ def _decode_parametric(header, archive):
 
 
 def _fitted_ridge(model, fitted):
-    """The stored ``ridge_``: 0 in files written before it was stored, else checked."""
-    if "ridge" not in fitted:
-        return 0.0
+    """The stored ``ridge_``, checked; 0 in files written before it was stored."""
     try:
-        ridge = check_nonnegative(fitted["ridge"], "ridge")
+        ridge = check_nonnegative(fitted.get("ridge", 0.0), "ridge")
         requested = model._check_ridge()
     except ValueError as error:
         raise _DamagedFile(f"its layout's {error}".rstrip(".")) from None
