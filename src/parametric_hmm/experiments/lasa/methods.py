@@ -196,45 +196,27 @@ def phmm_ridge(train_sequences, train_starts, new_start, n_frames, dt):
     The linear layout fits an affine function of the start (three
     coefficients per coordinate) to six demonstrations, so its slope carries
     much of their scatter. Here the slope is shrunk toward the
-    demonstrations' mean (:class:`~parametric_hmm.grid.LinearLayout` with
-    ``ridge``) by the amount that predicts each training demonstration's
-    state means best from the others (:func:`~parametric_hmm.grid.loo_ridge`,
-    exact leave-one-out residuals, candidates 0 and 1e-3..1e3): per fold
-    and from the training demonstrations only. The start and the goal are
-    then met exactly by the conditioning, as in ``phmm_start_goal`` (chosen
-    on every third shape, see the README).
+    demonstrations' mean (``ridge="loo"``:
+    :class:`~parametric_hmm.grid.LinearLayout` with the ``ridge`` that
+    predicts each training demonstration's state means best from the others,
+    :func:`~parametric_hmm.grid.loo_ridge`, exact leave-one-out residuals,
+    candidates 0 and 1e-3..1e3): per fold and from the training
+    demonstrations only, chosen in ``fit`` and kept by ``ph.save``. The start
+    and the goal are then met exactly by the conditioning, as in
+    ``phmm_start_goal`` (chosen on every third shape, see the README).
     """
     goal = _mean_goal(train_sequences)
     return _average_timing(
-        train_sequences, train_starts, new_start, n_frames, goal=goal, ridge=True
+        train_sequences, train_starts, new_start, n_frames, goal=goal, ridge="loo"
     )
 
 
-def _ridge_layout(model):
-    """Replace a fitted linear-layout model's layout by the leave-one-out ridge one.
-
-    ``layout_`` is rebuilt after ``fit`` (fitting itself does not use it); a
-    model changed so is for synthesis here and is not meant to be saved
-    (:mod:`parametric_hmm.persistence` would rebuild the plain layout).
-    """
-    from parametric_hmm.grid import LinearLayout, loo_ridge
-
-    means = np.stack([exemplar.means_ for exemplar in model.exemplar_models_])
-    ridge = loo_ridge(model.exemplar_settings_, means)
-    model.layout_ = LinearLayout(
-        model.exemplar_settings_, extrapolation=model.extrapolation, ridge=ridge
-    )
-    return model
-
-
-def _average_timing(train_sequences, train_starts, new_start, n_frames, goal=None, ridge=False):
+def _average_timing(train_sequences, train_starts, new_start, n_frames, goal=None, ridge=0.0):
     """The linear-layout PHMM at the start, conditioned on it (and on ``goal``), average timing.
 
-    ``ridge``: the layout's slope ridge-penalised by leave-one-out (``phmm_ridge``).
+    ``ridge``: the layout's slope penalty (``"loo"`` for ``phmm_ridge``).
     """
-    model = fit_phmm(train_sequences, train_starts, layout="linear")
-    if ridge:
-        model = _ridge_layout(model)
+    model = fit_phmm(train_sequences, train_starts, layout="linear", ridge=ridge)
     start = np.asarray(new_start, dtype=float)
     return np.asarray(
         model.synthesize(
@@ -275,10 +257,10 @@ METHOD_SETTINGS: dict[str, str] = {
     "of the duration",
     "phmm_start_goal": "as phmm_average_timing, conditioned on the mean training goal as well "
     "(the goal the DMP is given)",
-    "phmm_ridge": "as phmm_start_goal, the linear layout's slope ridge-penalised toward the "
-    "training mean by the amount with the least leave-one-out error on the training "
-    "demonstrations' state means (grid.loo_ridge, candidates 0 and 1e-3..1e3 of the "
-    "settings' mean scatter)",
+    "phmm_ridge": "as phmm_start_goal, with ridge='loo': the linear layout's slope "
+    "ridge-penalised toward the training mean by the amount with the least leave-one-out "
+    "error on the training demonstrations' state means (grid.loo_ridge, candidates 0 and "
+    "1e-3..1e3 of the settings' mean scatter), chosen at fit time",
     "promp": f"movement_primitives 0.9.1 ProMP, {N_WEIGHTS_PER_DIM} weights per dimension, "
     "documented defaults, conditioned exactly on the start at t=0",
     "dmp": f"movement_primitives 0.9.1 DMP, {N_WEIGHTS_PER_DIM} weights per dimension, "
