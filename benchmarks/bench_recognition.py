@@ -9,13 +9,16 @@ simulator's paper protocol. In one run it times
 
   - ``search="gauss-newton"`` (the default): Gauss-Newton steps on each
     pass's weight model from an alignment-free start, with the compiled
-    blend-to-gradient pass (``_fused``);
+    blend-to-gradient pass (``_fused``), and the pruning of a type whose
+    likelihood bound cannot win (``prune=True``, the default);
+  - the same without pruning (every type searched to its maximum);
   - ``search="hierarchical"``, the previous default (the paper's
     coarse-to-fine quasi-Newton search), with the compiled pass;
   - the same hierarchical search step by step (one kernel call per step:
     the search as it was before the compiled pass);
 
-  with the passes per type, for the movement's own type and the other;
+  with the passes per type, for the movement's own type and the other, and
+  the passes per recognition (both types, pruning included);
 * the share of each step of one likelihood-and-gradient evaluation
   (blend, factorisation, emissions, forward-backward, moments and gradient);
 * the obvious brute force of the same accuracy: for each type, the
@@ -25,7 +28,7 @@ simulator's paper protocol. In one run it times
 * ``StreamingRecognizer.update`` per frame over a simulated 60 Hz session of
   movements with 3 cm tracker noise (with and without the recognitions at the
   ends of movements), and ``current()`` (a provisional estimate of the
-  movement under way, every 10th frame) with two passes per type and with
+  movement under way, every 10th frame) with one pass per type and with
   full searches.
 
 Medians over repeats. Run: ``.venv/bin/python benchmarks/bench_recognition.py [--quick]``.
@@ -111,6 +114,25 @@ def step_shares(model, X, repeats):
     }
 
 
+def count_passes(models, function):
+    """Likelihood passes of the models' setting searches while function runs."""
+    counter = [0]
+    for model in models.values():
+        original = model._weight_gradient
+
+        def counted(*args, original=original, **kwargs):
+            counter[0] += 1
+            return original(*args, **kwargs)
+
+        model._weight_gradient = counted
+    try:
+        function()
+    finally:
+        for model in models.values():
+            del model._weight_gradient  # the class's method again
+    return counter[0]
+
+
 def with_path(fused, function):
     """Run function with the compiled blend pass on (fused) or off (step by step)."""
     saved = gradient.BACKEND
@@ -136,13 +158,17 @@ def main(argv=None):
     recognizer.recognize(test.sequences[0])  # compile and warm up
 
     variants = {
-        "gauss-newton": ("gauss-newton", True),
-        "hierarchical, compiled": ("hierarchical", True),
-        "hierarchical, step by step": ("hierarchical", False),
+        "gauss-newton, pruning": ("gauss-newton", True, True),
+        "gauss-newton, no pruning": ("gauss-newton", True, False),
+        "hierarchical, compiled": ("hierarchical", True, False),
+        "hierarchical, step by step": ("hierarchical", False, False),
     }
-    timings, cpu, passes = {}, {}, {}
-    for name, (search, fused) in variants.items():
-        recognizer.search = search
+    timings, cpu, passes, per_recognition = {}, {}, {}, {}
+    for name, (search, fused, prune) in variants.items():
+        recognizer.search, recognizer.prune = search, prune
+        per_recognition[name] = count_passes(
+            models, lambda: [recognizer.recognize(test.sequences[k]) for k in picks]
+        ) / len(picks)
         timings[name] = with_path(
             fused,
             lambda: [
@@ -165,8 +191,9 @@ def main(argv=None):
             )
             for own in (True, False)
         }
-    recognizer.search = "gauss-newton"
-    ours, ours_cpu = np.median(timings["gauss-newton"]), np.median(cpu["gauss-newton"])
+    recognizer.search, recognizer.prune = "gauss-newton", True
+    ours = np.median(timings["gauss-newton, pruning"])
+    ours_cpu = np.median(cpu["gauss-newton, pruning"])
     print(
         f"recognize, 2 types x 3x3 PHMM (20 states, 21-D full), median over {n_test} test "
         f"movements (target {TARGETS_MS['recognize']:.0f} ms):"
@@ -176,9 +203,10 @@ def main(argv=None):
         print(
             f"  {name:<27} {wall:6.2f} ms wall ({wall / ours:4.2f}x), {used:6.2f} ms CPU "
             f"({used / ours_cpu:4.2f}x); passes per type: {passes[name][True]:.1f} for the "
-            f"movement's own type, {passes[name][False]:.1f} for the other"
+            f"movement's own type, {passes[name][False]:.1f} for the other; "
+            f"{per_recognition[name]:.1f} per recognition"
         )
-    evaluations = [passes["gauss-newton"][True], passes["gauss-newton"][False]]
+    evaluations = per_recognition["gauss-newton, pruning"] / 2
 
     model = models["point"]
     X = model.time_normalise(test.sequences[picks[0]])
@@ -197,8 +225,8 @@ def main(argv=None):
         print(f"  {name:<20} {value:.3f} ms  {100 * value / per_evaluation:4.0f} %")
     print(
         f"one evaluation by the compiled pass: {fused:.3f} ms CPU; per type "
-        f"{np.mean(evaluations) * fused:.2f} ms in evaluations, "
-        f"{ours_cpu / 2 - np.mean(evaluations) * fused:.2f} ms in the rest of the search"
+        f"{evaluations * fused:.2f} ms in evaluations, "
+        f"{ours_cpu / 2 - evaluations * fused:.2f} ms in the rest (bounds and search)"
     )
 
     region = [(-0.25 - 0.04, 0.55 + 0.04), (0.10 - 0.015, 0.40 + 0.015)]
@@ -238,7 +266,7 @@ def main(argv=None):
     )
 
     session = simulate_session(8 if args.quick else 30, tracker_noise=0.03, seed=1)
-    for provisional in (2, None):
+    for provisional in (1, None):
         online = ph.StreamingRecognizer(
             ph.MovementRecognizer(models, observation_noise=0.03),
             rate=session.rate,
@@ -267,7 +295,8 @@ def main(argv=None):
                 f"({n_events} events for {len(session.movements)} movements; target "
                 f"{TARGETS_MS['update']} ms)"
             )
-        how = f"{provisional} passes per type" if provisional else "full searches"
+        plural = "es" if provisional and provisional > 1 else ""
+        how = f"{provisional} pass{plural} per type" if provisional else "full searches"
         print(
             f"current() mid-movement, {how} (CPU): median {1e3 * np.median(current_times):.2f} ms "
             f"over {len(current_times)} calls (target {TARGETS_MS['current']:.0f} ms)"

@@ -158,6 +158,10 @@ class SettingEstimation:
             exists (a blended covariance that can become singular).
         """
         X = self.time_normalise(X, complete=complete)
+        return self._likelihood_bound(X, observation_noise, complete)
+
+    def _likelihood_bound(self, X, observation_noise, complete):
+        """:meth:`log_likelihood_bound` of an already time-normalised X."""
         if not isinstance(self._layout("full"), RectilinearGrid):
             return np.inf
         key = ("bound", float(observation_noise))
@@ -243,6 +247,10 @@ class SettingEstimation:
         ParameterEstimate
         """
         X = self.time_normalise(X, complete=complete)
+        return self._estimate(X, start, search, observation_noise, complete, max_evaluations)
+
+    def _estimate(self, X, start, search, observation_noise, complete, max_evaluations):
+        """:meth:`estimate` of an already time-normalised X."""
 
         def objective(interp, with_model=False):
             return self._weight_gradient(

@@ -206,11 +206,14 @@ class RectilinearGrid:
     def n_dims(self):
         return len(self.shape)
 
-    @property
+    @functools.cached_property
     def grid_bounds(self):
-        """(lower, upper) grid coordinates of the extended domain, each of shape (d,)."""
+        """(lower, upper) grid coordinates of the extended domain, each of shape (d,), read-only."""
         eps = self.extrapolation
-        return np.full(self.n_dims, -eps), np.array(self.shape, dtype=float) - 1 + eps
+        bounds = np.full(self.n_dims, -eps), np.array(self.shape, dtype=float) - 1 + eps
+        for bound in bounds:
+            bound.setflags(write=False)
+        return bounds
 
     def corners(self):
         """The coarse layout made of the outermost corners only (a 2^d grid)."""
@@ -336,10 +339,12 @@ class RectilinearGrid:
         """
         p = _check_point(p, self.n_dims)
         lower, upper = self.grid_bounds
-        guess = self._approximate_grid(p)  # exact on a regular grid: then no cell inversion
+        guess = self._approximate_grid(p)  # exact on a separable grid: no cell inversion
         slack = 1e-9  # rounding of a setting computed from grid coordinates on the bounds
         if np.all((guess >= lower - slack) & (guess <= upper + slack)):
             guess = np.minimum(np.maximum(guess, lower), upper)
+            if self._separable:
+                return guess
             if np.max(np.abs(self.to_setting(guess) - p)) <= 1e-12 * (1 + np.abs(p).max()):
                 return guess
         best = None
@@ -413,15 +418,27 @@ class RectilinearGrid:
             for k, n in enumerate(self.shape)
         ]
 
+    @functools.cached_property
+    def _separable(self):
+        """Whether every node lies on its levels' mean coordinates (no scatter within a
+        level), so that the multilinear map is one piecewise linear map per axis and
+        :meth:`_approximate_grid` inverts it exactly."""
+        for k, levels in enumerate(self._axis_levels):
+            along = [1] * self.n_dims
+            along[k] = -1
+            scatter = np.abs(self.nodes[..., k] - levels.reshape(along)).max()
+            if scatter > 1e-13 * (1 + np.abs(levels).max()):
+                return False
+        return True
+
     def _approximate_grid(self, p):
-        """Per-axis linear guess of the grid coordinates (exact on regular grids)."""
+        """Per-axis piecewise linear inverse of the level coordinates (exact on separable
+        grids), extended linearly by the end cells beyond the outer levels."""
         g = np.empty(self.n_dims)
         for k, n in enumerate(self.shape):
-            axis_levels = self._axis_levels[k]
-            g[k] = np.interp(p[k], axis_levels, np.arange(n), left=np.nan, right=np.nan)
-            if np.isnan(g[k]):
-                spacing = (axis_levels[-1] - axis_levels[0]) / (n - 1)
-                g[k] = (p[k] - axis_levels[0]) / spacing
+            levels = self._axis_levels[k]
+            cell = min(max(int(np.searchsorted(levels, p[k])) - 1, 0), n - 2)
+            g[k] = cell + (p[k] - levels[cell]) / (levels[cell + 1] - levels[cell])
         return g
 
     def _range_message(self, p):

@@ -203,27 +203,30 @@ class MovementRecognizer(ParamsMixin):
 
     # ------------------------------------------------------------ inference
 
+    @staticmethod
+    def _model_input(model, X, complete, normalised):
+        """X as ``model`` scores it: time-normalised for a ParametricHMM, once per length.
+
+        ``normalised`` (length -> array) is shared by the types of one call.
+        """
+        if not isinstance(model, ParametricHMM) or model.n_samples is None:
+            return X
+        length = model.n_samples if complete else model.prefix_length(len(X))
+        if length not in normalised:
+            normalised[length] = model.time_normalise(X, complete=complete)
+        return normalised[length]
+
     def _fit_one(self, model, X, complete, start=None, max_evaluations=None):
         """(maximised log-likelihood, setting or None, frames it was computed on, next setting).
 
-        The next setting is where a search cut short by ``max_evaluations``
-        would have gone on (``None`` otherwise).
+        X is the model's input (:meth:`_model_input`). The next setting is
+        where a search cut short by ``max_evaluations`` would have gone on
+        (``None`` otherwise).
         """
         noise = self.observation_noise
         if isinstance(model, ParametricHMM):
-            estimate = model.estimate(
-                X,
-                start=start,
-                search=self.search,
-                observation_noise=noise,
-                complete=complete,
-                max_evaluations=max_evaluations,
-            )
-            if complete:
-                n_frames = model.n_samples or len(X)
-            else:
-                n_frames = model.prefix_length(len(X))
-            return estimate.log_likelihood, estimate.parameter, n_frames, estimate.next_setting
+            estimate = model._estimate(X, start, self.search, noise, complete, max_evaluations)
+            return estimate.log_likelihood, estimate.parameter, len(X), estimate.next_setting
         noisy = model.with_observation_noise(noise)
         value = noisy.score(X) if complete else noisy.score_prefix(X)
         return value, None, len(X), None
@@ -270,14 +273,8 @@ class MovementRecognizer(ParamsMixin):
         X = check_frames(X, n_dims=self.n_dims)
         log_likelihoods, parameters, per_frame, next_settings = {}, {}, {}, {}
         starts = starts or {}
-        inputs = {}
-        normalised = {}  # one time normalisation per length, shared by the types
-        for label, model in models.items():
-            inputs[label] = X
-            if complete and isinstance(model, ParametricHMM) and model.n_samples is not None:
-                if model.n_samples not in normalised:
-                    normalised[model.n_samples] = model.time_normalise(X)
-                inputs[label] = normalised[model.n_samples]  # estimate keeps that length
+        normalised = {}
+        inputs = {k: self._model_input(m, X, complete, normalised) for k, m in models.items()}
         log_priors = {label: float(np.log(priors[label])) for label in models}
         bounds = self._joint_bounds(models, inputs, complete, log_priors, max_evaluations)
         best_joint = -np.inf
@@ -323,9 +320,7 @@ class MovementRecognizer(ParamsMixin):
             return bounds
         for label, model in models.items():
             if isinstance(model, ParametricHMM):
-                bound = model.log_likelihood_bound(
-                    inputs[label], observation_noise=self.observation_noise, complete=complete
-                )
+                bound = model._likelihood_bound(inputs[label], self.observation_noise, complete)
                 bounds[label] = bound + log_priors[label]
         return bounds
 
@@ -411,7 +406,7 @@ class MovementRecognizer(ParamsMixin):
             raise ValueError(f"labels {sorted(unknown)} have no model.")
         per_frame = []
         for X, label in zip(sequences, labels, strict=True):
-            X = check_frames(X, n_dims=self.n_dims)
+            X = self._model_input(models[label], check_frames(X, n_dims=self.n_dims), True, {})
             value, _, n_frames, _ = self._fit_one(models[label], X, True)
             per_frame.append(value / n_frames)
         if margin is None:
