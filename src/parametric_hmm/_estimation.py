@@ -12,6 +12,7 @@ from __future__ import annotations
 
 import numpy as np
 
+from .arrays import check_frames
 from .blending import blend_covariances, blend_duration_probs, blend_means
 from .gaussian import add_variance, factorize
 from .gradient import (
@@ -134,7 +135,12 @@ class SettingEstimation:
         return WeightModel(weight_model_linear(flat, whitening, X, segmentation), quadratic)
 
     def log_likelihood_bound(
-        self, X, *, observation_noise: float = 0.0, complete: bool = True
+        self,
+        X,
+        *,
+        observation_noise: float = 0.0,
+        complete: bool = True,
+        time_normalised: bool = False,
     ) -> float:
         """An upper bound on ``log P(X | model_at(p))`` over every setting the grid allows.
 
@@ -150,6 +156,8 @@ class SettingEstimation:
             Tracker noise standard deviation (data units), see :meth:`estimate`.
         complete : bool
             ``False``: X is the start of a movement (prefix likelihood).
+        time_normalised : bool
+            X is already :meth:`time_normalise`'d (e.g. shared by several calls).
 
         Returns
         -------
@@ -157,17 +165,29 @@ class SettingEstimation:
             ``inf`` for layouts other than grids, and where no finite bound
             exists (a blended covariance that can become singular).
         """
-        X = self.time_normalise(X, complete=complete)
-        return self._likelihood_bound(X, observation_noise, complete)
-
-    def _likelihood_bound(self, X, observation_noise, complete):
-        """:meth:`log_likelihood_bound` of an already time-normalised X."""
-        if not isinstance(self._layout("full"), RectilinearGrid):
+        X = self._normalised(X, complete, time_normalised)
+        layout = self._layout("full")
+        if not isinstance(layout, RectilinearGrid):
             return np.inf
         key = ("bound", float(observation_noise))
         if key not in self._estimation_cache:
-            self._estimation_cache[key] = bound_terms(self, float(observation_noise) ** 2)
+            self._estimation_cache[key] = bound_terms(
+                self._means, self._covars, self._duration_support, layout,
+                self.covariance_type, self.min_covar, float(observation_noise) ** 2,
+            )  # fmt: skip
         return log_likelihood_bound(self._estimation_cache[key], X, complete)
+
+    def _normalised(self, X, complete, time_normalised):
+        """X time-normalised, or checked to be so already."""
+        if not time_normalised:
+            return self.time_normalise(X, complete=complete)
+        X = check_frames(X, n_dims=self.n_dims)
+        if complete and self.n_samples is not None and len(X) != self.n_samples:
+            raise ValueError(
+                f"a time-normalised movement has n_samples={self.n_samples} frames, got "
+                f"{len(X)}; pass time_normalised=False to resample it."
+            )
+        return X
 
     def log_likelihood_gradient(
         self,
@@ -212,6 +232,7 @@ class SettingEstimation:
         observation_noise: float = 0.0,
         complete: bool = True,
         max_evaluations: int | None = None,
+        time_normalised: bool = False,
     ) -> ParameterEstimate:
         """The setting at which X is most likely (docs/design.md §1.5).
 
@@ -241,16 +262,14 @@ class SettingEstimation:
             (``converged=False``) when they run out, with the setting the
             search would have tried next (``next_setting``, a ``start`` that
             continues it).
+        time_normalised : bool
+            X is already :meth:`time_normalise`'d (e.g. shared by several calls).
 
         Returns
         -------
         ParameterEstimate
         """
-        X = self.time_normalise(X, complete=complete)
-        return self._estimate(X, start, search, observation_noise, complete, max_evaluations)
-
-    def _estimate(self, X, start, search, observation_noise, complete, max_evaluations):
-        """:meth:`estimate` of an already time-normalised X."""
+        X = self._normalised(X, complete, time_normalised)
 
         def objective(interp, with_model=False):
             return self._weight_gradient(

@@ -45,7 +45,6 @@ import numpy as np
 
 from ._jit import compile_kernel
 from ._kernels import occupied_frames
-from .blending import blend_covariances
 from .gaussian import _FAST
 
 __all__ = ["BoundTerms", "bound_terms", "log_likelihood_bound"]
@@ -76,30 +75,33 @@ class BoundTerms(NamedTuple):
     """(n_states, max_duration): 0 where some exemplar allows the duration, -inf elsewhere."""
 
 
-def bound_terms(model, noise_variance: float) -> BoundTerms | None:
-    """The bound's terms for a fitted ParametricHMM on a grid, or None where none is finite.
+def bound_terms(
+    means, covars, duration_support, grid, covariance_type, floor, noise_variance
+) -> BoundTerms | None:
+    """The bound's terms for exemplar stacks on a grid, or None where none is finite.
 
     Parameters
     ----------
-    model : ParametricHMM
-        Fitted, with a :class:`~parametric_hmm.grid.RectilinearGrid` layout.
+    means : array of shape (n_exemplars, n_states, D)
+    covars : array of shape (n_exemplars, n_states, D, D), or (..., D) diagonal
+    duration_support : bool array of shape (n_exemplars, n_states, max_duration)
+        Which durations each exemplar allows.
+    grid : RectilinearGrid
+    covariance_type : {"full", "diag"}
+    floor : float
+        The covariance floor of :func:`~parametric_hmm.blending.blend_covariances`.
     noise_variance : float
         Tracker noise variance added to every covariance (data units squared).
     """
-    grid = model._layout("full")
-    means, covars = model._means, model._covars
     n_exemplars, n_states, n_dims = means.shape
-    if model.covariance_type != "full":  # diagonal: the same algebra on diagonal matrices
+    if covariance_type != "full":  # diagonal: the same algebra on diagonal matrices
         covars = covars[..., None] * np.eye(n_dims)
     vertex_weights = _vertex_weights(grid, n_exemplars)  # (n_cells, 2^d, n_exemplars)
     vertex_means = np.einsum("cve,esd->scvd", vertex_weights, means)
     vertex_covars = np.einsum("ve,esij->svij", vertex_weights.reshape(-1, n_exemplars), covars)
     centre = grid.at_grid((np.array(grid.shape, dtype=float) - 1) / 2)
-    reference = blend_covariances(
-        model._covars, centre.indices, centre.weights, model.covariance_type, model.min_covar
-    )
-    if model.covariance_type != "full":
-        reference = reference[..., None] * np.eye(n_dims)
+    # The grid centre's blend: weights >= 0, so no covariance guard acts on it.
+    reference = np.tensordot(centre.weights, covars[centre.indices], axes=1)
     identity = np.eye(n_dims)
     whitening = np.zeros((n_states, n_dims, n_dims))
     log_dets = np.empty(n_states)
@@ -107,7 +109,7 @@ def bound_terms(model, noise_variance: float) -> BoundTerms | None:
         smallest = np.linalg.eigvalsh(vertex_covars[s])[:, 0].min()
         if not smallest > 0:
             return None
-        if smallest <= model.min_covar:  # the guard may act: drop the Mahalanobis term
+        if smallest <= floor:  # the guard may act: drop the Mahalanobis term
             log_dets[s] = n_dims * np.log(smallest + noise_variance)
             continue
         inverse_root = np.linalg.inv(np.linalg.cholesky(reference[s]))
@@ -131,7 +133,7 @@ def bound_terms(model, noise_variance: float) -> BoundTerms | None:
     ).reshape(-1, n_dims)
     projected_offsets = np.einsum("sckd,scd->sck", bases, offsets).reshape(n_states, -1)
     constants = -0.5 * (n_dims * np.log(2 * np.pi) + log_dets)
-    allowed = np.any(model._duration_support, axis=0)
+    allowed = np.any(duration_support, axis=0)
     log_durations = np.where(allowed, 0.0, NEG_INF)
     return BoundTerms(rows, np.sum(offsets**2, axis=2), projected_offsets, constants, log_durations)
 

@@ -225,7 +225,15 @@ class MovementRecognizer(ParamsMixin):
         """
         noise = self.observation_noise
         if isinstance(model, ParametricHMM):
-            estimate = model._estimate(X, start, self.search, noise, complete, max_evaluations)
+            estimate = model.estimate(
+                X,
+                start=start,
+                search=self.search,
+                observation_noise=noise,
+                complete=complete,
+                max_evaluations=max_evaluations,
+                time_normalised=model.n_samples is not None,
+            )
             return estimate.log_likelihood, estimate.parameter, len(X), estimate.next_setting
         noisy = model.with_observation_noise(noise)
         value = noisy.score(X) if complete else noisy.score_prefix(X)
@@ -320,7 +328,12 @@ class MovementRecognizer(ParamsMixin):
             return bounds
         for label, model in models.items():
             if isinstance(model, ParametricHMM):
-                bound = model._likelihood_bound(inputs[label], self.observation_noise, complete)
+                bound = model.log_likelihood_bound(
+                    inputs[label],
+                    observation_noise=self.observation_noise,
+                    complete=complete,
+                    time_normalised=model.n_samples is not None,
+                )
                 bounds[label] = bound + log_priors[label]
         return bounds
 
