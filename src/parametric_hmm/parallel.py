@@ -65,9 +65,12 @@ __all__ = [
 
 PREFER = ("threads", "processes")
 
-CHUNKS_PER_WORKER = 4
+CHUNKS_PER_WORKER = 8
 """Chunks per local worker: enough to balance uneven items, few enough that
-per-chunk costs (unpickling, task hand-off) stay negligible."""
+per-chunk costs (task hand-off, 0.2-0.3 ms) stay negligible. With 2 ms
+recognitions the last chunk's wait weighs: ``recognize_many`` of 200
+movements on 2 workers took 1.62x the serial speed with 4 chunks per worker,
+1.78x with 8 and 1.75x with 16 (one run, medians of 5)."""
 
 _POOLS: dict[int, ProcessPoolExecutor] = {}
 _WORKER_SHARED: tuple[str, Any] | None = None
