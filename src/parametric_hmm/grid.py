@@ -4,29 +4,36 @@ A layout turns a query setting ``p`` (task-space units, e.g. metres on the
 table) into the exemplars to blend and their weights, plus the derivative
 of the weights with respect to ``p`` for gradient-based recognition.
 
-:class:`RectilinearGrid`
+:class:`RectilinearGrid` (here)
     Exemplars on a (possibly distorted) grid, n_1 x ... x n_d nodes, d = 1..3.
     Weights are multilinear in the cell coordinates ``u`` in [0, 1]^d, and
     ``u`` is found by inverting the cell's multilinear map with Newton's
     method, so measured positions need not be exactly regular (docs/design.md §1.3).
     Grid coordinates ``g = cell index + u`` run from 0 to n_k - 1 per axis.
-:class:`ScatteredLayout`
+:class:`~parametric_hmm.scattered.ScatteredLayout`
     Settings that form no grid: Delaunay simplices with barycentric weights
     (linear functions of the setting are reproduced exactly).
+:class:`~parametric_hmm.linear_layout.LinearLayout`
+    Every exemplar, by the weights of an affine (optionally ridge-penalised)
+    least-squares fit.
 
-Both allow slight extrapolation, ``extrapolation`` (eps) of a cell beyond
-the outer cells (grid) or barycentric weights down to ``-eps`` (scattered);
-further out they raise :class:`OutOfRangeError`, or clip onto the allowed
-domain when asked to.
+All allow slight extrapolation, ``extrapolation`` (eps) of a cell beyond
+the outer cells (grid), barycentric weights down to ``-eps`` (scattered) or
+eps of the settings' extent (linear); further out they raise
+:class:`OutOfRangeError`, or clip onto the allowed domain when asked to.
+:func:`make_layout` picks one; this module also exports the other two.
 """
 
 from __future__ import annotations
 
 import functools
 import itertools
-from typing import NamedTuple
 
 import numpy as np
+
+from ._layout_base import Interpolation, OutOfRangeError, check_point
+from .linear_layout import LinearLayout, loo_ridge
+from .scattered import ScatteredLayout
 
 __all__ = [
     "Interpolation",
@@ -37,32 +44,6 @@ __all__ = [
     "loo_ridge",
     "make_layout",
 ]
-
-
-class OutOfRangeError(ValueError):
-    """The setting lies outside the domain a layout may extrapolate to."""
-
-
-class Interpolation(NamedTuple):
-    """Blend of exemplars for one setting."""
-
-    indices: np.ndarray
-    """(m,) int: exemplars taking part."""
-    weights: np.ndarray
-    """(m,): their weights, summing to one (negative when extrapolating)."""
-    jacobian: np.ndarray
-    """(m, d): derivative of each weight with respect to the setting p."""
-    setting: np.ndarray
-    """(d,): the setting used (differs from the query only after clipping)."""
-
-
-def _check_point(p, n_dims):
-    p = np.atleast_1d(np.asarray(p, dtype=float))
-    if p.shape != (n_dims,):
-        raise ValueError(f"the setting must have {n_dims} coordinates, got shape {p.shape}.")
-    if not np.all(np.isfinite(p)):
-        raise ValueError(f"the setting must be finite, got {p.tolist()}.")
-    return p
 
 
 def _split_levels(values, n):
@@ -337,7 +318,7 @@ class RectilinearGrid:
         OutOfRangeError
             If p lies beyond the allowed extrapolation and ``clip`` is False.
         """
-        p = _check_point(p, self.n_dims)
+        p = check_point(p, self.n_dims)
         lower, upper = self.grid_bounds
         guess = self._approximate_grid(p)  # exact on a separable grid: no cell inversion
         slack = 1e-9  # rounding of a setting computed from grid coordinates on the bounds
@@ -469,261 +450,6 @@ class RectilinearGrid:
         _, gradient = multilinear_weights(np.asarray(g) - cell)
         nodes, _ = self._corner_nodes(cell)
         return nodes.T @ gradient
-
-
-# --------------------------------------------------------------------------
-# Scattered settings
-# --------------------------------------------------------------------------
-
-
-class ScatteredLayout:
-    """Exemplar settings at arbitrary positions: Delaunay barycentric interpolation.
-
-    Parameters
-    ----------
-    settings : array of shape (n_exemplars, d), d in 2..3
-    extrapolation : float
-        Outside the convex hull the nearest simplex extrapolates linearly
-        while no barycentric weight falls below ``-extrapolation``.
-    """
-
-    def __init__(self, settings, *, extrapolation=0.1):
-        from scipy.spatial import Delaunay, QhullError
-
-        settings = np.array(settings, dtype=float)
-        if settings.ndim != 2 or settings.shape[1] not in (2, 3):
-            raise ValueError(
-                f"scattered settings must have shape (n_exemplars, 2 or 3), got {settings.shape}; "
-                "1-D settings always form a grid."
-            )
-        if len(settings) < settings.shape[1] + 1:
-            raise ValueError(
-                f"{len(settings)} exemplars cannot span a {settings.shape[1]}-D setting space; "
-                f"give at least {settings.shape[1] + 1}."
-            )
-        try:
-            self._triangulation = Delaunay(settings)
-        except QhullError as error:
-            raise ValueError(
-                "the settings are degenerate (collinear or coplanar): drop a constant "
-                "direction from the settings."
-            ) from error
-        self.settings = settings
-        self.extrapolation = float(extrapolation)
-        self._vertex_exemplar = np.arange(len(settings))
-        # Nearly collinear (coplanar) settings give sliver simplices whose
-        # barycentric transform is NaN or meaningless: they are never used.
-        points = self._triangulation.points[self._triangulation.simplices]  # (S, d+1, d)
-        volumes = np.abs(np.linalg.det(points[:, 1:] - points[:, :1]))
-        transform_ok = np.all(np.isfinite(self._triangulation.transform), axis=(1, 2))
-        box = np.prod(np.ptp(settings, axis=0))
-        self._usable = transform_ok & (volumes > 1e-9 * box)
-        if not self._usable.any():
-            raise ValueError(
-                "the settings are degenerate (collinear or coplanar): drop a constant "
-                "direction from the settings."
-            )
-
-    @property
-    def n_dims(self):
-        return self.settings.shape[1]
-
-    @property
-    def simplices(self):
-        """(n_simplices, d + 1) exemplar indices of every Delaunay simplex."""
-        return self._vertex_exemplar[self._triangulation.simplices]
-
-    def _barycentric(self, simplex, p):
-        transform = self._triangulation.transform[simplex]
-        partial = transform[:-1] @ (p - transform[-1])
-        weights = np.append(partial, 1.0 - partial.sum())
-        gradient = np.vstack([transform[:-1], -transform[:-1].sum(axis=0)])
-        return weights, gradient
-
-    def interpolate(self, p, *, clip=False):
-        """Exemplar weights at setting p, with d weight / d p."""
-        p = _check_point(p, self.n_dims)
-        simplex = int(self._triangulation.find_simplex(p))
-        if simplex < 0 or not self._usable[simplex]:
-            candidates = [
-                (self._barycentric(s, p)[0].min(), s) for s in np.flatnonzero(self._usable)
-            ]
-            lowest, simplex = max(candidates)
-            if lowest < -self.extrapolation:
-                if not clip:
-                    raise OutOfRangeError(self._range_message(p))
-                p = self._clip(simplex, p)
-        weights, gradient = self._barycentric(simplex, p)
-        return Interpolation(self.simplices[simplex].copy(), weights, gradient, p)
-
-    def _clip(self, simplex, p):
-        """Move p toward the simplex centroid until no weight is below -eps."""
-        weights, _ = self._barycentric(simplex, p)
-        centroid = self.settings[self.simplices[simplex]].mean(axis=0)
-        centroid_weight = 1.0 / (self.n_dims + 1)
-        # Weights are affine along the segment: w(s) = w(p) + s (centroid_w - w(p)).
-        low = weights < -self.extrapolation
-        s = np.max((-self.extrapolation - weights[low]) / (centroid_weight - weights[low]))
-        return p + s * (centroid - p)
-
-    def corners(self):
-        """The coarse layout on the vertices of the convex hull."""
-        vertices = np.unique(self._triangulation.convex_hull)
-        coarse = ScatteredLayout(self.settings[vertices], extrapolation=self.extrapolation)
-        coarse._vertex_exemplar = vertices
-        coarse.settings = self.settings
-        return coarse
-
-    def _range_message(self, p):
-        low, high = self.settings.min(axis=0), self.settings.max(axis=0)
-        return (
-            f"setting {np.round(p, 6).tolist()} lies outside the model's range: the "
-            f"{len(self.settings)} scattered exemplars span {np.round(low, 6).tolist()} to "
-            f"{np.round(high, 6).tolist()} and extrapolation is allowed while no barycentric "
-            f"weight falls below -{self.extrapolation:g}; pass clip=True to use the nearest "
-            "allowed setting."
-        )
-
-
-class LinearLayout:
-    """All exemplars blended by the weights of an affine least-squares fit.
-
-    ``w(p) = X (X^T X)^{-1} [1, p]`` with ``X = [1, p_c]`` (one row per
-    exemplar): the weights sum to one and reproduce every affine function
-    of the setting exactly, ``sum_c w_c p_c = p``, like barycentric
-    weights, but every exemplar takes part. It does not interpolate (an
-    exemplar's own model is not returned at its setting): it regresses,
-    which averages out the demonstration-to-demonstration scatter that a
-    simplex of d + 1 exemplars passes on, and it extrapolates linearly.
-
-    Parameters
-    ----------
-    settings : array of shape (n_exemplars, d), at least d + 1 affinely independent
-    extrapolation : float
-        Allowed settings: the bounding box of the exemplars, widened on each
-        side by this fraction of its extent.
-    ridge : float, default 0
-        Ridge penalty on the slope, relative to the settings' spread:
-        ``w(p) = 1/n + X_c (X_c^T X_c + ridge * lambda_bar * I)^{-1} (p - p_bar)``,
-        ``X_c`` the settings centred on their mean ``p_bar`` and
-        ``lambda_bar = trace(X_c^T X_c) / d`` (so the value has no units).
-        The weights still sum to one, but affine functions are no longer
-        reproduced exactly: the slope is shrunk toward the exemplars' mean,
-        which lowers the variance of a regression on few, noisy exemplars
-        (:func:`loo_ridge` chooses the amount from the data). ``0`` is the
-        plain least-squares fit.
-    """
-
-    def __init__(self, settings, *, extrapolation=0.1, ridge=0.0):
-        settings = np.array(settings, dtype=float)
-        if settings.ndim != 2 or not 1 <= settings.shape[1] <= 3:
-            raise ValueError(
-                f"settings must have shape (n_exemplars, d), d in 1..3, got {settings.shape}."
-            )
-        design = np.column_stack([np.ones(len(settings)), settings])
-        q, r = np.linalg.qr(design)
-        if (
-            len(settings) <= settings.shape[1]
-            or np.min(np.abs(np.diag(r))) < 1e-10 * np.abs(r).max()
-        ):
-            raise ValueError(
-                "a linear layout needs at least d + 1 settings that do not all lie on one "
-                "line (plane); drop a constant direction from the settings."
-            )
-        if not ridge >= 0:
-            raise ValueError(f"ridge must be >= 0, got {ridge!r}.")
-        if ridge == 0:
-            # A = X (X^T X)^{-1} = Q R^{-T}, by a triangular solve.
-            self._hat = np.linalg.solve(r, q.T).T  # (n_exemplars, d + 1)
-        else:
-            self._hat = _ridge_hat(settings, ridge)
-        self.ridge = float(ridge)
-        self.settings = settings
-        self.extrapolation = float(extrapolation)
-        extent = np.ptp(settings, axis=0)
-        self._lower = settings.min(axis=0) - self.extrapolation * extent
-        self._upper = settings.max(axis=0) + self.extrapolation * extent
-
-    @property
-    def n_dims(self):
-        return self.settings.shape[1]
-
-    def interpolate(self, p, *, clip=False):
-        """Exemplar weights at setting p, with d weight / d p (constant)."""
-        p = _check_point(p, self.n_dims)
-        if np.any(p < self._lower) or np.any(p > self._upper):
-            if not clip:
-                raise OutOfRangeError(
-                    f"setting {np.round(p, 6).tolist()} lies outside the model's range "
-                    f"{np.round(self._lower, 6).tolist()} to {np.round(self._upper, 6).tolist()} "
-                    f"(the exemplars' bounding box widened by {self.extrapolation:g} of its "
-                    "extent); pass clip=True to use the nearest allowed setting."
-                )
-            p = np.clip(p, self._lower, self._upper)
-        weights = self._hat @ np.concatenate([[1.0], p])
-        return Interpolation(np.arange(len(self.settings)), weights, self._hat[:, 1:].copy(), p)
-
-    def corners(self):
-        """The layout itself: a linear blend has no coarser view."""
-        return self
-
-
-def _ridge_hat(settings, ridge):
-    """``A`` with ``w(p) = A [1, p]`` for the ridge-penalised affine fit (see LinearLayout)."""
-    centre = settings.mean(axis=0)
-    centred = settings - centre
-    scatter = centred.T @ centred
-    penalty = ridge * np.trace(scatter) / len(scatter)
-    slope = np.linalg.solve(scatter + penalty * np.eye(len(scatter)), centred.T).T  # (n, d)
-    # w(p) = 1/n + slope (p - centre) = [1/n - slope centre, slope] [1, p]
-    return np.column_stack([1.0 / len(settings) - slope @ centre, slope])
-
-
-RIDGE_CANDIDATES = (0.0, *np.geomspace(1e-3, 1e3, 25).tolist())
-"""Relative ridge penalties :func:`loo_ridge` chooses among by default (0 and 1e-3..1e3)."""
-
-
-def loo_ridge(settings, responses, candidates=RIDGE_CANDIDATES):
-    """The ridge penalty of :class:`LinearLayout` with the least leave-one-out error.
-
-    Every exemplar's responses (e.g. its state means, flattened) are predicted
-    from the other exemplars' by the ridge-penalised affine fit; the
-    candidate with the smallest sum of squared leave-one-out residuals
-    (exactly ``r_i / (1 - H_ii)`` of the hat matrix ``H``, no refits: the
-    left-out fits keep the full set's absolute penalty) wins.
-    A slope that the exemplars' scatter cannot support is shrunk toward their
-    mean, by as much as held-out exemplars say.
-
-    Parameters
-    ----------
-    settings : array of shape (n_exemplars, d)
-    responses : array of shape (n_exemplars, ...)
-    candidates : sequence of float >= 0
-
-    Returns
-    -------
-    float
-        The first candidate with the least leave-one-out error.
-    """
-    settings = np.asarray(settings, dtype=float)
-    responses = np.reshape(np.asarray(responses, dtype=float), (len(settings), -1))
-    design = np.column_stack([np.ones(len(settings)), settings])
-    best, best_error = None, np.inf
-    for ridge in candidates:
-        if ridge == 0:
-            hat = design @ np.linalg.pinv(design)
-        else:
-            hat = design @ _ridge_hat(settings, ridge).T
-        leverage = np.diag(hat)
-        if np.any(leverage >= 1.0 - 1e-9):
-            continue  # an exemplar the others cannot predict at all
-        residuals = (responses - hat @ responses) / (1.0 - leverage)[:, None]
-        error = float(np.sum(residuals**2))
-        if error < best_error:
-            best, best_error = float(ridge), error
-    if best is None:
-        raise ValueError("every exemplar is predicted only by itself: no ridge penalty works.")
-    return best
 
 
 def make_layout(settings, layout="auto", *, extrapolation=0.1, ridge=0.0):

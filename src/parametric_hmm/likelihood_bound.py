@@ -1,7 +1,7 @@
 """An upper bound on a parametric HMM's log-likelihood over its whole grid.
 
 :class:`~parametric_hmm.MovementRecognizer` uses it to skip the setting
-search of a movement type that provably cannot win (docs/design.md §2.5).
+search of a movement type that provably cannot win (docs/design.md §2.4).
 For every setting g the grid allows (its cells, extended by the
 extrapolation), the likelihood sums over the chain's paths, whose
 probabilities add up to at most one, so
