@@ -1,6 +1,7 @@
 """LeftRightHMM: densities, inference through the public API, Baum-Welch, bad input."""
 
 import itertools
+import pickle
 
 import numpy as np
 import pytest
@@ -8,6 +9,7 @@ from scipy.special import logsumexp
 from scipy.stats import multivariate_normal
 
 import parametric_hmm as ph
+from conftest import reach
 from parametric_hmm import _kernels, gaussian
 
 
@@ -383,3 +385,13 @@ def test_compiled_whitening_equals_the_lapack_cholesky_and_solve():
     np.testing.assert_allclose(log_det, np.log(np.diagonal(cholesky, axis1=1, axis2=2)).sum(1))
     covars[2] = -np.eye(6)
     assert not gaussian._whitening_loops(covars)[2]
+
+
+def test_a_pickled_model_leaves_its_inference_cache_behind_and_scores_the_same(toy_point_model):
+    hmm = toy_point_model.model_at([0.3, 0.3])
+    X = reach([0.3, 0.3], rng=np.random.default_rng(4))
+    score = hmm.score(X)  # fills the cache of factors
+    assert hmm._cache is not None
+    copied = pickle.loads(pickle.dumps(hmm))
+    assert copied._cache is None and hmm._cache is not None  # the original keeps its own
+    assert copied.score(X) == score

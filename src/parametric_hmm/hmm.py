@@ -204,6 +204,14 @@ class LeftRightHMM(ParamsMixin):
                 "with LeftRightHMM.from_parameters(...)."
             )
 
+    def __getstate__(self):
+        """State for pickling (the process pool's transport) and copying, without the
+        inference cache: it is rebuilt on first use, and leaving it out halves the
+        bytes a recognizer sends to its worker processes."""
+        state = self.__dict__.copy()
+        state["_cache"] = None
+        return state
+
     def _inference_args(self):
         """(Gaussian factors, log duration table): the only place parameters meet kernels."""
         self._check_fitted()
