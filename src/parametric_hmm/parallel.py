@@ -25,7 +25,8 @@ costs an import of the library, 1-2 s on a loaded 2-core machine), forked
 from a server process where the platform has one (``forkserver``: safe in a
 threaded parent, unlike ``fork``) and spawned elsewhere. The shared object is
 pickled once per call into a temporary file that the tasks name (a pair of
-models is 6 MB: sent with each of a call's chunks it cost more than a
+models is 3.4 MB, 6.3 MB before the models left their caches of factors
+out: sent with each of a call's chunks it cost more than a
 recognition of 200 movements gained), and unpickled once per worker and
 call; pickle is used only for this transport between our own processes,
 and the file is removed when the call ends.
