@@ -64,7 +64,7 @@ class BoundTerms(NamedTuple):
 
     rows: np.ndarray
     """(n_states * (D + n_cells + n_cells * k), D): per state the rows of ``W``, of
-    ``b_c^T W`` and of ``Q_c^T W``, so one product with the frames gives every term."""
+    ``b_c^T W`` and of ``Q_c^T W``; their products with a frame give every term."""
     offset_squares: np.ndarray
     """(n_states, n_cells) ``|b_c|^2``."""
     projected_offsets: np.ndarray
