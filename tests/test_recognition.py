@@ -85,6 +85,36 @@ def test_box_search_finds_the_minimum_of_a_quadratic_inside_and_on_the_bounds():
     )
 
 
+def test_box_search_with_a_minimum_gain_stops_before_a_step_predicted_to_gain_less():
+    """On a non-quadratic objective started with its exact curvature, the quasi-Newton
+    model's predicted decrease bounds what the skipped steps would have found."""
+    target = np.array([0.3, 0.7])
+
+    def f(x):
+        r = x - target
+        return np.sum(r**2) + np.sum(r**4), 2 * r + 4 * r**3
+
+    evaluations = []
+
+    def counted(x):
+        evaluations.append(x)
+        return f(x)
+
+    bounds = np.array([-1.0, -1.0]), np.array([2.0, 2.0])
+    start = np.array([0.0, 0.0])
+    inverse = np.linalg.inv(np.diag(2 + 12 * (start - target) ** 2))
+    full = box_search(counted, start, *bounds, inverse_hessian=inverse, gtol=1e-12, xtol=1e-14)
+    n_full, evaluations[:] = len(evaluations), []
+    for min_gain in (1e-4, 1e-8):
+        _, value, converged, _ = box_search(
+            counted, start, *bounds, inverse_hessian=inverse, gtol=1e-12, xtol=1e-14,
+            min_gain=min_gain,
+        )  # fmt: skip
+        assert converged and len(evaluations) < n_full
+        assert -value <= -full[1] + min_gain  # within the predicted gain of the minimum
+        evaluations[:] = []
+
+
 def test_estimate_recovers_the_setting_of_sampled_movements(toy_point_model):
     p_true = np.array([0.27, 0.41])
     sequences = toy_point_model.model_at(p_true).sample(16, random_state=3)

@@ -146,12 +146,13 @@ class SettingEstimation:
 
         No setting search can find more (:mod:`parametric_hmm.likelihood_bound`):
         :class:`~parametric_hmm.MovementRecognizer` skips the search of a
-        type whose bound cannot win. It costs about one likelihood pass.
+        type whose bound cannot win. It costs about a quarter of a likelihood
+        pass (the terms are built once per noise level).
 
         Parameters
         ----------
         X : array of shape (n_frames, n_dims)
-            A raw sequence; it is time-normalised first.
+            A raw sequence, time-normalised first unless ``time_normalised``.
         observation_noise : float
             Tracker noise standard deviation (data units), see :meth:`estimate`.
         complete : bool
