@@ -44,12 +44,10 @@ from typing import NamedTuple
 import numpy as np
 
 from ._jit import compile_kernel
-from ._kernels import occupied_frames
+from ._kernels import NEG_INF, occupied_frames
 from .gaussian import _FAST
 
 __all__ = ["BoundTerms", "bound_terms", "log_likelihood_bound"]
-
-NEG_INF = -np.inf
 
 
 class BoundTerms(NamedTuple):

@@ -320,11 +320,12 @@ class MovementRecognizer(ParamsMixin):
     def _joint_bounds(self, models, inputs, complete, log_priors, max_evaluations):
         """label -> upper bound on its maximised log-likelihood plus log prior (inf: none).
 
-        Only for full searches with ``prune``: a budgeted search (a stream's
-        provisional estimate) is cheaper than the bound.
+        Only for full searches with ``prune`` among two types or more: a budgeted
+        search (a stream's provisional estimate) is cheaper than the bound, and a
+        lone type has nothing to lose to.
         """
         bounds = dict.fromkeys(models, np.inf)
-        if not self.prune or max_evaluations is not None:
+        if not self.prune or max_evaluations is not None or len(models) < 2:
             return bounds
         for label, model in models.items():
             if isinstance(model, ParametricHMM):
