@@ -54,7 +54,7 @@ from threadpoolctl import threadpool_info, threadpool_limits
 from tqdm import tqdm
 
 import parametric_hmm as ph
-from parametric_hmm import _jit
+from parametric_hmm._core import jit
 
 # The expansion lives with the tests that check it against our model.
 sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "tests"))
@@ -270,7 +270,7 @@ def machine_description():
     return (
         f"{cpu}, {os.cpu_count()} cores, load average {load}\n"
         f"Python {platform.python_version()}, numpy {np.__version__}, numba {numba.__version__}, "
-        f"hmmlearn {hmmlearn.__version__}, backend {_jit.BACKEND}\n"
+        f"hmmlearn {hmmlearn.__version__}, backend {jit.BACKEND}\n"
         f"BLAS: {blas}; OPENBLAS_CORETYPE={coretype}"
     )
 

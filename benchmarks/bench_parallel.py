@@ -40,8 +40,8 @@ import numpy as np
 import parametric_hmm as ph
 from parametric_hmm.cli import main as phmm
 from parametric_hmm.datasets import MovementSet, paper_protocol
-from parametric_hmm.distributed import connect, map_chunks_on_cluster
-from parametric_hmm.parallel import Each, map_chunks
+from parametric_hmm.execution.cluster import connect, map_chunks_on_cluster
+from parametric_hmm.execution.local import Each, map_chunks
 
 TARGETS = {"score_many": 1.6, "recognize_many": 1.6, "phmm recognize on the cluster": 1.5}
 

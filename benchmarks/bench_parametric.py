@@ -26,7 +26,7 @@ import warnings
 import numpy as np
 
 import parametric_hmm as ph
-from parametric_hmm._jit import BACKEND
+from parametric_hmm._core.jit import BACKEND
 from parametric_hmm.datasets import TABLE_REGION, paper_protocol
 
 FIT_TARGET = 2.0  # seconds

@@ -43,11 +43,12 @@ import time
 import numpy as np
 
 import parametric_hmm as ph
-from parametric_hmm import _kernels, gaussian, gradient
-from parametric_hmm.blending import blend_covariances, blend_duration_probs, blend_means
+from parametric_hmm._core import gaussian, kernels
 from parametric_hmm.datasets import paper_protocol
 from parametric_hmm.datasets.session import simulate_session
 from parametric_hmm.experiments.training import fit_per_type
+from parametric_hmm.hmm import gradient
+from parametric_hmm.parametric.blending import blend_covariances, blend_duration_probs, blend_means
 
 TARGETS_MS = {"recognize": 3.0, "current": 1.0, "update": 0.2, "score": 0.1}
 
@@ -92,9 +93,9 @@ def step_shares(model, X, repeats):
     factors = gaussian.factorize(means, covars, "full")
     with np.errstate(divide="ignore"):
         log_d = np.log(probs)
-    frames = _kernels.occupied_frames(log_d, len(X), True)  # as the search computes them
+    frames = kernels.occupied_frames(log_d, len(X), True)  # as the search computes them
     log_b = gaussian.log_densities(X, factors, frames)
-    result = _kernels.forward_backward(log_b, log_d)
+    result = kernels.forward_backward(log_b, log_d)
     steps = {
         "blend": lambda: (
             blend_means(model._means, indices, weights),
@@ -103,7 +104,7 @@ def step_shares(model, X, repeats):
         ),
         "factorise": lambda: gaussian.factorize(means, covars, "full"),
         "emissions": lambda: gaussian.log_densities(X, factors, frames),
-        "forward-backward": lambda: _kernels.forward_backward(log_b, log_d),
+        "forward-backward": lambda: kernels.forward_backward(log_b, log_d),
         "moments + gradient": lambda: gaussian.log_density_gradients(
             X, result.state_posteriors, factors, "full"
         ),

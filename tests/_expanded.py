@@ -52,7 +52,7 @@ import numpy as np
 from hmmlearn.hmm import GaussianHMM
 from hmmlearn.stats import log_multivariate_normal_density
 
-from parametric_hmm import gaussian
+from parametric_hmm._core import gaussian
 
 __all__ = ["Expanded", "expand", "sentinel_margin", "state_posteriors"]
 

@@ -3,7 +3,7 @@
 import pytest
 from threadpoolctl import threadpool_info, threadpool_limits
 
-from parametric_hmm._blas import serial_blas
+from parametric_hmm._core.blas import serial_blas
 
 
 def blas_threads():

@@ -12,7 +12,7 @@ import pytest
 import parametric_hmm as ph
 from conftest import reach
 from parametric_hmm.cli import main
-from parametric_hmm.distributed import (
+from parametric_hmm.execution.cluster import (
     MAX_TASK_BYTES,
     TASKS_PER_THREAD,
     connect,
@@ -94,7 +94,10 @@ def test_recognize_many_on_the_cluster_reads_paths_on_the_workers(client, recogn
         paths.append(str(tmp_path / f"m{k}.npy"))
         np.save(paths[-1], X)
     local = recognizer.recognize_many(movements)
-    _same_recognitions(recognizer.recognize_many(paths, rate=60.0, client=client), local)
+    _same_recognitions(
+        recognizer.recognize_many(paths, load=ph.datasets.load_sequence, rate=60.0, client=client),
+        local,
+    )
 
 
 def test_a_workers_error_reaches_the_caller(client, recognizer):

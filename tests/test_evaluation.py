@@ -1,4 +1,4 @@
-"""Tests of parametric_hmm.evaluation against independent computations."""
+"""Tests of parametric_hmm.evaluation.metrics against independent computations."""
 
 from __future__ import annotations
 
@@ -13,7 +13,7 @@ from hypothesis import strategies as st
 from hypothesis.extra.numpy import arrays
 
 import parametric_hmm as ph
-from parametric_hmm import evaluation as ev
+from parametric_hmm.evaluation import metrics as ev
 
 # ---------------------------------------------------------------------------
 # Independent references
@@ -139,7 +139,7 @@ def test_loop_and_numpy_kernels_are_bit_identical(n, m, window):
 def test_numpy_backend_is_chosen_by_the_environment_and_agrees():
     code = (
         "import numpy as np\n"
-        "from parametric_hmm import evaluation as ev\n"
+        "from parametric_hmm.evaluation import metrics as ev\n"
         "assert ev._ACTIVE is ev.IMPLEMENTATIONS['numpy']\n"
         "rng = np.random.default_rng(0)\n"
         "r = ev.dtw(rng.normal(size=(20, 3)), rng.normal(size=(25, 3)), window=8)\n"

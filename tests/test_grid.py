@@ -7,9 +7,9 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from parametric_hmm.grid import (
+from parametric_hmm.exceptions import OutOfRangeError
+from parametric_hmm.layouts import (
     LinearLayout,
-    OutOfRangeError,
     RectilinearGrid,
     ScatteredLayout,
     loo_ridge,

@@ -10,7 +10,7 @@ from scipy.stats import multivariate_normal
 
 import parametric_hmm as ph
 from conftest import reach
-from parametric_hmm import _kernels, gaussian
+from parametric_hmm._core import gaussian, kernels
 
 
 def random_covariances(rng, n_states, n_dims, covariance_type, scale=0.3):
@@ -111,7 +111,7 @@ def test_occupied_frames_are_the_hull_of_every_possible_path(complete, n_frames)
             continue  # a prefix of n_frames: the path must reach at least that far
         for t, i in enumerate(states[:n_frames]):
             seen[i].add(t)
-    first, last = _kernels.occupied_frames(log_durations, n_frames, complete)
+    first, last = kernels.occupied_frames(log_durations, n_frames, complete)
     if not any(seen):
         return  # no path of this length (complete, 3 frames): nothing to bound
     for i in range(n_states):

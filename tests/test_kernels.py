@@ -8,10 +8,10 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 from scipy.special import logsumexp
 
-from parametric_hmm import _jit, _kernels
+from parametric_hmm._core import jit, kernels
 
-LOOPS = _kernels.IMPLEMENTATIONS["loops"]
-NUMPY = _kernels.IMPLEMENTATIONS["numpy"]
+LOOPS = kernels.IMPLEMENTATIONS["loops"]
+NUMPY = kernels.IMPLEMENTATIONS["numpy"]
 
 
 def random_problem(rng, n_states, n_frames, max_duration, min_duration=1):
@@ -104,7 +104,7 @@ def test_kernels_equal_enumeration_of_all_segmentations(
         assert log_prob == -np.inf
         assert np.all(states == -1)
 
-    prefix = implementation["prefix"](log_b, _kernels.log_survival(log_d), alpha)
+    prefix = implementation["prefix"](log_b, kernels.log_survival(log_d), alpha)
     expected_prefix = enumerate_prefixes(log_b, log_d)
     if np.isfinite(expected_prefix):
         assert prefix == pytest.approx(expected_prefix, abs=1e-10)
@@ -113,7 +113,7 @@ def test_kernels_equal_enumeration_of_all_segmentations(
 
     if not feasible:
         return
-    beta = implementation["backward"](log_b, log_d, *_kernels.complete_ending(log_d))
+    beta = implementation["backward"](log_b, log_d, *kernels.complete_ending(log_d))
     posteriors, durations, last = implementation["segment_posteriors"](
         log_b, log_d, log_d, alpha, beta, log_likelihood
     )
@@ -134,11 +134,11 @@ def test_kernels_equal_enumeration_of_all_segmentations(
 def test_prefix_posteriors_equal_enumeration_of_unfinished_segmentations(
     monkeypatch, backend, n_states, n_frames, max_duration, min_duration
 ):
-    monkeypatch.setattr(_kernels, "_ACTIVE", _kernels.IMPLEMENTATIONS[backend])
+    monkeypatch.setattr(kernels, "_ACTIVE", kernels.IMPLEMENTATIONS[backend])
     rng = np.random.default_rng(n_states * 100 + n_frames * 10 + max_duration + 1)
     log_b, log_d = random_problem(rng, n_states, n_frames, max_duration, min_duration)
     terms, paths = enumerate_prefix_paths(log_b, log_d)
-    result = _kernels.forward_backward(log_b, log_d, complete=False)
+    result = kernels.forward_backward(log_b, log_d, complete=False)
     if not terms.size:
         assert result.log_likelihood == -np.inf
         return
@@ -160,17 +160,17 @@ def test_prefix_posteriors_equal_enumeration_of_unfinished_segmentations(
 def test_forward_backward_reports_infeasible_length_without_nan():
     rng = np.random.default_rng(1)
     log_b, log_d = random_problem(rng, n_states=3, n_frames=2, max_duration=3)
-    result = _kernels.forward_backward(log_b, log_d)
+    result = kernels.forward_backward(log_b, log_d)
     assert result.log_likelihood == -np.inf
     assert np.all(result.state_posteriors == 0)
 
 
-@pytest.mark.skipif(not _jit.HAVE_NUMBA, reason="numba is not installed: only one backend")
+@pytest.mark.skipif(not jit.HAVE_NUMBA, reason="numba is not installed: only one backend")
 @pytest.mark.parametrize("name", ["forward", "backward", "viterbi"])
 def test_compiled_and_numpy_kernels_agree_on_larger_problems(name):
     rng = np.random.default_rng(7)
     log_b, log_d = random_problem(rng, n_states=12, n_frames=150, max_duration=9, min_duration=3)
-    extra = _kernels.complete_ending(log_d) if name == "backward" else ()
+    extra = kernels.complete_ending(log_d) if name == "backward" else ()
     compiled, fallback = LOOPS[name](log_b, log_d, *extra), NUMPY[name](log_b, log_d, *extra)
     if name == "viterbi":
         assert compiled[0] == pytest.approx(fallback[0], abs=1e-9)
@@ -181,13 +181,13 @@ def test_compiled_and_numpy_kernels_agree_on_larger_problems(name):
         np.testing.assert_allclose(compiled[finite], fallback[finite], rtol=1e-12, atol=1e-9)
 
 
-@pytest.mark.skipif(not _jit.HAVE_NUMBA, reason="numba is not installed: only one backend")
+@pytest.mark.skipif(not jit.HAVE_NUMBA, reason="numba is not installed: only one backend")
 def test_compiled_and_numpy_posteriors_and_batch_agree():
     rng = np.random.default_rng(8)
     log_b, log_d = random_problem(rng, n_states=10, n_frames=70, max_duration=8, min_duration=4)
     alpha = LOOPS["forward"](log_b, log_d)
-    survival = _kernels.log_survival(log_d)
-    for ending in (_kernels.complete_ending(log_d), _kernels.prefix_ending(log_d)):
+    survival = kernels.log_survival(log_d)
+    for ending in (kernels.complete_ending(log_d), kernels.prefix_ending(log_d)):
         beta = LOOPS["backward"](log_b, log_d, *ending)
         np.testing.assert_allclose(beta, NUMPY["backward"](log_b, log_d, *ending), atol=1e-9)
         complete = ending[1][0] == -np.inf
@@ -217,7 +217,7 @@ def test_long_sequence_with_many_states_stays_finite():
     log_d = np.log(np.where(probs > 0, probs, 1.0)) + np.where(probs > 0, 0.0, -np.inf)
     # Emissions of a badly fitting model: large negative values of varying size.
     log_b = -50.0 - 20.0 * rng.random((n_frames, n_states))
-    result = _kernels.forward_backward(log_b, log_d)
+    result = kernels.forward_backward(log_b, log_d)
     assert np.isfinite(result.log_likelihood)
     assert result.log_likelihood < -500_000
     assert np.all(np.isfinite(result.state_posteriors))
@@ -239,8 +239,8 @@ def test_posteriors_are_distributions_and_invariant_to_an_emission_offset(
     rng = np.random.default_rng(seed)
     n_frames = min(n_states + extra, n_states * max_duration)
     log_b, log_d = random_problem(rng, n_states, n_frames, max_duration)
-    result = _kernels.forward_backward(log_b, log_d)
-    shifted = _kernels.forward_backward(log_b + shift, log_d)
+    result = kernels.forward_backward(log_b, log_d)
+    shifted = kernels.forward_backward(log_b + shift, log_d)
     assert np.isfinite(result.log_likelihood)
     # Adding a constant c to every log-emission multiplies every path by exp(T c).
     assert shifted.log_likelihood == pytest.approx(

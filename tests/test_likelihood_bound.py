@@ -10,7 +10,7 @@ from hypothesis import strategies as st
 
 import parametric_hmm as ph
 from conftest import reach
-from parametric_hmm.likelihood_bound import _best_path
+from parametric_hmm.parametric.likelihood_bound import _best_path
 
 SETTINGS_1D = np.array([[0.0], [0.4], [0.8]])
 SETTINGS_2D = np.array([[x, y] for x in (0.0, 0.4, 0.8) for y in (0.2, 0.5)])

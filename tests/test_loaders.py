@@ -391,7 +391,7 @@ def test_linear_gap_filling_is_interpolation_between_valid_frames_with_no_limit(
         np.testing.assert_allclose(filled[:, k], expected, atol=1e-15)
     # The stream's path (whole dropped frames, no validation) is the same fill.
     np.testing.assert_array_equal(
-        ph.datasets.gaps.fill_frames(holed, dropped, method="linear"), filled
+        ph.preprocessing.fill_frames(holed, dropped, method="linear"), filled
     )
     with pytest.raises(ValueError, match="method must be one of spline, linear"):
         fill_gaps(holed, rate=60.0, method="cubic")

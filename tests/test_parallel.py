@@ -9,11 +9,11 @@ from hypothesis import strategies as st
 
 import parametric_hmm as ph
 from conftest import reach, training_set
-from parametric_hmm.parallel import (
+from parametric_hmm.datasets import load_sequence
+from parametric_hmm.execution.local import (
     Each,
     chunk_slices,
     effective_n_jobs,
-    load_sequence,
     map_chunks,
 )
 
@@ -130,9 +130,16 @@ def test_recognize_many_reads_paths_on_the_workers(recognizer, tmp_path):
         paths.append(tmp_path / f"movement_{k}.npy")
         np.save(paths[-1], X)
     serial = recognizer.recognize_many(movements)
-    _same_recognitions(recognizer.recognize_many(paths, rate=60.0, n_jobs=2), serial)
+    read = load_sequence
+    _same_recognitions(recognizer.recognize_many(paths, load=read, rate=60.0, n_jobs=2), serial)
     mixed = [str(paths[0]), *movements[1:]]
-    _same_recognitions(recognizer.recognize_many(mixed, rate=60.0), serial)
+    _same_recognitions(recognizer.recognize_many(mixed, load=read, rate=60.0), serial)
+
+
+def test_recognize_many_of_paths_without_a_reader_says_which_to_pass(recognizer, tmp_path):
+    np.save(tmp_path / "one.npy", _movements(2)[0])
+    with pytest.raises(TypeError, match=r"load=parametric_hmm\.datasets\.load_sequence"):
+        recognizer.recognize_many([tmp_path / "one.npy"])
 
 
 def test_recognize_many_in_processes_raises_the_workers_error(recognizer):
@@ -154,7 +161,9 @@ def test_load_sequence_refuses_a_file_of_several_movements(tmp_path):
 def test_each_loads_paths_only_when_asked(tmp_path):
     np.save(tmp_path / "one.npy", np.zeros((3, 3)))
     assert Each(_shape_of)(None, [str(tmp_path / "one.npy")]) == [None]
-    assert Each(_shape_of, paths=True, rate=1.0)(None, [str(tmp_path / "one.npy")]) == [(3, 3)]
+    assert Each(_shape_of, load=load_sequence, rate=1.0)(None, [str(tmp_path / "one.npy")]) == [
+        (3, 3)
+    ]
 
 
 def _shape_of(shared, item):

@@ -5,8 +5,8 @@ import pytest
 
 import parametric_hmm as ph
 from conftest import GRID, reach, training_set
-from parametric_hmm.blending import blend_covariances, blend_duration_probs
-from parametric_hmm.grid import LinearLayout, loo_ridge
+from parametric_hmm.layouts import LinearLayout, loo_ridge
+from parametric_hmm.parametric.blending import blend_covariances, blend_duration_probs
 
 
 def test_model_at_an_exemplar_setting_is_that_exemplars_model(toy_point_model):

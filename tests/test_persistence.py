@@ -9,7 +9,7 @@ import numpy as np
 import pytest
 
 import parametric_hmm as ph
-from parametric_hmm import persistence
+from parametric_hmm.io import model_files
 
 # --------------------------------------------------------------------------
 # Models to save
@@ -534,5 +534,5 @@ def test_save_rejects_unfitted_models_other_objects_and_unstorable_hyperparamete
 
 
 def test_format_constants_are_exposed():
-    assert persistence.FORMAT == "parametric-hmm/model"
-    assert persistence.FORMAT_VERSION == 1
+    assert model_files.FORMAT == "parametric-hmm/model"
+    assert model_files.FORMAT_VERSION == 1

@@ -8,7 +8,7 @@ import pytest
 from scipy.spatial.transform import Rotation
 
 import parametric_hmm as ph
-from parametric_hmm.pointing import (
+from parametric_hmm.experiments.pointing.pipeline import (
     PointingFeatures,
     PointingRecognizer,
     nearest_target,

@@ -7,7 +7,8 @@ import pytest
 
 import parametric_hmm as ph
 from conftest import GRID, reach, toy_model, training_set
-from parametric_hmm.search import box_search
+from parametric_hmm.hmm import gradient as hmm_gradient
+from parametric_hmm.search.setting_search import box_search
 
 
 @pytest.fixture(scope="module")
@@ -431,7 +432,7 @@ def test_compiled_blend_gradient_equals_the_step_by_step_path(
     X = reach([0.3, 0.33], noise=0.03, rng=np.random.default_rng(19))[: 100 if complete else 60]
     args = dict(observation_noise=0.02, complete=complete)
     fused = toy_point_model.log_likelihood_gradient(X, np.array(p), **args)
-    monkeypatch.setattr(ph.gradient, "BACKEND", "numpy")  # blended_gradient declines
+    monkeypatch.setattr(hmm_gradient, "BACKEND", "numpy")  # blended_gradient declines
     stepwise = toy_point_model.log_likelihood_gradient(X, np.array(p), **args)
     assert fused[0] == pytest.approx(stepwise[0], rel=1e-12)
     np.testing.assert_allclose(fused[1], stepwise[1], rtol=1e-9)

@@ -8,10 +8,11 @@ from scipy.stats import multivariate_normal
 
 import parametric_hmm as ph
 from conftest import reach
-from parametric_hmm import _kernels
-from parametric_hmm._cell_model import corner_terms, maximise_in_cell
-from parametric_hmm.grid import RectilinearGrid, multilinear_weights
-from parametric_hmm.search import WeightModel, estimate_setting
+from parametric_hmm._core import kernels
+from parametric_hmm.hmm import gradient as hmm_gradient
+from parametric_hmm.layouts import RectilinearGrid, multilinear_weights
+from parametric_hmm.search.cell_model import corner_terms, maximise_in_cell
+from parametric_hmm.search.setting_search import WeightModel, estimate_setting
 
 SETTINGS = np.array([[x, y] for x in (0.0, 0.4, 0.8) for y in (0.2, 0.35, 0.5)])
 
@@ -163,7 +164,7 @@ def test_weight_model_is_the_expected_emission_likelihood_with_posteriors_held(
     blended = model.blend(interp.indices, interp.weights).with_observation_noise(0.02)
     with np.errstate(divide="ignore"):
         log_durations = np.log(blended.duration_probs_)
-    posteriors = _kernels.forward_backward(
+    posteriors = kernels.forward_backward(
         blended.log_emissions(X), log_durations, complete=complete
     ).state_posteriors
 
@@ -179,7 +180,7 @@ def test_weight_model_is_the_expected_emission_likelihood_with_posteriors_held(
     rng = np.random.default_rng(3)
     changes = [w0 + rng.normal(scale=0.05, size=len(w0)) for _ in range(3)]
     for backend in ("numba", "numpy"):
-        monkeypatch.setattr(ph.gradient, "BACKEND", backend)
+        monkeypatch.setattr(hmm_gradient, "BACKEND", backend)
         _, _, weight_model = model._weight_gradient(
             X, interp.indices, interp.weights, 0.02, complete, with_model=True
         )

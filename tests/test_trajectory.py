@@ -4,10 +4,11 @@ import numpy as np
 import pytest
 
 import parametric_hmm as ph
-from parametric_hmm import trajectory as tr
-from parametric_hmm.evaluation import synthesis_error
+from parametric_hmm._core import gaussian
+from parametric_hmm.evaluation.metrics import synthesis_error
 from parametric_hmm.experiments import paper
-from parametric_hmm.minimum_jerk import _monotone_through
+from parametric_hmm.trajectory import distribution as tr
+from parametric_hmm.trajectory.minimum_jerk import _monotone_through
 
 
 def random_states(n_states=4, n_dims=3, seed=0):
@@ -382,7 +383,7 @@ def test_exemplar_roots_give_the_exemplars_own_distribution(toy_point_model):
     p = model.exemplar_settings_[0]
     ours = model.trajectory_distribution(p, n_frames=50)
     exemplar = model.model_at(p)
-    covariances = ph.gaussian.as_full(exemplar.covars_, model.covariance_type, model.n_dims)
+    covariances = gaussian.as_full(exemplar.covars_, model.covariance_type, model.n_dims)
     probs = exemplar.duration_probs_
     plain = tr.trajectory_gaussian(
         exemplar.means_, covariances, probs @ np.arange(1, probs.shape[1] + 1), 50

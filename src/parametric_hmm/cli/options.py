@@ -113,7 +113,7 @@ def compute(args: argparse.Namespace):
     if args.scheduler is None:
         yield {"n_jobs": args.jobs}
         return
-    from parametric_hmm.distributed import connect
+    from parametric_hmm.execution.cluster import connect
 
     with connect(args.scheduler) as client:
         yield {"client": client}

@@ -1,5 +1,7 @@
 """Movement data: the MovementSet container, the built-in table-top simulator, loaders."""
 
+from ..preprocessing.gaps import fill_gaps, missing_frames
+from ..preprocessing.resampling import center_on, resample, trim_rest
 from .diagnostic import DiagnosticBaseline, diagnostic_baseline, diagnostic_feature
 from .formats import (
     UNITS,
@@ -14,11 +16,9 @@ from .formats import (
     save_c3d,
     save_trc,
 )
-from .gaps import fill_gaps, missing_frames
 from .lasa import LASA_SHAPES, load_lasa  # LASA loader, optional extra "lasa"
-from .loaders import FORMATS, detect_format, load_movements, load_table
+from .loaders import FORMATS, detect_format, load_movements, load_sequence, load_table
 from .movement_set import MovementSet
-from .preprocessing import center_on, resample, trim_rest
 from .session import SessionMovement, SessionRecording, simulate_session
 from .simulator import (
     KINDS,
@@ -69,6 +69,7 @@ __all__ = [
     "load_movements",
     "load_numpy",
     "load_qualisys_tsv",
+    "load_sequence",
     "load_table",
     "load_trc",
     "load_vicon_csv",

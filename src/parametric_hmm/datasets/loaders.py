@@ -35,7 +35,13 @@ from .formats.trc import is_trc
 from .formats.vicon_csv import is_vicon_csv
 from .movement_set import MovementSet
 
-__all__ = ["FORMATS", "detect_format", "load_movements", "load_table"]
+__all__ = [
+    "FORMATS",
+    "detect_format",
+    "load_movements",
+    "load_sequence",
+    "load_table",
+]
 
 FORMATS = {
     "c3d": ("C3D", load_c3d),
@@ -207,3 +213,34 @@ def _relabelled(trials: MovementSet, k: int, label: str, setting: list[float]) -
         subjects=[trials.subjects[k]],
         metadata=metadata,
     )
+
+
+def load_sequence(path, rate: float | None = None):
+    """The one movement in a file: .c3d, .csv, .npy, or an .npz of one sequence.
+
+    Parameters
+    ----------
+    path : str or path-like
+    rate : float, optional
+        Frame rate in Hz of a file that does not state one (.npy, CSV
+        without a time column); the loaders fill short gaps with it.
+
+    Returns
+    -------
+    array of shape (n_frames, n_dims)
+        As the loaders read it (metres).
+
+    Raises
+    ------
+    ValueError
+        If the file holds more than one movement (or the loader refuses it).
+    """
+    from ..datasets import load_movements
+
+    movements = load_movements(path, rate=rate)
+    if len(movements.sequences) != 1:
+        raise ValueError(
+            f"{path} holds {len(movements.sequences)} movements; a path stands for one "
+            "movement: give one file per movement, or load the file and pass its sequences."
+        )
+    return movements.sequences[0]

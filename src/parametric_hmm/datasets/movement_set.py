@@ -24,7 +24,7 @@ from pathlib import Path
 
 import numpy as np
 
-from ..arrays import group_settings
+from ..preprocessing.settings import group_settings
 
 __all__ = ["MovementSet"]
 

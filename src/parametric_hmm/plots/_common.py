@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from .. import gaussian
+from .._core import gaussian
 
 
 def _new_figure(fig, figsize):

@@ -22,7 +22,7 @@ if TYPE_CHECKING:  # annotations only: matplotlib is imported where a figure is 
     from matplotlib.figure import Figure
 
     from ..datasets import MovementSet
-    from ..parametric import ParametricHMM
+    from ..parametric.model import ParametricHMM
 
 
 def plot_state_gaussians(

@@ -19,10 +19,10 @@ from pathlib import Path
 import numpy as np
 
 from ..datasets import MovementSet
-from ..grid import OutOfRangeError
-from ..parametric import ParametricHMM
-from ..persistence import load
-from ..recognition import MovementRecognizer
+from ..exceptions import OutOfRangeError
+from ..io.model_files import load
+from ..parametric.model import ParametricHMM
+from ..recognition.recognizer import MovementRecognizer
 
 __all__ = ["PLANE_MARGIN", "RequestError", "ViewerService", "load_models"]
 

@@ -14,7 +14,7 @@ from pathlib import Path
 
 import numpy as np
 
-from ..gaps import fill_gaps
+from ...preprocessing.gaps import fill_gaps
 from ..movement_set import MovementSet
 
 __all__ = ["UNITS", "FormatError", "PointChoice"]

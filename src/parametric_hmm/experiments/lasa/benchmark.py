@@ -8,7 +8,8 @@ from dataclasses import dataclass
 import numpy as np
 
 from parametric_hmm.datasets import resample
-from parametric_hmm.evaluation import classification_rate, dtw
+from parametric_hmm.evaluation.metrics import classification_rate, dtw
+from parametric_hmm.execution.local import Each, map_chunks
 from parametric_hmm.experiments.lasa.methods import METHODS, Method, fit_phmm
 from parametric_hmm.experiments.lasa.scores import (
     _groups,
@@ -16,7 +17,6 @@ from parametric_hmm.experiments.lasa.scores import (
     leave_one_out,
     trajectory_rmse,
 )
-from parametric_hmm.parallel import Each, map_chunks
 
 DTW_SAMPLES = 100
 """1-NN DTW compares demonstrations resampled to this many samples."""

@@ -11,7 +11,7 @@ from collections.abc import Callable, Sequence
 import numpy as np
 
 from parametric_hmm.datasets import resample
-from parametric_hmm.trajectory import TrajectoryPrior
+from parametric_hmm.trajectory.distribution import TrajectoryPrior
 
 N_WEIGHTS_PER_DIM = 25
 """Basis functions per dimension for ProMP and DMP (the same for both)."""
@@ -197,9 +197,9 @@ def phmm_ridge(train_sequences, train_starts, new_start, n_frames, dt):
     coefficients per coordinate) to six demonstrations, so its slope carries
     much of their scatter. Here the slope is shrunk toward the
     demonstrations' mean (``ridge="loo"``:
-    :class:`~parametric_hmm.grid.LinearLayout` with the ``ridge`` that
+    :class:`~parametric_hmm.layouts.grid.LinearLayout` with the ``ridge`` that
     predicts each training demonstration's state means best from the others,
-    :func:`~parametric_hmm.grid.loo_ridge`, exact leave-one-out residuals,
+    :func:`~parametric_hmm.layouts.grid.loo_ridge`, exact leave-one-out residuals,
     candidates 0 and 1e-3..1e3): per fold and from the training
     demonstrations only, chosen in ``fit`` and kept by ``ph.save``. The start
     and the goal are then met exactly by the conditioning, as in

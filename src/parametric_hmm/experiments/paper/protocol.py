@@ -7,7 +7,7 @@ from pathlib import Path
 
 import numpy as np
 
-from parametric_hmm.arrays import group_settings
+from parametric_hmm.preprocessing.settings import group_settings
 
 MODELS = ("full", "corners")
 """Keys of the two model sets: every training exemplar, and the four outer corners."""

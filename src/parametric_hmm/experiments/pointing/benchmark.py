@@ -13,8 +13,8 @@ from pathlib import Path
 
 import numpy as np
 
-from parametric_hmm._blas import serial_blas
-from parametric_hmm.parallel import Each, map_chunks
+from parametric_hmm._core.blas import serial_blas
+from parametric_hmm.execution.local import Each, map_chunks
 
 from .figures import plot_early, plot_error_per_target, plot_synthesis_example
 from .protocols import (

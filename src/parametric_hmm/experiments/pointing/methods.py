@@ -21,7 +21,7 @@ import numpy as np
 
 from parametric_hmm import ParametricHMM
 from parametric_hmm.datasets import MovementSet, VRPointingParticipant
-from parametric_hmm.pointing import PointingRecognizer
+from parametric_hmm.experiments.pointing.pipeline import PointingRecognizer
 
 __all__ = [
     "DefaultPHMM",
@@ -217,10 +217,10 @@ class DefaultPHMM(PointingMethod):
 
 
 class PointingPipeline(PointingMethod):
-    """The library's pointing pipeline, :class:`parametric_hmm.pointing.PointingRecognizer`.
+    """The pointing pipeline: :class:`.pipeline.PointingRecognizer` as a benchmark method.
 
     A PHMM over the target grid on features that carry across people (see
-    :mod:`parametric_hmm.pointing`); options are passed to the recognizer.
+    :mod:`parametric_hmm.experiments.pointing.pipeline`); options are passed to the recognizer.
     """
 
     predicts_early = True

@@ -11,7 +11,7 @@ from parametric_hmm.experiments.robot.demonstrations import Demonstrations
 from parametric_hmm.experiments.robot.frames import RATE
 from parametric_hmm.experiments.robot.paths import home_position, repeated, tau_steps
 from parametric_hmm.experiments.robot.world import GRIPPER_OPEN, TOP_DOWN, PandaWorld
-from parametric_hmm.trajectory import TrajectoryPrior
+from parametric_hmm.trajectory.distribution import TrajectoryPrior
 
 ROBOT_PRIOR = TrajectoryPrior(smoothing=0.01)
 """Smoothing of the robot's synthesized paths: 0.01 of the duration, not the

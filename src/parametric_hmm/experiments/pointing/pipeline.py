@@ -1,0 +1,686 @@
+"""Pointing at targets in space: features that carry across people, and a recognizer.
+
+Raw world positions of different people pointing at the same target differ by
+body size, standing place and pointing style far more than they differ
+between neighbouring targets, so a ParametricHMM trained on raw positions of
+some people recognises the targets of others poorly. What is the same for
+everyone is the *ray* a person sights along: from the eye (the headset)
+through the fingertip to the target. Its direction still depends on where
+the person's eye is (a 20 cm difference in eye height turns the ray to a
+target 1.75 m away by 6 degrees, a third of the angle between neighbouring
+depths), so the feature used here re-anchors each frame's ray at one
+reference eye:
+
+``u_t = unit(e_t + R * unit(f_t - e_t) - e_ref)``
+
+with ``e_t``, ``f_t`` the eye and fingertip at frame t, ``e_ref`` the mean
+eye of the training people and ``R`` a distance from the eye to the targets
+(by default that of the nearest target). For a target at distance R from the
+eye, u is exactly the direction from ``e_ref`` to the target whoever points
+at it and wherever they stand; for a target at distance D it is off by about
+``|e - e_ref| * |1/R - 1/D|`` radians against ``|e - e_ref| / D`` without
+re-anchoring: smaller for every D below 2R, and largest gain on the near
+targets, where one metre of depth turns the ray most. The feature does not
+depend on the length of the arm or on where along the ray the finger is
+held.
+
+:class:`PointingFeatures` computes these features; :class:`PointingRecognizer`
+trains a ParametricHMM over the target positions on them and predicts the
+target of a complete or unfinished movement, in the coordinates of the
+training targets.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from ..._validation import check_frames
+from ...parametric.model import ParametricHMM
+
+__all__ = [
+    "PointingFeatures",
+    "PointingRecognizer",
+    "nearest_target",
+    "newton_step",
+    "ray_map",
+    "ray_rotation",
+    "reanchored_rays",
+]
+
+
+# --------------------------------------------------------------------------
+# Pure functions
+# --------------------------------------------------------------------------
+
+
+def _unit(vectors, name):
+    norms = np.linalg.norm(vectors, axis=-1, keepdims=True)
+    if np.any(norms == 0):
+        raise ValueError(f"{name} has zero length in some frame: the two points coincide.")
+    return vectors / norms
+
+
+def reanchored_rays(eye, finger, reference_eye, distance, correction=None):
+    """Directions of the eye-fingertip rays seen from a reference eye.
+
+    Each ray from ``eye`` through ``finger`` (its unit direction mapped by
+    ``correction`` and normalised again first, if given) is followed for
+    ``distance`` metres; the result is the unit direction from
+    ``reference_eye`` to that point.
+
+    Parameters
+    ----------
+    eye, finger : arrays of shape (n_frames, 3), metres
+    reference_eye : array of shape (3,), metres
+    distance : float, metres (> 0)
+    correction : array of shape (3, 3) or None
+        A linear map applied to the eye-fingertip direction (a person's
+        calibration, :func:`ray_map` or :func:`ray_rotation`).
+
+    Returns
+    -------
+    array of shape (n_frames, 3)
+        Unit vectors.
+    """
+    eye = np.asarray(eye, dtype=float)
+    finger = np.asarray(finger, dtype=float)
+    if eye.shape != finger.shape or eye.shape[-1] != 3:
+        raise ValueError(
+            f"eye and finger must both have shape (n_frames, 3), got {eye.shape} and "
+            f"{finger.shape}."
+        )
+    if not distance > 0:
+        raise ValueError(f"distance must be a positive length in metres, got {distance!r}.")
+    direction = _unit(finger - eye, "the eye-fingertip ray")
+    if correction is not None:
+        direction = _unit(
+            direction @ np.asarray(correction, dtype=float).T, "the corrected eye-fingertip ray"
+        )
+    ahead = eye + distance * direction
+    return _unit(ahead - np.asarray(reference_eye, dtype=float), "the re-anchored ray")
+
+
+def _check_direction_pairs(directions, target_directions):
+    d = np.asarray(directions, dtype=float)
+    t = np.asarray(target_directions, dtype=float)
+    if d.shape != t.shape or d.ndim != 2 or d.shape[1] != 3:
+        raise ValueError(
+            "directions and target_directions must both have shape (n, 3), got "
+            f"{d.shape} and {t.shape}."
+        )
+    return _unit(d, "a pointing direction"), _unit(t, "a target direction")
+
+
+def _trimmed_fit(solve, directions, target_directions, trim):
+    """``solve(d, t)``, refitted once without the pairs beyond ``trim`` median angles."""
+    d, t = _check_direction_pairs(directions, target_directions)
+    fitted = solve(d, t)
+    turned = d @ fitted.T
+    cosines = np.sum(turned * t, axis=1) / np.linalg.norm(turned, axis=1)
+    angles = np.arccos(np.clip(cosines, -1.0, 1.0))
+    keep = angles <= trim * np.median(angles)
+    if keep.sum() < len(d):
+        try:
+            return solve(d[keep], t[keep])
+        except ValueError:  # too few pairs left for the refit: keep the first fit
+            return fitted
+    return fitted
+
+
+def ray_rotation(directions, target_directions, *, trim=3.0):
+    """The rotation that best turns pointing directions onto target directions.
+
+    Solves Wahba's problem: the rotation Q minimising
+    ``sum_i |Q d_i - t_i|^2`` is ``U diag(1, 1, det(U V^T)) V^T`` from the
+    singular value decomposition ``U S V^T`` of ``sum_i t_i d_i^T`` (the
+    determinant keeps it a proper rotation, never a reflection). For
+    robustness against trials where the person pointed elsewhere, it is
+    refitted once without the pairs whose angle after the first fit exceeds
+    ``trim`` times the median angle.
+
+    Parameters
+    ----------
+    directions, target_directions : arrays of shape (n, 3)
+        Unit vectors: where a person pointed (eye to fingertip) and where
+        the targets were (eye to target), n >= 2.
+    trim : float
+        Outlier threshold, in multiples of the median residual angle.
+
+    Returns
+    -------
+    array of shape (3, 3)
+    """
+
+    def solve(d, t):
+        if len(d) < 2:
+            raise ValueError(f"a ray rotation needs at least two pointing trials, got {len(d)}.")
+        u, singular, vt = np.linalg.svd(t.T @ d)
+        # A rotation needs two independent directions: the second singular
+        # value is ~0 when every direction is the same.
+        if singular[1] < 1e-6 * max(singular[0], 1e-300):
+            raise ValueError(
+                "a ray rotation needs pointing at two or more targets in different "
+                "directions; these all lie along one line."
+            )
+        flip = np.diag([1.0, 1.0, np.sign(np.linalg.det(u @ vt))])
+        return u @ flip @ vt
+
+    return _trimmed_fit(solve, directions, target_directions, trim)
+
+
+def ray_map(directions, target_directions, *, trim=3.0):
+    """The linear map that best takes pointing directions to target directions.
+
+    The least-squares M minimising ``sum_i |M d_i - t_i|^2`` (an SVD-based
+    solve, no normal equations), refitted once without outliers as in
+    :func:`ray_rotation`. Unlike a rotation it also captures a gain: a
+    person who over-rotates toward both sides (points 10 degrees too far
+    left on the left and 8 too far right on the right). Least squares on
+    unit vectors also fits their lengths, so a strong gain is recovered
+    slightly blurred (a 15 % gain: directions off by up to 1.6 degrees on
+    synthetic rays, against a few degrees of personal bias). Nine unknowns: it
+    needs three or more pointing directions not in one plane; with barely
+    more trials than that, :func:`ray_rotation` (three unknowns) is safer.
+
+    Parameters
+    ----------
+    directions, target_directions, trim
+        As for :func:`ray_rotation`, with n >= 3.
+
+    Returns
+    -------
+    array of shape (3, 3)
+    """
+
+    def solve(d, t):
+        if len(d) < 3:
+            raise ValueError(f"a ray map needs at least three pointing trials, got {len(d)}.")
+        solution, _, rank, _ = np.linalg.lstsq(d, t, rcond=1e-6)
+        if rank < 3:
+            raise ValueError(
+                "a ray map needs pointing directions that are not all in one plane; use "
+                "calibration='rotation' for these trials."
+            )
+        return solution.T
+
+    return _trimmed_fit(solve, directions, target_directions, trim)
+
+
+def nearest_target(positions, targets):
+    """Index of the target nearest to each position.
+
+    Parameters
+    ----------
+    positions : array of shape (n, d) or (d,)
+    targets : array of shape (n_targets, d)
+
+    Returns
+    -------
+    int array of shape (n,) (or an int for one position)
+    """
+    positions = np.asarray(positions, dtype=float)
+    targets = np.asarray(targets, dtype=float)
+    distances = np.linalg.norm(positions[..., None, :] - targets, axis=-1)
+    return np.argmin(distances, axis=-1)
+
+
+def newton_step(values, step, spread):
+    """Offset maximising a separable quadratic fit plus an isotropic Gaussian prior.
+
+    ``values[i]`` holds the objective at ``-step, 0, +step`` along axis i
+    (the centre value repeated). The fit gives slope g_i and curvature c_i;
+    adding ``-|x|^2 / (2 spread^2)`` and maximising gives
+    ``x_i = g_i / (1/spread^2 - c_i)``, where a convex fit (c_i > 0 beyond
+    the prior's curvature) leaves that axis at 0. The step is held within
+    one ``spread`` per axis (a trust region): the log-likelihood of a whole
+    movement is flat near an exemplar and falls steeply further away, which
+    a quadratic fitted on a small stencil does not see.
+
+    Parameters
+    ----------
+    values : array of shape (d, 3)
+    step, spread : float (> 0)
+
+    Returns
+    -------
+    array of shape (d,)
+    """
+    values = np.asarray(values, dtype=float)
+    slope = (values[:, 2] - values[:, 0]) / (2 * step)
+    curvature = (values[:, 2] - 2 * values[:, 1] + values[:, 0]) / step**2
+    precision = 1.0 / spread**2 - curvature
+    offset = np.where(precision > 0, slope / np.where(precision > 0, precision, 1.0), 0.0)
+    return np.clip(offset, -spread, spread)
+
+
+# --------------------------------------------------------------------------
+# Features
+# --------------------------------------------------------------------------
+
+
+class PointingFeatures:
+    """Re-anchored eye-fingertip rays (see the module docstring).
+
+    Parameters
+    ----------
+    point_names : sequence of str
+        Names of the tracked points in column order (point k occupies
+        columns ``3k:3k+3``), e.g. a MovementSet's ``point_names``.
+    eye, finger : str
+        The point that stands for the sighting eye (a headset) and the
+        pointing fingertip.
+    directions : sequence of (str, str)
+        Point pairs (from, to) whose unit direction is appended to the
+        features, e.g. ``[("forearm", "index_finger")]``: how the limb
+        points, which (unlike the sighting ray) differs with the target's
+        depth for a given person. Invariant to where the person stands and
+        to the body's size.
+    distance : float or None
+        R, the distance (metres) at which rays are re-anchored; ``None``
+        takes the distance of the nearest training target from the
+        reference eye (where a wrong eye position turns the ray most).
+
+    Attributes
+    ----------
+    reference_eye_ : array of shape (3,)
+        Mean eye position over every frame of the training movements.
+    distance_ : float
+    """
+
+    def __init__(
+        self, point_names, *, eye="headset", finger="index_finger", directions=(), distance=None
+    ):
+        names = list(point_names)
+        directions = [tuple(pair) for pair in directions]
+        roles = [("eye", eye), ("finger", finger)]
+        for pair in directions:
+            if len(pair) != 2 or pair[0] == pair[1]:
+                raise ValueError(f"a direction is a pair of two different points, got {pair!r}.")
+            roles += [("direction", name) for name in pair]
+        for role, name in roles:
+            if name not in names:
+                raise ValueError(f"the {role} point {name!r} is not among the points {names}.")
+        self.point_names = names
+        self.eye = eye
+        self.finger = finger
+        self.directions = directions
+        self.distance = distance
+        self.reference_eye_ = None
+        self.distance_ = None
+
+    @property
+    def n_dims(self):
+        """Dimension of a feature frame."""
+        return 3 * (1 + len(self.directions))
+
+    def _columns(self, name):
+        k = self.point_names.index(name)
+        return slice(3 * k, 3 * k + 3)
+
+    def _check(self, X):
+        return check_frames(X, n_dims=3 * len(self.point_names))
+
+    def fit(self, sequences, targets):
+        """Learn the reference eye (and R) from training movements.
+
+        Parameters
+        ----------
+        sequences : list of arrays of shape (n_frames_k, 3 * n_points), metres
+        targets : array of shape (K, 3), metres
+
+        Returns
+        -------
+        self
+        """
+        eyes = np.concatenate([self._check(X)[:, self._columns(self.eye)] for X in sequences])
+        self.reference_eye_ = eyes.mean(axis=0)
+        if self.distance is None:
+            targets = np.asarray(targets, dtype=float)
+            self.distance_ = float(np.linalg.norm(targets - self.reference_eye_, axis=1).min())
+        else:
+            self.distance_ = float(self.distance)
+        return self
+
+    def final_rays(self, X):
+        """The eye and the unit eye-fingertip direction at the last frame.
+
+        Parameters
+        ----------
+        X : array of shape (n_frames, 3 * n_points), metres
+
+        Returns
+        -------
+        eye, direction : arrays of shape (3,)
+        """
+        last = self._check(X)[-1]
+        eye = last[self._columns(self.eye)]
+        return eye, _unit(last[self._columns(self.finger)] - eye, "the eye-fingertip ray")
+
+    def transform(self, X, correction=None):
+        """Features of one movement.
+
+        Parameters
+        ----------
+        X : array of shape (n_frames, 3 * n_points), metres
+        correction : array of shape (3, 3) or None
+            Maps the eye-fingertip direction before re-anchoring (a
+            person's calibration); the limb directions are left as they are.
+
+        Returns
+        -------
+        array of shape (n_frames, n_dims)
+            The re-anchored ray, then each of ``directions``, unit vectors.
+        """
+        if self.reference_eye_ is None:
+            raise ValueError("these PointingFeatures are not fitted yet: call fit first.")
+        X = self._check(X)
+        ray = reanchored_rays(
+            X[:, self._columns(self.eye)],
+            X[:, self._columns(self.finger)],
+            self.reference_eye_,
+            self.distance_,
+            correction,
+        )
+        limbs = [
+            _unit(X[:, self._columns(end)] - X[:, self._columns(start)], f"{start}->{end}")
+            for start, end in self.directions
+        ]
+        return np.hstack([ray, *limbs])
+
+
+# --------------------------------------------------------------------------
+# Recognizer
+# --------------------------------------------------------------------------
+
+_CALIBRATIONS = {"linear": ray_map, "rotation": ray_rotation}
+
+
+class PointingRecognizer:
+    """A ParametricHMM over target positions, trained on pointing features.
+
+    Parameters
+    ----------
+    eye, finger, directions, distance
+        As for :class:`PointingFeatures`; the default names are those of
+        :func:`parametric_hmm.datasets.load_vr_pointing`. By default the
+        features are the sighting ray alone: adding the forearm direction
+        helped when the test people were also in the training set but cost
+        accuracy on new people (the README's pointing section).
+    n_states, n_samples, min_duration, max_duration, covariance_shrinkage
+        As for :class:`~parametric_hmm.ParametricHMM`. The defaults were
+        chosen by leave-one-participant-out on a real capture (the README's
+        pointing section): ten states over 50 time-normalised frames, and
+        one covariance per state shared by every target
+        (``covariance_shrinkage=1``), so that a held-out person's offsets
+        do not pull the estimate toward targets whose exemplars happen to
+        be more variable.
+    target_spread : float or None
+        Metres. The estimate is the most probable setting under a prior
+        that the target is one of the training targets, known up to this
+        standard deviation: the best-scoring target, moved by at most this
+        much per axis toward higher likelihood. ``None``: the plain
+        maximum-likelihood setting, anywhere on the grid. Across people
+        the plain estimate slides along the line of sight, where the ray
+        carries little information, and names the target about 8 points
+        less often (README).
+    calibration : {"linear", "rotation"}
+        The form of a person's correction (below): a general linear map of
+        the ray direction (:func:`ray_map`, nine unknowns; also corrects a
+        person who over-rotates to the sides; 90.1 % against 85.0 % for a
+        rotation on the people-mixed protocol of the README) or a rotation
+        (:func:`ray_rotation`, three unknowns: for a few trials only).
+
+    Personal calibration
+    --------------------
+    Each person sights along the eye-fingertip ray with a constant angular
+    bias of their own (a few degrees, larger than the angle between two
+    depths of a target seen from the eye). When labelled trials of a person
+    are available (their trials in the training set, or a few known
+    targets a new user points at first, :meth:`calibrate`), the recognizer
+    keeps a 3x3 map per person that turns that person's rays into those of
+    the average training person: ``C_s = P^-1 Q_s`` (a solve, not an
+    inverse), where ``Q_s`` takes the person's final-frame eye-fingertip
+    directions to the directions from their eye to the true targets and
+    ``P`` does the same for all training trials pooled (:func:`ray_map` or
+    :func:`ray_rotation`, see ``calibration``). ``predict(X, subject=s)``
+    applies ``C_s`` to every frame's ray before the features are
+    re-anchored; the
+    model itself is the same for everybody, so without a subject, or with
+    one that has no calibration, predictions are exactly those of the
+    uncalibrated recognizer.
+
+    Attributes
+    ----------
+    features_ : PointingFeatures
+    model_ : ParametricHMM
+    targets_ : array of shape (n_exemplars, 3)
+        The training targets (the exemplar settings).
+    population_map_ : array of shape (3, 3)
+        ``P`` above.
+    corrections_ : dict of str to array of shape (3, 3)
+        ``C_s`` for every calibrated person: those named in the training
+        set's ``subjects`` whose trials determine a map (targets in three
+        or more directions not in one plane for ``"linear"``, two for
+        ``"rotation"``; others are left uncalibrated) and those added by
+        :meth:`calibrate`.
+    """
+
+    def __init__(
+        self,
+        *,
+        eye="headset",
+        finger="index_finger",
+        directions=(),
+        distance=None,
+        n_states=10,
+        n_samples=50,
+        min_duration=3,
+        max_duration=7,
+        covariance_shrinkage=1.0,
+        target_spread=0.05,
+        calibration="linear",
+    ):
+        self.eye = eye
+        self.finger = finger
+        self.directions = directions
+        self.distance = distance
+        self.n_states = n_states
+        self.n_samples = n_samples
+        self.min_duration = min_duration
+        self.max_duration = max_duration
+        self.covariance_shrinkage = covariance_shrinkage
+        self.target_spread = target_spread
+        self.calibration = calibration
+        self.features_ = None
+        self.model_ = None
+        self.targets_ = None
+        self.population_map_ = None
+        self.corrections_ = {}
+        self._stencils = None
+
+    def fit(self, movements, *, progress=False):
+        """Train on recorded pointing movements.
+
+        Parameters
+        ----------
+        movements : MovementSet
+            Its ``parameters`` are the targets (K, 3) in the coordinates of
+            the tracked points, its ``point_names`` name the points; its
+            ``subjects``, where named, get a personal calibration each.
+        progress : bool
+
+        Returns
+        -------
+        self
+        """
+        if self.calibration not in _CALIBRATIONS:
+            raise ValueError(
+                f"calibration must be one of {sorted(_CALIBRATIONS)}, got {self.calibration!r}."
+            )
+        if not (hasattr(movements, "point_names") and hasattr(movements, "parameters")):
+            raise TypeError(
+                "fit needs a MovementSet with point_names and the targets as parameters, "
+                f"got {type(movements).__name__}."
+            )
+        targets = np.asarray(movements.parameters, dtype=float)
+        if targets.ndim != 2 or targets.shape[1] != 3:
+            raise ValueError(
+                f"the parameters must be 3-D target positions, shape (K, 3), got {targets.shape}."
+            )
+        sequences = movements.sequences
+        features = PointingFeatures(
+            movements.point_names,
+            eye=self.eye,
+            finger=self.finger,
+            directions=self.directions,
+            distance=self.distance,
+        ).fit(sequences, targets)
+        model = ParametricHMM(
+            n_states=self.n_states,
+            n_samples=self.n_samples,
+            min_duration=self.min_duration,
+            max_duration=self.max_duration,
+            covariance_shrinkage=self.covariance_shrinkage,
+        )
+        model.fit([features.transform(X) for X in sequences], targets, progress=progress)
+        self.features_ = features
+        self.model_ = model
+        self.targets_ = model.exemplar_settings_
+        self._stencils = None
+        self.population_map_ = self._person_map(sequences, targets)
+        self.corrections_ = {}
+        subjects = np.array(getattr(movements, "subjects", [""] * len(sequences)))
+        for subject in sorted(set(subjects) - {""}):
+            mine = np.flatnonzero(subjects == subject)
+            try:
+                self.calibrate(subject, [sequences[i] for i in mine], targets[mine])
+            except ValueError:  # too few directions to determine this person's map
+                continue
+        return self
+
+    def _person_map(self, trials, targets):
+        """``Q``: takes the trials' final eye-fingertip directions to their targets."""
+        eyes, directions = zip(*(self.features_.final_rays(X) for X in trials), strict=True)
+        to_targets = np.asarray(targets, dtype=float) - eyes
+        return _CALIBRATIONS[self.calibration](np.array(directions), to_targets)
+
+    def calibrate(self, subject, trials, targets):
+        """Add (or replace) the personal calibration of one person.
+
+        Parameters
+        ----------
+        subject : str
+            The name to pass as ``predict(..., subject=...)``.
+        trials : list of arrays of shape (n_frames_k, 3 * n_points), metres
+            Complete movements of that person, each ending while pointing
+            at its target; at least two targets in different directions
+            (a linear map needs three not in one plane, a rotation two;
+            on the real capture one trial at each of the 8 corners of the
+            target grid calibrated a new person well, README).
+        targets : array of shape (len(trials), 3), metres
+            The target of each trial.
+
+        Returns
+        -------
+        self
+        """
+        self._check_fitted()
+        if not isinstance(subject, str) or not subject:
+            raise TypeError(f"subject must be a non-empty string, got {subject!r}.")
+        trials = list(trials)
+        targets = np.asarray(targets, dtype=float)
+        if targets.shape != (len(trials), 3):
+            raise ValueError(
+                f"targets must have shape ({len(trials)}, 3), one per trial, got {targets.shape}."
+            )
+        personal = self._person_map(trials, targets)
+        self.corrections_[subject] = np.linalg.solve(self.population_map_, personal)
+        return self
+
+    def _stencil_blends(self, step):
+        """Blend weights at +-step along each axis of every target.
+
+        ``stencils[e][axis][side]`` is ``(indices, weights)``, computed once
+        per step: inverting the layout's map for a setting costs more than
+        scoring its model.
+        """
+        stencils = []
+        for target in self.targets_:
+            per_axis = []
+            for axis in range(3):
+                sides = []
+                for sign in (-1.0, 1.0):
+                    p = target.copy()
+                    p[axis] += sign * step
+                    interp = self.model_.interpolation(p, clip=True)
+                    sides.append((interp.indices, interp.weights))
+                per_axis.append(sides)
+            stencils.append(per_axis)
+        return step, stencils
+
+    def _check_fitted(self):
+        if self.model_ is None:
+            raise ValueError("this PointingRecognizer is not trained yet: call fit(movements).")
+
+    def predict(self, X, *, complete=True, subject=None):
+        """The target position of one movement.
+
+        Parameters
+        ----------
+        X : array of shape (n_frames, 3 * n_points), metres
+        complete : bool
+            ``False``: X is the start of a movement (its first frames, at
+            the training frame rate), time-normalised by the factor of a
+            movement of the exemplars' mean length; its prefix likelihood
+            is maximised.
+        subject : str or None
+            Who is pointing: a person in :attr:`corrections_` gets their
+            calibration applied (class docstring); ``None`` or a person
+            without one gets the uncalibrated estimate.
+
+        Returns
+        -------
+        array of shape (3,)
+            The setting estimate, in the coordinates of the training targets.
+        """
+        self._check_fitted()
+        features = self.features_.transform(X, self.corrections_.get(subject))
+        if self.target_spread is None:
+            return self.model_.estimate(features, complete=complete).parameter
+        return self._estimate_with_targets(features, complete)
+
+    def _estimate_with_targets(self, features, complete):
+        """MAP setting under a prior of targets at the exemplar settings.
+
+        The prior is a mixture of isotropic Gaussians of standard deviation
+        s (``target_spread``) centred on the targets. With s well below the
+        targets' spacing it puts nearly all its mass within a few s of them,
+        so the maximum lies next to the target whose exemplar model scores
+        X highest, where the prior is that target's Gaussian alone: the
+        estimate is that target moved by one Newton step of
+        ``log P(X | p) + log N(p; target, s^2 I)`` fitted on a stencil of
+        +-s/4 around it (:func:`newton_step`).
+        """
+        model, targets, spread = self.model_, self.targets_, self.target_spread
+        X = model.time_normalise(features, complete=complete)
+
+        def score(hmm):
+            return hmm.score(X) if complete else hmm.score_prefix(X)
+
+        step = 0.25 * spread
+        if self._stencils is None or self._stencils[0] != step:
+            self._stencils = self._stencil_blends(step)
+        stencils = self._stencils[1]
+        best = int(np.argmax([score(hmm) for hmm in model.exemplar_models_]))
+        values = np.empty((3, 3))
+        values[:, 1] = score(model.exemplar_models_[best])
+        for axis in range(3):
+            for column in (0, 2):
+                indices, weights = stencils[best][axis][column // 2]
+                values[axis, column] = score(model.blend(indices, weights))
+        return targets[best] + newton_step(values, step, spread)
+
+    def predict_target(self, X, *, complete=True, subject=None):
+        """Index into :attr:`targets_` of the target nearest to :meth:`predict`."""
+        estimate = self.predict(X, complete=complete, subject=subject)
+        return int(nearest_target(estimate, self.targets_))

@@ -1,0 +1,19 @@
+"""The setting search: maximising a likelihood over an exemplar layout (docs/design.md §2.4)."""
+
+from .setting_search import (
+    SEARCHES,
+    Objective,
+    ParameterEstimate,
+    WeightModel,
+    box_search,
+    estimate_setting,
+)
+
+__all__ = [
+    "SEARCHES",
+    "Objective",
+    "ParameterEstimate",
+    "WeightModel",
+    "box_search",
+    "estimate_setting",
+]
