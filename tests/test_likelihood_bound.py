@@ -123,9 +123,18 @@ def test_the_bound_is_vacuous_but_valid_where_a_cell_spans_every_coordinate(toy_
 
 
 def test_no_finite_bound_where_an_extrapolated_blend_can_become_singular(arm_models):
-    model = copy.deepcopy(arm_models[(1, "full")])
-    model.exemplar_models_[1].covars_ = model.exemplar_models_[1].covars_ * 100.0
-    model._build()  # 1.1 Sigma_0 - 0.1 Sigma_1 at the outer vertex is indefinite now
+    fitted = arm_models[(1, "full")]
+    exemplars = copy.deepcopy(fitted.exemplar_models_)
+    exemplars[1].covars_ = exemplars[1].covars_ * 100.0
+    # 1.1 Sigma_0 - 0.1 Sigma_1 at the outer vertex is indefinite now.
+    model = ph.ParametricHMM.from_exemplars(
+        fitted.global_model_,
+        exemplars,
+        fitted.exemplar_settings_,
+        fitted.exemplar_lengths_,
+        fitted_ridge=fitted.ridge_,
+        **fitted.get_params(),
+    )
     assert model.log_likelihood_bound(arm([0.2])) == np.inf
 
 

@@ -133,7 +133,7 @@ def test_model_at_outside_the_range_raises_and_clip_uses_the_border(toy_point_mo
 
 
 def test_corner_layout_blends_only_the_outer_exemplars(toy_point_model):
-    interp = toy_point_model.interpolation([0.4, 0.35], layout="corners")
+    interp = toy_point_model.interpolation([0.4, 0.35], exemplars="corners")
     settings = toy_point_model.exemplar_settings_
     outer = np.isclose(settings[:, :1], [0.0, 0.8]).any(axis=1) & np.isclose(
         settings[:, 1:], [0.2, 0.5]
@@ -231,11 +231,11 @@ def test_a_fixed_ridge_is_used_as_given_and_zero_is_the_plain_linear_layout():
 @pytest.mark.parametrize(
     ("call", "message"),
     [
-        (lambda m, s, p: m.fit(s, p[:-1]), r"parameters must have shape \(72, d\)"),
+        (lambda m, s, p: m.fit(s, p[:-1]), r"settings must have shape \(72, d\)"),
         (lambda m, s, p: m.fit(s), "fit needs the setting of every sequence"),
         (lambda m, s, p: m.fit(s, np.zeros((72, 4))), "settings must have 1 to 3 coordinates"),
         (lambda m, s, p: m.fit(s, p, groups=[0, 1]), r"groups must have shape \(72,\)"),
-        (lambda m, s, p: m.fit(s, np.full_like(p, np.nan)), "parameters contain NaN"),
+        (lambda m, s, p: m.fit(s, np.full_like(p, np.nan)), "settings contain NaN"),
     ],
 )
 def test_bad_training_input_raises_clear_errors(call, message):
@@ -246,7 +246,7 @@ def test_bad_training_input_raises_clear_errors(call, message):
 
 
 def test_untrained_model_says_how_to_train():
-    with pytest.raises(ValueError, match=r"call fit\(sequences, parameters\)"):
+    with pytest.raises(ValueError, match=r"call fit\(sequences, settings\)"):
         ph.ParametricHMM().model_at([0.1, 0.2])
 
 

@@ -185,8 +185,8 @@ def test_parametric_round_trip_gives_identical_models_scores_and_synthesis(
         assert np.array_equal(loaded.synthesize(p, rate=25.0), model.synthesize(p, rate=25.0))
     corner = np.array(settings[0])
     assert np.array_equal(
-        loaded.model_at(corner, layout="corners").means_,
-        model.model_at(corner, layout="corners").means_,
+        loaded.model_at(corner, exemplars="corners").means_,
+        model.model_at(corner, exemplars="corners").means_,
     )
 
 
@@ -286,7 +286,7 @@ def test_a_ridge_on_another_layout_is_reported_as_damage(tmp_path, grid_model):
         ph.load(path)
     path = rewrite(path, tmp_path / "both.phmm", lambda h: h["hyperparameters"].update(ridge=0.5))
     with pytest.raises(
-        ValueError, match=r"damaged ParametricHMM file: ridge=0.5 .* layout='grid' has none"
+        ValueError, match=r"damaged ParametricHMM file: ridge=0.5 penalises .* but layout='grid'"
     ):
         ph.load(path)
 

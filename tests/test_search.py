@@ -11,6 +11,8 @@ from conftest import reach
 from parametric_hmm._core import kernels
 from parametric_hmm.hmm import gradient as hmm_gradient
 from parametric_hmm.layouts import RectilinearGrid, multilinear_weights
+from parametric_hmm.parametric.estimation import weight_gradient
+from parametric_hmm.parametric.exemplars import ExemplarStack
 from parametric_hmm.search.cell_model import corner_terms, maximise_in_cell
 from parametric_hmm.search.setting_search import WeightModel, estimate_setting
 
@@ -168,21 +170,28 @@ def test_weight_model_is_the_expected_emission_likelihood_with_posteriors_held(
         blended.log_emissions(X), log_durations, complete=complete
     ).state_posteriors
 
+    stack = ExemplarStack(
+        model.exemplar_models_,
+        model.layout_,
+        covariance_type=model.covariance_type,
+        min_covar=model.min_covar,
+    )
+
     def expected(v):
-        means = np.einsum("c,cid->id", v, model._means)
+        means = np.einsum("c,cid->id", v, stack.means)
         return sum(
             posteriors[:, i] @ multivariate_normal(means[i], blended.covars_[i]).logpdf(X)
             for i in range(model.n_states)
         )
 
-    w0 = np.zeros(len(model._means))
+    w0 = np.zeros(len(stack.means))
     w0[interp.indices] = interp.weights
     rng = np.random.default_rng(3)
     changes = [w0 + rng.normal(scale=0.05, size=len(w0)) for _ in range(3)]
     for backend in ("numba", "numpy"):
         monkeypatch.setattr(hmm_gradient, "BACKEND", backend)
-        _, _, weight_model = model._weight_gradient(
-            X, interp.indices, interp.weights, 0.02, complete, with_model=True
+        _, _, weight_model = weight_gradient(
+            stack, X, interp.indices, interp.weights, 0.02, complete, with_model=True
         )
 
         def modelled(v, weight_model=weight_model):

@@ -44,6 +44,7 @@ from .._core import gaussian
 from .._validation import check_nonnegative
 from .._version import __version__
 from ..hmm.model import LeftRightHMM
+from ..parametric.hyperparameters import check_ridge
 from ..parametric.model import ParametricHMM
 
 __all__ = ["FORMAT", "FORMAT_VERSION", "load", "save"]
@@ -168,7 +169,8 @@ def _encode(model):
     if isinstance(model, LeftRightHMM):
         model._check_fitted()
         return {}, _hmm_arrays(model)
-    model._check_fitted()
+    if not model.__sklearn_is_fitted__():
+        raise ValueError("this ParametricHMM is not trained yet: call fit(sequences, settings).")
     exemplars = model.exemplar_models_
     histories = [np.asarray(m.log_likelihood_history_, dtype=float) for m in exemplars]
     arrays = _hmm_arrays(model.global_model_, "global_")
@@ -205,10 +207,11 @@ def _decode_hmm(header, archive):
 
 
 def _decode_parametric(header, archive):
-    model = _construct(ParametricHMM, header["hyperparameters"], header)
+    hyperparameters = _construct(ParametricHMM, header["hyperparameters"], header).get_params()
+    base = ParametricHMM(**hyperparameters).base_model
     fitted = header["fitted"]
-    model.global_model_ = _set_hmm_parameters(
-        model._hmm(),
+    global_model = _set_hmm_parameters(
+        base(),
         archive["global_means"],
         archive["global_covars"],
         archive["global_duration_probs"],
@@ -224,16 +227,23 @@ def _decode_parametric(header, archive):
     if len(settings) != n_exemplars or any(len(a) != n_exemplars for a in [lengths, *stacked]):
         raise _DamagedFile(f"its exemplar arrays do not all hold {n_exemplars} exemplars")
     histories = np.split(archive["exemplar_log_likelihood_history"], np.cumsum(lengths)[:-1])
-    model.exemplar_models_ = [
-        _set_hmm_parameters(model._hmm(), *(a[e] for a in stacked[:3]), histories[e], stacked[3][e])
+    exemplars = [
+        _set_hmm_parameters(base(), *(a[e] for a in stacked[:3]), histories[e], stacked[3][e])
         for e in range(n_exemplars)
     ]
-    model.exemplar_settings_ = settings
-    model.exemplar_lengths_ = np.array(archive["exemplar_lengths"], dtype=float)
-    model.rate_ = None if fitted["rate"] is None else float(fitted["rate"])
-    model.point_names_ = None if fitted["point_names"] is None else list(fitted["point_names"])
-    model.ridge_ = _fitted_ridge(model, fitted)
-    model._build()
+    try:
+        model = ParametricHMM.from_exemplars(
+            global_model,
+            exemplars,
+            settings,
+            np.array(archive["exemplar_lengths"], dtype=float),
+            rate=fitted["rate"],
+            point_names=fitted["point_names"],
+            fitted_ridge=_fitted_ridge(hyperparameters["ridge"], fitted),
+            **hyperparameters,
+        )
+    except ValueError as error:
+        raise _DamagedFile(str(error).rstrip(".")) from None
     if type(model.layout_).__name__ != fitted["layout"]:
         raise _DamagedFile(
             f"its exemplar layout was saved as a {fitted['layout']} but rebuilds as a "
@@ -243,11 +253,11 @@ def _decode_parametric(header, archive):
     return model
 
 
-def _fitted_ridge(model, fitted):
+def _fitted_ridge(requested, fitted):
     """The stored ``ridge_``, checked; 0 in files written before it was stored."""
     try:
         ridge = check_nonnegative(fitted.get("ridge", 0.0), "ridge")
-        requested = model._check_ridge()
+        requested = check_ridge(requested)
     except ValueError as error:
         raise _DamagedFile(f"its layout's {error}".rstrip(".")) from None
     if requested != "loo" and ridge != requested:

@@ -65,9 +65,9 @@ def _planar_gaussians(model, columns):
 
 def _nearest_exemplar(phmm, setting):
     setting = np.atleast_1d(np.asarray(setting, dtype=float))
-    if setting.shape != (phmm.n_parameters,):
+    if setting.shape != (phmm.n_setting_dims,):
         raise ValueError(
-            f"setting must have {phmm.n_parameters} coordinates, got shape {setting.shape}."
+            f"setting must have {phmm.n_setting_dims} coordinates, got shape {setting.shape}."
         )
     return int(np.argmin(np.sum((phmm.exemplar_settings_ - setting) ** 2, axis=1)))
 

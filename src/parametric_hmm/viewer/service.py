@@ -235,7 +235,7 @@ class ViewerService:
             described.append(
                 {
                     "name": name,
-                    "n_parameters": model.n_parameters,
+                    "n_parameters": model.n_setting_dims,
                     "n_dims": model.n_dims,
                     "range": {"lower": lower.tolist(), "upper": upper.tolist()},
                     "plane": {"lower": plane_lower.tolist(), "upper": plane_upper.tolist()},
@@ -257,7 +257,7 @@ class ViewerService:
         (:meth:`ParametricHMM.synthesize` conditions on them).
         """
         model = self.model(name)
-        d = model.n_parameters
+        d = model.n_setting_dims
         example = "p=" + ",".join(f"{v:g}" for v in model.exemplar_settings_[0])
         setting = parse_numbers(p, "p", d, example)
         kwargs = {}
@@ -362,12 +362,14 @@ class ViewerService:
             return None
         model = self.models[result.label]
         _, _, lower, upper = _settings_range(model.exemplar_settings_)
-        shown = min(2, model.n_parameters)
+        shown = min(2, model.n_setting_dims)
         extent = upper[:shown] - lower[:shown]
         counts = np.maximum(2, np.round(SURFACE_POINTS * extent / extent.max())).astype(int)
         axes = [np.linspace(lower[k], upper[k], counts[k]) for k in range(shown)]
         mesh = np.stack(np.meshgrid(*axes, indexing="ij"), axis=-1)
-        settings = np.broadcast_to(result.parameter, (*mesh.shape[:-1], model.n_parameters)).copy()
+        settings = np.broadcast_to(
+            result.parameter, (*mesh.shape[:-1], model.n_setting_dims)
+        ).copy()
         settings[..., :shown] = mesh
         values = model.loglik_surface(
             X, settings, observation_noise=self.recognizer.observation_noise
