@@ -1,4 +1,4 @@
-"""Time ``parametric_hmm.evaluation.metrics.dtw`` against dtaidistance's C implementation.
+"""Time ``parametric_hmm.evaluation.dtw`` against dtaidistance's C implementation.
 
 Cases: the paper's synthesis error (two 100-frame movements of 7 markers,
 21-D) and a LASA-sized pair (1000 samples, 2-D). For each, the median of
@@ -17,7 +17,7 @@ import timeit
 import numpy as np
 
 from parametric_hmm._core.jit import BACKEND
-from parametric_hmm.evaluation import metrics
+from parametric_hmm.evaluation import warping
 
 CASES = {"paper 100x100x21": (100, 100, 21), "LASA 1000x1000x2": (1000, 1000, 2)}
 
@@ -29,7 +29,7 @@ def _median_seconds(function, repeat=15):
 
 
 def _numpy_fallback(a, b):
-    accumulate, backtrack = metrics.IMPLEMENTATIONS["numpy"]
+    accumulate, backtrack = warping.IMPLEMENTATIONS["numpy"]
     acc = accumulate(a, b, max(len(a), len(b)))
     return math.sqrt(acc[-1, -1]), backtrack(acc)
 
@@ -43,14 +43,14 @@ def main():
     for name, (n, m, n_dims) in CASES.items():
         a = np.cumsum(rng.normal(size=(n, n_dims)), axis=0)
         b = np.cumsum(rng.normal(size=(m, n_dims)), axis=0)
-        ours = metrics.dtw(a, b)
+        ours = warping.dtw(a, b)
         peer_path, peer_cost = dtw_ndim.warping_path(a, b, include_distance=True, use_c=True)
         if not (
             math.isclose(ours.cost, peer_cost, rel_tol=1e-9)
             and np.array_equal(ours.path, np.array(peer_path))
         ):
             raise RuntimeError(f"{name}: our DTW and dtaidistance disagree")
-        t_ours = _median_seconds(lambda a=a, b=b: metrics.dtw(a, b))
+        t_ours = _median_seconds(lambda a=a, b=b: warping.dtw(a, b))
         t_numpy = _median_seconds(lambda a=a, b=b: _numpy_fallback(a, b), repeat=5)
         t_peer = _median_seconds(
             lambda a=a, b=b: dtw_ndim.warping_path(a, b, include_distance=True, use_c=True)

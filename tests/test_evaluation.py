@@ -1,4 +1,4 @@
-"""Tests of parametric_hmm.evaluation.metrics against independent computations."""
+"""Tests of parametric_hmm.evaluation against independent computations."""
 
 from __future__ import annotations
 
@@ -13,7 +13,8 @@ from hypothesis import strategies as st
 from hypothesis.extra.numpy import arrays
 
 import parametric_hmm as ph
-from parametric_hmm.evaluation import metrics as ev
+from parametric_hmm import evaluation as ev
+from parametric_hmm.evaluation import warping
 
 # ---------------------------------------------------------------------------
 # Independent references
@@ -125,8 +126,8 @@ def test_loop_and_numpy_kernels_are_bit_identical(n, m, window):
     rng = np.random.default_rng(n * m + window)
     a, b = rng.normal(size=(n, 4)), rng.normal(size=(m, 4))
     (loop_acc, loop_back), (numpy_acc, numpy_back) = (
-        ev.IMPLEMENTATIONS["loops"],
-        ev.IMPLEMENTATIONS["numpy"],
+        warping.IMPLEMENTATIONS["loops"],
+        warping.IMPLEMENTATIONS["numpy"],
     )
     acc = loop_acc(a, b, window)
     np.testing.assert_array_equal(acc, numpy_acc(a, b, window))
@@ -139,10 +140,10 @@ def test_loop_and_numpy_kernels_are_bit_identical(n, m, window):
 def test_numpy_backend_is_chosen_by_the_environment_and_agrees():
     code = (
         "import numpy as np\n"
-        "from parametric_hmm.evaluation import metrics as ev\n"
-        "assert ev._ACTIVE is ev.IMPLEMENTATIONS['numpy']\n"
+        "from parametric_hmm.evaluation import warping\n"
+        "assert warping._ACTIVE is warping.IMPLEMENTATIONS['numpy']\n"
         "rng = np.random.default_rng(0)\n"
-        "r = ev.dtw(rng.normal(size=(20, 3)), rng.normal(size=(25, 3)), window=8)\n"
+        "r = warping.dtw(rng.normal(size=(20, 3)), rng.normal(size=(25, 3)), window=8)\n"
         "print(repr(r.cost), r.path.tolist())\n"
     )
     env = {**os.environ, "PARAMETRIC_HMM_BACKEND": "numpy"}
@@ -215,7 +216,7 @@ def test_dtw_cost_never_exceeds_lock_step_and_shrinks_with_the_band(pair, window
         (np.zeros((0, 2)), np.zeros((4, 2)), None, ValueError, "a is empty"),
         (np.zeros((3, 2)), [[0.0, np.nan]], None, ValueError, r"b contains NaN.*rows \[0\]"),
         (np.zeros((3, 2)), np.zeros((8, 2)), 4, ValueError, r"window=4 is narrower.*window >= 5"),
-        (np.zeros((3, 2)), np.zeros((3, 2)), -1, ValueError, "window must be at least 0"),
+        (np.zeros((3, 2)), np.zeros((3, 2)), -1, ValueError, "window must be an integer >= 0"),
         (np.zeros((3, 2)), np.zeros((3, 2)), 1.5, TypeError, "window must be an integer"),
         (np.zeros((3, 2)), [["x", "y"]], None, TypeError, "b must be a numeric array"),
     ],
@@ -312,7 +313,7 @@ def test_synthesis_error_of_planar_data_uses_two_coordinates_per_point():
         ({"trim": -0.1}, (10, 21), ValueError, r"trim must be a fraction"),
         ({"trim": "10%"}, (10, 21), ValueError, r"trim must be a fraction"),
         ({"trim": 0.3}, (2, 21), ValueError, r"trim=0.3 leaves no frame of the 2-frame reference"),
-        ({"point_dim": 0}, (10, 21), ValueError, r"point_dim must be at least 1"),
+        ({"point_dim": 0}, (10, 21), ValueError, r"point_dim must be a positive integer"),
         ({"n_points": 7.0}, (10, 21), TypeError, r"n_points must be an integer"),
     ],
 )
@@ -411,8 +412,8 @@ def test_average_aligns_phases_better_than_the_frame_wise_mean():
         ),
         ([np.zeros((10, 3)), np.zeros((1, 3))], {}, ValueError, r"sequences\[1\] has 1 frame"),
         ([np.full((10, 3), np.nan)], {}, ValueError, r"sequences\[0\] contains NaN"),
-        ([np.zeros((10, 3))], {"n_states": 1}, ValueError, "n_states must be at least 2"),
-        ([np.zeros((10, 3))], {"n_frames": 1}, ValueError, "n_frames must be at least 2"),
+        ([np.zeros((10, 3))], {"n_states": 1}, ValueError, "n_states must be an integer >= 2"),
+        ([np.zeros((10, 3))], {"n_frames": 1}, ValueError, "n_frames must be an integer >= 2"),
     ],
 )
 def test_average_movement_rejects_bad_input(sequences, kwargs, error, match):

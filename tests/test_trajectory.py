@@ -5,7 +5,7 @@ import pytest
 
 import parametric_hmm as ph
 from parametric_hmm._core import gaussian
-from parametric_hmm.evaluation.metrics import synthesis_error
+from parametric_hmm.evaluation import synthesis_error
 from parametric_hmm.experiments import paper
 from parametric_hmm.trajectory import distribution as tr
 from parametric_hmm.trajectory.minimum_jerk import _monotone_through

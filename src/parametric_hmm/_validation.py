@@ -3,6 +3,8 @@
 The bottom of the package: it imports only NumPy, so data containers,
 models and metrics can all use it without importing each other.
 
+:func:`check_count`
+    an integer argument with a minimum (a count of states, folds, samples).
 :func:`check_frames`
     one array of frames (the one validator of every public entry point).
 :func:`check_sequences`
@@ -21,10 +23,18 @@ __all__ = [
 ]
 
 
-def check_count(value, name: str) -> int:
-    """``value`` as an int if it is a positive integer (not a bool); else a ValueError naming it."""
-    if isinstance(value, (bool, np.bool_)) or not isinstance(value, (int, np.integer)) or value < 1:
-        raise ValueError(f"{name} must be a positive integer, got {value!r}.")
+def check_count(value, name: str, *, minimum: int = 1) -> int:
+    """``value`` as an int if it is an integer >= ``minimum`` (not a bool); else a ValueError.
+
+    The message names the argument and the value got.
+    """
+    if (
+        isinstance(value, (bool, np.bool_))
+        or not isinstance(value, (int, np.integer))
+        or value < minimum
+    ):
+        rule = "a positive integer" if minimum == 1 else f"an integer >= {minimum}"
+        raise ValueError(f"{name} must be {rule}, got {value!r}.")
     return int(value)
 
 

@@ -8,7 +8,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from parametric_hmm.datasets import resample
-from parametric_hmm.evaluation.metrics import classification_rate, dtw
+from parametric_hmm.evaluation import classification_rate, dtw
 from parametric_hmm.execution.local import Each, map_chunks
 from parametric_hmm.experiments.lasa.methods import METHODS, Method, fit_phmm
 from parametric_hmm.experiments.lasa.scores import (

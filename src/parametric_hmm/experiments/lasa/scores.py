@@ -7,7 +7,7 @@ from collections.abc import Iterator
 import numpy as np
 
 from parametric_hmm.datasets import resample
-from parametric_hmm.evaluation.metrics import synthesis_error
+from parametric_hmm.evaluation import synthesis_error
 
 SCORE_SAMPLES = 1000
 """Both trajectories are resampled to this many samples before the RMSE."""

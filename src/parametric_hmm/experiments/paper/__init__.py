@@ -16,10 +16,10 @@ Protocol
   sequence (the "3x3 PHMM"), and a separate fit on the sequences of the four
   outer-corner exemplars only (the "2x2 PHMM", as in the paper).
 * **Synthesis error** per test position: the reference is
-  :func:`~parametric_hmm.evaluation.metrics.average_movement` of that position's test
+  :func:`~parametric_hmm.evaluation.average_movement` of that position's test
   repetitions (the paper's 80-state HMM curve), the synthesis is
   ``model.synthesize(p_true, n_frames=len(reference))`` and the error is
-  :func:`~parametric_hmm.evaluation.metrics.synthesis_error` with ``trim=0.1`` over
+  :func:`~parametric_hmm.evaluation.synthesis_error` with ``trim=0.1`` over
   the seven points. Means over the *inner region* (the test positions not on
   the test raster's outer border: 3x5 of the 5x7) and over all positions.
 * **Recognition** of every test movement with

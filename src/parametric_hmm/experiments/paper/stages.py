@@ -11,7 +11,7 @@ import numpy as np
 
 # The paper's stages use the library's public names only.
 from parametric_hmm import ConvergenceWarning, MovementRecognizer, OutOfRangeError, ParametricHMM
-from parametric_hmm.evaluation.metrics import (
+from parametric_hmm.evaluation import (
     average_movement,
     classification_rate,
     confusion_matrix,
@@ -88,7 +88,7 @@ def reference_movements(groups, *, n_states: int = 80, log=None) -> list:
     Returns
     -------
     list of ndarray of shape (n_frames, n_dims)
-        :func:`~parametric_hmm.evaluation.metrics.average_movement` of each group.
+        :func:`~parametric_hmm.evaluation.average_movement` of each group.
     """
     log = [] if log is None else log
     references = []

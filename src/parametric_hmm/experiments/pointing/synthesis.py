@@ -5,9 +5,9 @@ training participants' trials: ``3x3x3`` over all 27 targets and ``2x2x2``
 over the 8 corner targets only. Each synthesizes the pointing at every
 target it is scored on (all 27 for ``3x3x3``; the 19 targets that are not
 corners, i.e. interpolated, for ``2x2x2``); the result is compared with the
-average movement (:func:`~parametric_hmm.evaluation.metrics.average_movement`) of
+average movement (:func:`~parametric_hmm.evaluation.average_movement`) of
 every test participant's trials at that target by the paper's eq. 3 error
-(:func:`~parametric_hmm.evaluation.metrics.synthesis_error`, metres, all 7 points).
+(:func:`~parametric_hmm.evaluation.synthesis_error`, metres, all 7 points).
 
 Movements are modelled in a body-centred frame (:func:`to_body`): the
 origin between the shoulders in the person's first calibration posture (arm
@@ -30,7 +30,7 @@ import numpy as np
 
 from parametric_hmm import ConvergenceWarning, ParametricHMM
 from parametric_hmm.datasets import MovementSet, VRPointingParticipant, resample
-from parametric_hmm.evaluation.metrics import average_movement, synthesis_error
+from parametric_hmm.evaluation import average_movement, synthesis_error
 from parametric_hmm.layouts.grid import RectilinearGrid
 
 from .protocols import PointingData
