@@ -8,15 +8,13 @@ import pytest
 from scipy.spatial.transform import Rotation
 
 import parametric_hmm as ph
+from parametric_hmm.experiments.pointing.features import PointingFeatures
 from parametric_hmm.experiments.pointing.pipeline import (
-    PointingFeatures,
     PointingRecognizer,
     nearest_target,
     newton_step,
-    ray_map,
-    ray_rotation,
-    reanchored_rays,
 )
+from parametric_hmm.experiments.pointing.rays import ray_map, ray_rotation, reanchored_rays
 
 REAL = Path(__file__).resolve().parents[1] / ".." / "shared" / "data" / "vr-pointing"
 NAMES = ["finger", "head", "shoulder"]

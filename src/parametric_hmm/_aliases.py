@@ -31,7 +31,11 @@ ALIASES = {
     "minimum_jerk": ("trajectory.minimum_jerk",),
     "parallel": ("execution.local",),
     "persistence": ("io.model_files",),
-    "pointing": ("experiments.pointing.pipeline",),
+    "pointing": (
+        "experiments.pointing.pipeline",
+        "experiments.pointing.features",
+        "experiments.pointing.rays",
+    ),
     "scattered": ("layouts.scattered",),
     "streaming": ("recognition.streaming",),
     "datasets.preprocessing": ("preprocessing.resampling",),

@@ -220,7 +220,7 @@ class PointingPipeline(PointingMethod):
     """The pointing pipeline: :class:`.pipeline.PointingRecognizer` as a benchmark method.
 
     A PHMM over the target grid on features that carry across people (see
-    :mod:`parametric_hmm.experiments.pointing.pipeline`); options are passed to the recognizer.
+    :mod:`parametric_hmm.experiments.pointing.features`); options are passed to the recognizer.
     """
 
     predicts_early = True
