@@ -31,8 +31,9 @@ angles (radians) and the commanded opening between the fingers (metres).
 
 Modules
 -------
-``world`` the pybullet world (a Panda, a table, cubes, a box); ``frames`` the
-person's and the robot's table frames; ``paths`` demonstration hand paths
+``world`` the pybullet world (a Panda, a table, cubes, a box); ``camera``
+its viewpoint and rendered image; ``frames`` the person's and the robot's
+table frames; ``paths`` demonstration hand paths
 and their inverse kinematics; ``demonstrations`` demonstrating at a raster,
 and the exemplar-blending baseline; ``policies`` trajectories from learned
 PHMMs; ``execution`` running trajectories and measuring them;

@@ -14,9 +14,9 @@ radians, seconds. The table top is the plane z = 0.
 
 from __future__ import annotations
 
-from dataclasses import dataclass
-
 import numpy as np
+
+from parametric_hmm.experiments.robot.camera import Camera, render_image
 
 __all__ = [
     "ARM_JOINTS",
@@ -25,7 +25,6 @@ __all__ = [
     "GRIPPER_OPEN",
     "HOME_POSE",
     "TOP_DOWN",
-    "Camera",
     "PandaWorld",
     "require_pybullet",
 ]
@@ -78,33 +77,6 @@ def require_pybullet():
             'pip install "parametric-hmm[robot]"'
         ) from error
     return pybullet
-
-
-@dataclass(frozen=True)
-class Camera:
-    """A pinhole camera looking at a point of the robot frame.
-
-    Attributes
-    ----------
-    target : tuple of float
-        Point looked at, metres.
-    distance : float
-        Distance from the target, metres.
-    yaw, pitch : float
-        Viewing direction, degrees (pybullet's ``computeViewMatrixFromYawPitchRoll``).
-    width, height : int
-        Image size, pixels.
-    fov : float
-        Vertical field of view, degrees.
-    """
-
-    target: tuple[float, float, float] = (0.5, 0.05, 0.15)
-    distance: float = 1.35
-    yaw: float = 60.0
-    pitch: float = -28.0
-    width: int = 320
-    height: int = 240
-    fov: float = 50.0
 
 
 class PandaWorld:
@@ -463,7 +435,7 @@ class PandaWorld:
             c.resetBasePositionAndOrientation(body, list(point), [0.0, 0.0, 0.0, 1.0])
 
     def render(self, camera: Camera | None = None) -> np.ndarray:
-        """A camera frame from pybullet's software renderer (TinyRenderer).
+        """A camera frame of the world (:func:`~.camera.render_image`).
 
         Parameters
         ----------
@@ -475,19 +447,7 @@ class PandaWorld:
         ndarray of shape (height, width, 3), uint8
             RGB image.
         """
-        camera = Camera() if camera is None else camera
-        c = self.client
-        view = c.computeViewMatrixFromYawPitchRoll(
-            list(camera.target), camera.distance, camera.yaw, camera.pitch, 0.0, 2
-        )
-        projection = c.computeProjectionMatrixFOV(
-            camera.fov, camera.width / camera.height, 0.05, 5.0
-        )
-        _, _, rgba, _, _ = c.getCameraImage(
-            camera.width, camera.height, view, projection, renderer=c.ER_TINY_RENDERER
-        )
-        image = np.reshape(np.asarray(rgba, dtype=np.uint8), (camera.height, camera.width, 4))
-        return image[:, :, :3].copy()
+        return render_image(self.client, camera)
 
     # -------------------------------------------------------------- lifetime
 
