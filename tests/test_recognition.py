@@ -8,7 +8,7 @@ import pytest
 import parametric_hmm as ph
 from conftest import GRID, reach, toy_model, training_set
 from parametric_hmm.hmm import gradient as hmm_gradient
-from parametric_hmm.search.setting_search import box_search
+from parametric_hmm.search import box_search
 
 
 @pytest.fixture(scope="module")

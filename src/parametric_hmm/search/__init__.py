@@ -1,13 +1,7 @@
 """The setting search: maximising a likelihood over an exemplar layout (docs/design.md §2.4)."""
 
-from .setting_search import (
-    SEARCHES,
-    Objective,
-    ParameterEstimate,
-    WeightModel,
-    box_search,
-    estimate_setting,
-)
+from .box import box_search
+from .setting_search import SEARCHES, Objective, ParameterEstimate, WeightModel, estimate_setting
 
 __all__ = [
     "SEARCHES",
