@@ -4,10 +4,10 @@ import numpy as np
 import pytest
 
 import parametric_hmm as ph
+from parametric_hmm import trajectory as tr
 from parametric_hmm._core import gaussian
 from parametric_hmm.evaluation import synthesis_error
 from parametric_hmm.experiments import paper
-from parametric_hmm.trajectory import distribution as tr
 from parametric_hmm.trajectory.minimum_jerk import _monotone_through
 
 

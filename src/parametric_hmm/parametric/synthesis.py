@@ -13,7 +13,7 @@ import numpy as np
 from .._core import gaussian
 from .._core.blas import serial_blas
 from .._validation import check_count
-from ..trajectory.distribution import (
+from ..trajectory import (
     DEFAULT_PRIOR,
     condition,
     constraints,

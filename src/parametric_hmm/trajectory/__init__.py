@@ -1,15 +1,11 @@
 """The trajectory distribution: a smooth Gaussian over whole movements, conditioned exactly."""
 
+from .conditioning import ConditionedTrajectory, condition, constraints, marginal_std, sample
 from .distribution import (
     DEFAULT_PRIOR,
-    ConditionedTrajectory,
     TrajectoryGaussian,
     TrajectoryPrior,
-    condition,
-    constraints,
     frame_states,
-    marginal_std,
-    sample,
     symmetric_roots,
     temporal_correlation,
     trajectory_gaussian,
