@@ -253,7 +253,7 @@ def test_table_raster_spans_the_region_row_by_row():
         ({"positions": [[0.1, 0.2, 0.0]]}, ValueError, r"shape \(P, 2\)"),
         ({"positions": [[np.nan, 0.2]]}, ValueError, "finite"),
         ({"positions": [[0.1, 1.5]]}, ValueError, "out of reach"),
-        ({"repetitions": 0}, ValueError, "repetitions must be an integer >= 1"),
+        ({"repetitions": 0}, ValueError, "repetitions must be a positive integer"),
         ({"rate": 5.0}, ValueError, "at least 10 Hz"),
         ({"marker_noise": -0.001}, ValueError, "marker_noise must be >= 0"),
         ({"marker_noise": 1.0}, ValueError, "at most 0.1"),

@@ -15,7 +15,7 @@ import warnings
 import numpy as np
 
 from .._core import gaussian, kernels
-from .._validation import check_frames, check_sequences
+from .._validation import check_count, check_frames, check_sequences
 from ..base import ParamsMixin, fresh_copy
 from ..exceptions import ConvergenceWarning
 from ..execution.local import map_chunks
@@ -114,10 +114,8 @@ class LeftRightHMM(ParamsMixin):
 
     def _bounds(self):
         """Validated hyperparameters; returns the per-state (min_duration, max_duration)."""
-        if not isinstance(self.n_states, (int, np.integer)) or self.n_states < 1:
-            raise ValueError(f"n_states must be a positive integer, got {self.n_states!r}.")
-        if not isinstance(self.n_iter, (int, np.integer)) or self.n_iter < 1:
-            raise ValueError(f"n_iter must be a positive integer, got {self.n_iter!r}.")
+        check_count(self.n_states, "n_states")
+        check_count(self.n_iter, "n_iter")
         if not self.tol >= 0:
             raise ValueError(f"tol must be >= 0, got {self.tol!r}.")
         low = _duration_bounds(self.min_duration, self.n_states, "min_duration")

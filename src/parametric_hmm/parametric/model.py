@@ -14,7 +14,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from .._validation import check_frames, check_nonnegative, check_sequences
+from .._validation import check_count, check_frames, check_nonnegative, check_sequences
 from ..base import ParamsMixin
 from ..execution.local import Each, map_chunks
 from ..hmm.model import LeftRightHMM
@@ -178,8 +178,7 @@ class ParametricHMM(SettingEstimation, Synthesis, ParamsMixin):
                     f"({shortest}..{longest} frames for {self.n_states} states x "
                     f"{self.min_duration}..{self.max_duration}), got {self.n_samples!r}."
                 )
-        if not isinstance(self.local_iter, (int, np.integer)) or self.local_iter < 0:
-            raise ValueError(f"local_iter must be an integer >= 0, got {self.local_iter!r}.")
+        check_count(self.local_iter, "local_iter", minimum=0)
         if not 0.0 <= self.covariance_shrinkage <= 1.0:
             raise ValueError(
                 f"covariance_shrinkage must lie in [0, 1], got {self.covariance_shrinkage!r}."

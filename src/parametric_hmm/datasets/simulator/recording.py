@@ -7,6 +7,7 @@ from dataclasses import asdict
 
 import numpy as np
 
+from ..._validation import check_count
 from ..movement_set import MovementSet
 from .body import KINDS, POINT_NAMES, TABLE_REGION, HumanVariability, _body
 from .kinematics import _state_points
@@ -39,8 +40,7 @@ def table_raster(n_depth: int, n_width: int, region=TABLE_REGION) -> np.ndarray:
     (35, 2)
     """
     for name, value in (("n_depth", n_depth), ("n_width", n_width)):
-        if not isinstance(value, numbers.Integral) or value < 2:
-            raise ValueError(f"{name} must be an integer >= 2 (got {value!r})")
+        check_count(value, name, minimum=2)
     x_min, x_max, y_min, y_max = (float(v) for v in region)
     xs = np.linspace(x_min, x_max, n_width)
     ys = np.linspace(y_min, y_max, n_depth)
@@ -114,8 +114,7 @@ def simulate_table_top(
     if kind not in KINDS:
         raise ValueError(f"kind must be one of {KINDS} (got {kind!r})")
     targets = _check_positions(positions)
-    if not isinstance(repetitions, numbers.Integral) or repetitions < 1:
-        raise ValueError(f"repetitions must be an integer >= 1 (got {repetitions!r})")
+    check_count(repetitions, "repetitions")
     if not isinstance(rate, numbers.Real) or not np.isfinite(rate) or rate < 10:
         raise ValueError(f"rate must be a frame rate of at least 10 Hz (got {rate!r})")
     if not isinstance(marker_noise, numbers.Real) or not marker_noise >= 0:

@@ -7,6 +7,7 @@ from pathlib import Path
 
 import numpy as np
 
+from parametric_hmm._validation import check_count
 from parametric_hmm.preprocessing.settings import group_settings
 
 MODELS = ("full", "corners")
@@ -61,10 +62,7 @@ class Protocol:
             raise ValueError(
                 f"noise_levels must increase from 0 (metres), got {self.noise_levels!r}"
             )
-        if not isinstance(self.synthesis_stride, int) or self.synthesis_stride < 1:
-            raise ValueError(
-                f"synthesis_stride must be an integer >= 1 (got {self.synthesis_stride!r})"
-            )
+        check_count(self.synthesis_stride, "synthesis_stride")
 
 
 FULL = Protocol()

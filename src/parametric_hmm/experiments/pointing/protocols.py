@@ -27,6 +27,7 @@ from typing import NamedTuple
 import numpy as np
 
 from parametric_hmm import ConvergenceWarning
+from parametric_hmm._validation import check_count
 from parametric_hmm.datasets import (
     DroppedTrialsWarning,
     MovementSet,
@@ -173,8 +174,7 @@ def thesis_folds(data: PointingData, n_folds: int = 5, seed: int = 0) -> list[Fo
     Each target's trials are shuffled (``seed``) and dealt round-robin to the
     folds, so every fold holds about 1 / n_folds of every target.
     """
-    if not isinstance(n_folds, int) or n_folds < 2:
-        raise ValueError(f"n_folds must be an integer >= 2 (got {n_folds!r})")
+    check_count(n_folds, "n_folds", minimum=2)
     rng = np.random.default_rng(seed)
     parameters = data.movements.parameters
     fold_of = np.empty(len(parameters), dtype=np.int64)

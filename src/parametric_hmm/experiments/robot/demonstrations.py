@@ -6,6 +6,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from parametric_hmm._validation import check_count
 from parametric_hmm.datasets import resample
 from parametric_hmm.experiments.robot.frames import RATE, as_positions, check_kind
 from parametric_hmm.experiments.robot.paths import (
@@ -90,8 +91,7 @@ def record_demonstrations(
 
     check_kind(kind)
     raster = as_positions(raster, "raster")
-    if not isinstance(repetitions, int | np.integer) or repetitions < 1:
-        raise ValueError(f"repetitions must be a positive integer, got {repetitions!r}")
+    check_count(repetitions, "repetitions")
     variability = DemonstrationVariability() if variability is None else variability
     rng = np.random.default_rng(seed)
     start = home_position(kinematics)

@@ -7,6 +7,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from parametric_hmm._validation import check_count
 from parametric_hmm.experiments.robot.execution import execute
 from parametric_hmm.experiments.robot.frames import RATE, TableTransform, as_positions
 from parametric_hmm.experiments.robot.paths import repeated
@@ -108,8 +109,7 @@ def place_objects(
     ValueError
         If the objects do not fit (after 10,000 draws).
     """
-    if not isinstance(n_objects, int | np.integer) or n_objects < 1:
-        raise ValueError(f"n_objects must be a positive integer, got {n_objects!r}")
+    check_count(n_objects, "n_objects")
     x0, x1, y0, y1 = region
     rng = np.random.default_rng(seed)
     objects: list[np.ndarray] = []
