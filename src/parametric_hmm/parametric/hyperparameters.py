@@ -6,7 +6,7 @@ import warnings
 
 import numpy as np
 
-from .._validation import check_nonnegative
+from .._validation import check_count, check_nonnegative
 from ..layouts.choice import LAYOUTS
 from .exemplars import EXEMPLAR_SETS
 
@@ -26,8 +26,7 @@ def check_hyperparameters(model) -> None:
                 f"({shortest}..{longest} frames for {model.n_states} states x "
                 f"{model.min_duration}..{model.max_duration}), got {model.n_samples!r}."
             )
-    if not isinstance(model.local_iter, (int, np.integer)) or model.local_iter < 0:
-        raise ValueError(f"local_iter must be an integer >= 0, got {model.local_iter!r}.")
+    check_count(model.local_iter, "local_iter", minimum=0)
     if not 0.0 <= model.covariance_shrinkage <= 1.0:
         raise ValueError(
             f"covariance_shrinkage must lie in [0, 1], got {model.covariance_shrinkage!r}."

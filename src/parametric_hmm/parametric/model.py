@@ -15,7 +15,7 @@ from .._core.blas import serial_blas
 from .._validation import check_count, check_frames
 from ..exceptions import OutOfRangeError
 from ..search.setting_search import ParameterEstimate
-from ..trajectory.distribution import DEFAULT_PRIOR, marginal_std, sample
+from ..trajectory import DEFAULT_PRIOR, marginal_std, sample
 from . import estimation, synthesis
 from .exemplar_model import ExemplarModel
 

@@ -12,7 +12,7 @@ from __future__ import annotations
 import numpy as np
 
 from .._core import gaussian
-from ..trajectory.distribution import (
+from ..trajectory import (
     DEFAULT_PRIOR,
     ConditionedTrajectory,
     TrajectoryGaussian,
