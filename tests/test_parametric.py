@@ -260,3 +260,85 @@ def test_states_are_synchronized_across_exemplars_on_the_simulator(paper_models)
             speed = np.linalg.norm(np.diff(exemplar.means_[:, tip], axis=0), axis=1)
             fastest.append(int(np.argmax(speed[: model.n_states // 2])))
         assert max(fastest) - min(fastest) <= 1, fastest
+
+
+def test_from_exemplars_rebuilds_the_fitted_model_exactly(toy_point_model):
+    fitted = toy_point_model
+    rebuilt = ph.ParametricHMM.from_exemplars(
+        fitted.global_model_,
+        fitted.exemplar_models_,
+        fitted.exemplar_settings_,
+        fitted.exemplar_lengths_,
+        rate=fitted.rate_,
+        point_names=fitted.point_names_,
+        fitted_ridge=fitted.ridge_,
+        **fitted.get_params(),
+    )
+    X = reach([0.37, 0.31], noise=0.01, rng=np.random.default_rng(4))
+    for a, b in zip(rebuilt.estimate(X), fitted.estimate(X), strict=True):
+        np.testing.assert_array_equal(a, b)
+    np.testing.assert_array_equal(rebuilt.synthesize([0.4, 0.3]), fitted.synthesize([0.4, 0.3]))
+
+
+def test_from_exemplars_refuses_mismatched_exemplar_arrays(toy_point_model):
+    fitted = toy_point_model
+    with pytest.raises(ValueError, match=r"exemplar_lengths must be 9 positive frame counts"):
+        ph.ParametricHMM.from_exemplars(
+            fitted.global_model_,
+            fitted.exemplar_models_,
+            fitted.exemplar_settings_,
+            fitted.exemplar_lengths_[:-1],
+            **fitted.get_params(),
+        )
+    with pytest.raises(ValueError, match=r"settings must have shape \(9, d\)"):
+        ph.ParametricHMM.from_exemplars(
+            fitted.global_model_,
+            fitted.exemplar_models_,
+            fitted.exemplar_settings_[:-1],
+            fitted.exemplar_lengths_,
+            **fitted.get_params(),
+        )
+
+
+def test_fitted_attributes_exist_only_after_fit():
+    from sklearn.exceptions import NotFittedError
+    from sklearn.utils.validation import check_is_fitted
+
+    model = ph.ParametricHMM(n_states=10, min_duration=8, max_duration=12)
+    assert not hasattr(model, "global_model_") and not hasattr(model, "layout_")
+    with pytest.raises(NotFittedError):
+        check_is_fitted(model)
+    sequences, settings = training_set(repetitions=2)
+    check_is_fitted(model.fit(sequences, settings))
+
+
+def test_n_jobs_on_the_constructor_trains_the_serial_model():
+    sequences, settings = training_set(repetitions=3)
+    options = dict(n_states=10, min_duration=8, max_duration=12)
+    serial = ph.ParametricHMM(**options).fit(sequences, settings)
+    threaded = ph.ParametricHMM(**options, n_jobs=2).fit(sequences, settings)
+    assert threaded.get_params()["n_jobs"] == 2
+    for a, b in zip(serial.exemplar_models_, threaded.exemplar_models_, strict=True):
+        np.testing.assert_array_equal(a.means_, b.means_)
+        np.testing.assert_array_equal(a.covars_, b.covars_)
+
+
+def test_deprecated_names_still_work_and_say_what_replaces_them(toy_point_model):
+    p = [0.4, 0.35]
+    with pytest.warns(DeprecationWarning, match="use exemplars='all'|'corners'"):
+        old = toy_point_model.model_at(p, layout="corners")
+    np.testing.assert_array_equal(
+        old.means_, toy_point_model.model_at(p, exemplars="corners").means_
+    )
+    with pytest.warns(DeprecationWarning, match="use n_setting_dims"):
+        assert toy_point_model.n_parameters == toy_point_model.n_setting_dims == 2
+    sequences, settings = training_set(repetitions=2)
+    model = ph.ParametricHMM(n_states=10, min_duration=8, max_duration=12)
+    with pytest.warns(DeprecationWarning, match=r"fit\(sequences, settings\)"):
+        model.fit(sequences, parameters=settings)
+    same = ph.ParametricHMM(n_states=10, min_duration=8, max_duration=12)
+    same.fit(sequences, settings)
+    np.testing.assert_array_equal(model.exemplar_settings_, same.exemplar_settings_)
+    np.testing.assert_array_equal(model.global_model_.means_, same.global_model_.means_)
+    with pytest.raises(ValueError, match="exemplars must be 'all' or 'corners'"):
+        toy_point_model.model_at(p, exemplars="full")
