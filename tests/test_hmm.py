@@ -236,11 +236,11 @@ def test_fit_with_fixed_means_keeps_them_and_starts_from_init():
     data = truth.sample(20, random_state=16)
     start = ph.LeftRightHMM(n_states=3, min_duration=2, max_duration=4, n_iter=20).fit(data)
     local = ph.LeftRightHMM(n_states=3, min_duration=2, max_duration=4, n_iter=3)
-    local._fit_em(data[:5], init=start, fixed=("means",), n_iter=3)
+    local.fit_from(data[:5], init=start, fixed=("means",), n_iter=3)
     np.testing.assert_array_equal(local.means_, start.means_)
     assert not np.allclose(local.covars_, start.covars_)
     one_step = ph.LeftRightHMM(n_states=3, min_duration=2, max_duration=4)
-    one_step._fit_em(data[:5], init=start, fixed=(), n_iter=1)
+    one_step.fit_from(data[:5], init=start, n_iter=1)
     assert one_step.log_likelihood_history_[0] == pytest.approx(start.score_many(data[:5]).sum())
 
 

@@ -82,7 +82,8 @@ def test_bad_hyperparameters_fail_before_any_training(monkeypatch, kwargs, messa
     def no_training(*args, **kwargs):
         raise AssertionError("training started before the hyperparameters were checked")
 
-    monkeypatch.setattr(ph.LeftRightHMM, "_fit_em", no_training)
+    monkeypatch.setattr(ph.LeftRightHMM, "fit", no_training)
+    monkeypatch.setattr(ph.LeftRightHMM, "fit_from", no_training)
     sequences, parameters = training_set(repetitions=1)
     with pytest.raises(ValueError, match=message):
         ph.ParametricHMM(**kwargs).fit(sequences, parameters)

@@ -2,11 +2,19 @@
 
 from __future__ import annotations
 
-__all__ = ["ConvergenceWarning", "OutOfRangeError"]
+__all__ = ["ConvergenceWarning", "NotFittedError", "OutOfRangeError"]
 
 
 class OutOfRangeError(ValueError):
     """The setting lies outside the domain a layout may extrapolate to."""
+
+
+class NotFittedError(ValueError, AttributeError):
+    """A method needs a fitted model: call ``fit`` first.
+
+    A ``ValueError`` and an ``AttributeError``, like scikit-learn's own
+    ``NotFittedError``, so ``except ValueError`` and ``hasattr`` both see it.
+    """
 
 
 class ConvergenceWarning(UserWarning):

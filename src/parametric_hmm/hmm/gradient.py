@@ -5,6 +5,19 @@ expectation of the gradient of the complete-data log density, so one
 forward-backward pass gives it exactly (:class:`ScoreGradient`). Used by
 :meth:`LeftRightHMM.score_gradient` and, without building a model object, by
 the setting search (:func:`log_likelihood_gradient`, :func:`blended_gradient`).
+
+With state posteriors ``g_ti``, whitened residuals
+``z_ti = W_i (x_t - mu_i)`` (``Sigma_i^{-1} = W_i^T W_i``) and
+posterior mass ``n_i = sum_t g_ti``:
+
+``dl/dmu_i = W_i^T sum_t g_ti z_ti``,
+``dl/dSigma_i = 0.5 W_i^T (sum_t g_ti z_ti z_ti^T - n_i I) W_i``,
+and for the duration log-weights ``dl/deta_i(d) = c_i(d) - P_i(d) sum_d' c_i(d')``
+with ``c_i(d) = dl/dlog P_i(d)``: the expected number of finished
+visits of length d, plus for an unfinished movement the survival
+term ``P_i(d) sum_{e<=d} k_i(e) / S_i(e)`` of the visit still under
+way (``k_i(e)``: probability that state i has lasted e frames at the
+end; ``S_i(e)`` its survival probability).
 """
 
 from __future__ import annotations

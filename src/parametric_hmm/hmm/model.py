@@ -9,7 +9,6 @@ each state is learned (``duration_probs_``); emissions are Gaussian.
 
 from __future__ import annotations
 
-import itertools
 import warnings
 
 import numpy as np
@@ -17,36 +16,12 @@ import numpy as np
 from .._core import gaussian, kernels
 from .._validation import check_frames, check_sequences
 from ..base import ParamsMixin, fresh_copy
-from ..exceptions import ConvergenceWarning
+from ..exceptions import ConvergenceWarning, NotFittedError
 from ..execution.local import map_chunks
+from . import durations, synthesis, training
 from .gradient import ScoreGradient, gradients
 
 __all__ = ["LeftRightHMM", "ScoreGradient"]
-
-
-# --------------------------------------------------------------------------
-# Hyperparameter checks
-# --------------------------------------------------------------------------
-
-
-def _duration_bounds(value, n_states, name):
-    bounds = (
-        np.broadcast_to(np.asarray(value), (n_states,))
-        if np.ndim(value) == 0
-        else np.asarray(value)
-    )
-    if bounds.shape != (n_states,):
-        raise ValueError(
-            f"{name} must be a scalar or have shape ({n_states},), got {bounds.shape}."
-        )
-    if not np.all(bounds == np.round(bounds)) or np.any(bounds < 1):
-        raise ValueError(f"{name} must hold integers >= 1, got {bounds.tolist()}.")
-    return bounds.astype(np.int64)
-
-
-# --------------------------------------------------------------------------
-# The model
-# --------------------------------------------------------------------------
 
 
 class LeftRightHMM(ParamsMixin):
@@ -67,9 +42,16 @@ class LeftRightHMM(ParamsMixin):
         Convergence threshold on the gain in mean log-likelihood per frame.
     random_state : int or numpy Generator, optional
         Seed for :meth:`sample` when none is given there.
+    n_jobs : int, optional
+        Threads for :meth:`fit`'s E-step and :meth:`score_many` (``-1``:
+        every core; ``None``: one). The results are identical to the serial
+        ones: the kernels release the GIL.
 
     Attributes
     ----------
+    The attributes exist only once the model has parameters, after
+    :meth:`fit`, :meth:`fit_from` or :meth:`from_parameters`; before, every
+    method that needs them raises :class:`~parametric_hmm.exceptions.NotFittedError`.
     Treat the fitted arrays as read-only: to change a parameter, assign a new
     array (the inference cache is keyed on the arrays' identity).
 
@@ -79,7 +61,8 @@ class LeftRightHMM(ParamsMixin):
         ``duration_probs_[i, d-1]`` is the probability that state i lasts d
         frames; zero outside ``[min_duration, max_duration]``, rows sum to one.
     log_likelihood_history_ : list of float
-        Total training log-likelihood at every Baum-Welch iteration.
+        Total training log-likelihood at every Baum-Welch iteration (empty for
+        a model built by :meth:`from_parameters` without a training record).
     converged_ : bool
     """
 
@@ -94,6 +77,7 @@ class LeftRightHMM(ParamsMixin):
         n_iter: int = 50,
         tol: float = 1e-4,
         random_state: int | np.random.Generator | None = None,
+        n_jobs: int | None = None,
     ):
         self.n_states = n_states
         self.min_duration = min_duration
@@ -103,33 +87,14 @@ class LeftRightHMM(ParamsMixin):
         self.n_iter = n_iter
         self.tol = tol
         self.random_state = random_state
-        self.means_ = None
-        self.covars_ = None
-        self.duration_probs_ = None
-        self.log_likelihood_history_ = []
-        self.converged_ = False
+        self.n_jobs = n_jobs
         self._cache = None
 
     # ---------------------------------------------------------------- set-up
 
     def _bounds(self):
         """Validated hyperparameters; returns the per-state (min_duration, max_duration)."""
-        if not isinstance(self.n_states, (int, np.integer)) or self.n_states < 1:
-            raise ValueError(f"n_states must be a positive integer, got {self.n_states!r}.")
-        if not isinstance(self.n_iter, (int, np.integer)) or self.n_iter < 1:
-            raise ValueError(f"n_iter must be a positive integer, got {self.n_iter!r}.")
-        if not self.tol >= 0:
-            raise ValueError(f"tol must be >= 0, got {self.tol!r}.")
-        low = _duration_bounds(self.min_duration, self.n_states, "min_duration")
-        high = _duration_bounds(self.max_duration, self.n_states, "max_duration")
-        if np.any(low > high):
-            raise ValueError(
-                f"min_duration must not exceed max_duration (got {low.tolist()} > {high.tolist()})."
-            )
-        gaussian.check_covariance_type(self.covariance_type)
-        if not self.min_covar >= 0:
-            raise ValueError(f"min_covar must be >= 0, got {self.min_covar!r}.")
-        return low, high
+        return durations.check_hyperparameters(self)
 
     @property
     def length_range(self) -> tuple[int, int]:
@@ -145,13 +110,42 @@ class LeftRightHMM(ParamsMixin):
 
     @classmethod
     def from_parameters(
-        cls, means, covars, duration_probs, *, covariance_type="full", min_covar=1e-6
-    ):
-        """A model from known parameters (validated).
+        cls,
+        means,
+        covars,
+        duration_probs,
+        *,
+        log_likelihood_history=(),
+        converged=False,
+        **hyperparameters,
+    ) -> LeftRightHMM:
+        """A fitted model from known parameters (validated).
 
-        The duration bounds are read from the support of ``duration_probs``:
-        ``min_duration[i]`` (``max_duration[i]``) is the shortest (longest)
-        duration with positive probability.
+        Parameters
+        ----------
+        means : array of shape (n_states, n_dims)
+        covars : array, shape depends on ``covariance_type``
+        duration_probs : array of shape (n_states, n_durations)
+            Rows sum to one (within 1e-8) and are used as given.
+        log_likelihood_history : sequence of float
+            The training record (``log_likelihood_history_``), e.g. of a model
+            restored from a file; empty by default.
+        converged : bool
+            ``converged_``.
+        **hyperparameters
+            Any other constructor argument (``covariance_type``, ``min_covar``,
+            ``n_iter``, ...). ``n_states`` is read from ``means``. Without
+            ``min_duration`` (``max_duration``) the bound of state i is the
+            shortest (longest) duration with positive probability; given
+            ones must contain that support.
+
+        Raises
+        ------
+        ValueError
+            If a parameter has the wrong shape or values, or the duration
+            probabilities lie outside the given bounds.
+        TypeError
+            If a keyword is not a constructor argument.
         """
         means = np.array(means, dtype=float)
         if means.ndim != 2:
@@ -159,20 +153,20 @@ class LeftRightHMM(ParamsMixin):
         n_states, n_dims = means.shape
         if not np.all(np.isfinite(means)):
             raise ValueError("means contain NaN or infinite values.")
-        probs = _check_duration_probs(duration_probs, n_states)
-        support = probs > 0
-        low = support.argmax(axis=1) + 1
-        high = probs.shape[1] - support[:, ::-1].argmax(axis=1)
-        model = cls(
-            n_states=n_states,
-            min_duration=low,
-            max_duration=high,
-            covariance_type=covariance_type,
-            min_covar=min_covar,
-        )
+        given = hyperparameters.pop("n_states", n_states)
+        if given != n_states:
+            raise ValueError(f"n_states={given!r} but means has {n_states} states.")
+        probs = durations.check_duration_probs(duration_probs, n_states)
+        low, high = durations.support_bounds(probs)
+        hyperparameters.setdefault("min_duration", low)
+        hyperparameters.setdefault("max_duration", high)
+        model = cls(n_states=n_states, **hyperparameters)
+        durations.check_support(probs, *model._bounds())
         model.means_ = means
-        model.covars_ = gaussian.check_covariances(covars, covariance_type, n_states, n_dims)
+        model.covars_ = gaussian.check_covariances(covars, model.covariance_type, n_states, n_dims)
         model.duration_probs_ = probs
+        model.log_likelihood_history_ = [float(value) for value in log_likelihood_history]
+        model.converged_ = bool(converged)
         return model
 
     def with_observation_noise(self, sigma: float) -> LeftRightHMM:
@@ -192,11 +186,13 @@ class LeftRightHMM(ParamsMixin):
         noisy.means_ = self.means_
         noisy.covars_ = gaussian.add_variance(self.covars_, float(sigma) ** 2)
         noisy.duration_probs_ = self.duration_probs_
+        noisy.log_likelihood_history_ = self.log_likelihood_history_
+        noisy.converged_ = self.converged_
         return noisy
 
     def _check_fitted(self):
-        if self.means_ is None:
-            raise ValueError(
+        if not hasattr(self, "means_"):
+            raise NotFittedError(
                 "this LeftRightHMM has no parameters yet: call fit(sequences) or build it "
                 "with LeftRightHMM.from_parameters(...)."
             )
@@ -259,20 +255,7 @@ class LeftRightHMM(ParamsMixin):
     def score_gradient(self, X, *, complete: bool = True) -> ScoreGradient:
         """The log-likelihood and its exact gradients, from one forward-backward pass.
 
-        By Fisher's identity the gradient of a log-likelihood is the
-        posterior expectation of the gradient of the complete-data log
-        density. With state posteriors ``g_ti``, whitened residuals
-        ``z_ti = W_i (x_t - mu_i)`` (``Sigma_i^{-1} = W_i^T W_i``) and
-        posterior mass ``n_i = sum_t g_ti``:
-
-        ``dl/dmu_i = W_i^T sum_t g_ti z_ti``,
-        ``dl/dSigma_i = 0.5 W_i^T (sum_t g_ti z_ti z_ti^T - n_i I) W_i``,
-        and for the duration log-weights ``dl/deta_i(d) = c_i(d) - P_i(d) sum_d' c_i(d')``
-        with ``c_i(d) = dl/dlog P_i(d)``: the expected number of finished
-        visits of length d, plus for an unfinished movement the survival
-        term ``P_i(d) sum_{e<=d} k_i(e) / S_i(e)`` of the visit still under
-        way (``k_i(e)``: probability that state i has lasted e frames at the
-        end; ``S_i(e)`` its survival probability).
+        The formulas (Fisher's identity) are in :mod:`parametric_hmm.hmm.gradient`.
 
         Parameters
         ----------
@@ -296,19 +279,27 @@ class LeftRightHMM(ParamsMixin):
             X, factors, log_durations, self.duration_probs_, self.covariance_type, complete
         )
         if gradient is None:
-            self._raise_infeasible(X, complete=complete)
+            durations.raise_infeasible(self, X, complete=complete)
         return gradient
 
     def score_many(self, sequences, *, n_jobs: int | None = None) -> np.ndarray:
         """Log-likelihoods of many complete movements in one call, array of shape (K,).
 
-        ``n_jobs`` threads (``-1``: every core) score chunks of the sequences
-        at once; the kernels release the GIL, and the values are identical.
+        Threads score chunks of the sequences at once; the kernels release
+        the GIL, and the values are identical.
+
+        Parameters
+        ----------
+        sequences : list of arrays of shape (n_frames_k, n_dims)
+        n_jobs : int, optional
+            Threads for this call (``-1``: every core); overrides the
+            constructor's ``n_jobs``.
         """
         factors, log_durations = self._inference_args()
         sequences = check_sequences(sequences, self.n_dims)
+        n_jobs = self.n_jobs if n_jobs is None else n_jobs
         if n_jobs not in (None, 1):
-            scores = map_chunks(LeftRightHMM.score_many, sequences, shared=self, n_jobs=n_jobs)
+            scores = map_chunks(_score_chunk, sequences, shared=self, n_jobs=n_jobs)
             return np.array(scores, dtype=float)
         offsets = np.cumsum([0] + [len(X) for X in sequences])
         log_b = gaussian.log_densities(np.concatenate(sequences), factors)
@@ -326,7 +317,7 @@ class LeftRightHMM(ParamsMixin):
         factors, log_durations = self._inference_args()
         result = kernels.forward_backward(gaussian.log_densities(X, factors), log_durations)
         if result.log_likelihood == -np.inf:
-            self._raise_infeasible(X)
+            durations.raise_infeasible(self, X)
         return result.state_posteriors
 
     def decode(self, X) -> tuple[float, np.ndarray]:
@@ -342,28 +333,8 @@ class LeftRightHMM(ParamsMixin):
         X = check_frames(X, n_dims=self.n_dims)
         result = kernels.viterbi(gaussian.log_densities(X, factors), log_durations)
         if result.log_probability == -np.inf:
-            self._raise_infeasible(X)
+            durations.raise_infeasible(self, X)
         return result.log_probability, result.states
-
-    def _raise_infeasible(self, X, name="X", *, complete=True):
-        low, high = self.length_range
-        if not complete:
-            low = 1
-        if low <= len(X) <= high:
-            raise ValueError(
-                f"{name} has probability zero under the model although its length {len(X)} is "
-                f"feasible ({low}..{high}); an emission density underflowed: check units."
-            )
-        if not complete:
-            raise ValueError(
-                f"{name} has {len(X)} frames, more than the longest movement of the model "
-                f"({high} frames), so it cannot be the start of one."
-            )
-        raise ValueError(
-            f"{name} has {len(X)} frames but the model accepts {low} to {high} frames "
-            f"({self.n_states} states x {self.min_duration}..{self.max_duration} frames); "
-            f"time-normalise it first, e.g. ph.resample(X, {(low + high) // 2})."
-        )
 
     # ------------------------------------------------------------ trajectory
 
@@ -390,31 +361,7 @@ class LeftRightHMM(ParamsMixin):
         trajectory : array of shape (n_frames, n_dims)
         std : array of shape (n_frames, n_dims), only with ``return_std``
         """
-        from scipy.interpolate import PchipInterpolator
-
-        self._check_fitted()
-        probs = self.duration_probs_
-        expected = probs @ np.arange(1, probs.shape[1] + 1)
-        if n_frames is None:
-            n_frames = max(2, round(expected.sum()))
-        if int(n_frames) != n_frames or n_frames < 2:
-            raise ValueError(f"n_frames must be an integer >= 2, got {n_frames!r}.")
-        starts = np.cumsum(expected) - expected
-        centres = starts + (expected - 1.0) / 2.0
-        times = np.linspace(0.0, expected.sum() - 1.0, int(n_frames))
-        held = np.clip(times, centres[0], centres[-1])
-        if self.n_states == 1:
-            trajectory = np.repeat(self.means_, len(times), axis=0)
-        else:
-            trajectory = PchipInterpolator(centres, self.means_, axis=0)(held)
-        if not return_std:
-            return trajectory
-        full = gaussian.as_full(self.covars_, self.covariance_type, self.n_dims)
-        state_std = np.sqrt(np.diagonal(full, axis1=1, axis2=2))
-        std = np.column_stack(
-            [np.interp(held, centres, state_std[:, k]) for k in range(self.n_dims)]
-        )
-        return trajectory, std
+        return synthesis.mean_trajectory(self, n_frames, return_std)
 
     # -------------------------------------------------------------- sampling
 
@@ -433,18 +380,7 @@ class LeftRightHMM(ParamsMixin):
         """Like :meth:`sample`, also returning each sequence's state labels."""
         self._check_fitted()
         rng = np.random.default_rng(self.random_state if random_state is None else random_state)
-        n_dims = self.n_dims
-        chol = np.linalg.cholesky(gaussian.as_full(self.covars_, self.covariance_type, n_dims))
-        durations = np.arange(1, self.duration_probs_.shape[1] + 1)
-        sequences, labels = [], []
-        for _ in range(n_sequences):
-            lengths = [rng.choice(durations, p=p / p.sum()) for p in self.duration_probs_]
-            states = np.repeat(np.arange(self.n_states), lengths)
-            noise = rng.standard_normal((states.size, n_dims))
-            X = self.means_[states] + np.einsum("tij,tj->ti", chol[states], noise)
-            sequences.append(X)
-            labels.append(states)
-        return sequences, labels
+        return synthesis.sample_with_states(self, n_sequences, rng)
 
     # -------------------------------------------------------------- training
 
@@ -457,7 +393,7 @@ class LeftRightHMM(ParamsMixin):
         fixed=(),
         n_jobs: int | None = None,
     ) -> LeftRightHMM:
-        """Estimate the parameters by Baum-Welch.
+        """Estimate the parameters by Baum-Welch, from every sequence cut into n_states parts.
 
         Parameters
         ----------
@@ -466,19 +402,37 @@ class LeftRightHMM(ParamsMixin):
         y : None
             Ignored (scikit-learn's ``fit(X, y)`` convention).
         init : LeftRightHMM, optional
-            Start from this model's parameters instead of a uniform
-            segmentation of every sequence into ``n_states`` equal parts.
+            Start from this model's parameters instead: ``n_iter`` steps of
+            :meth:`fit_from` (which this is an alias of, with the warning below).
         fixed : iterable of {"means", "covars", "durations"}
-            Parameters kept at their initial values.
+            With ``init``: parameters kept at its values.
         n_jobs : int, optional
-            Threads for the E-step's passes over the sequences (``-1``: every
-            core); the fitted parameters are identical to the serial ones.
+            Threads for the E-step's passes over the sequences in this call
+            (``-1``: every core), overriding the constructor's ``n_jobs``; the
+            fitted parameters are identical to the serial ones.
 
         Returns
         -------
         self
+
+        Warns
+        -----
+        ConvergenceWarning
+            If ``n_iter`` iterations end before the gain falls below ``tol``.
         """
-        if not self._fit_em(sequences, init=init, fixed=fixed, n_iter=self.n_iter, n_jobs=n_jobs):
+        if init is not None:
+            self.fit_from(sequences, init=init, fixed=fixed, n_jobs=n_jobs)
+        elif training.check_fixed(fixed):
+            raise ValueError("fixed parameters need a starting model: pass init=model.")
+        else:
+            low, high = self._bounds()
+            sequences = training.check_sequences(self, sequences, None, low, high)
+            training.segment_start(self, sequences, low, high)
+            training.baum_welch(
+                self, sequences, fixed=set(), n_iter=self.n_iter, shrinkage=None,
+                n_jobs=self.n_jobs if n_jobs is None else n_jobs,
+            )  # fmt: skip
+        if not self.converged_:
             warnings.warn(
                 f"Baum-Welch did not converge in n_iter={self.n_iter} iterations "
                 f"(last gain per frame above tol={self.tol}); increase n_iter.",
@@ -487,150 +441,60 @@ class LeftRightHMM(ParamsMixin):
             )
         return self
 
-    def _fit_em(self, sequences, *, init, fixed, n_iter, shrinkage=None, n_jobs=None):
-        """Baum-Welch loop; returns whether it converged. Used by fit and ParametricHMM.
+    def fit_from(
+        self,
+        sequences,
+        *,
+        init: LeftRightHMM,
+        fixed=(),
+        n_iter: int | None = None,
+        shrinkage: tuple | None = None,
+        n_jobs: int | None = None,
+    ) -> LeftRightHMM:
+        """Baum-Welch iterations from the parameters of ``init``, some held fixed.
 
-        ``shrinkage = (target_covars, alpha)`` replaces every M-step covariance
-        by ``(1 - alpha) * Sigma + alpha * target``: a regulariser for exemplars
-        with few repetitions (then EM is no longer guaranteed monotone).
+        Unlike :meth:`fit` it does not warn when ``n_iter`` ends before
+        convergence (a few steps from a good start are its use): read ``converged_``.
+
+        Parameters
+        ----------
+        sequences : list of arrays of shape (n_frames_k, n_dims)
+            Complete movements; every length must lie in :attr:`length_range`.
+        init : LeftRightHMM
+            A fitted model with the same states and covariance type whose
+            durations lie within this model's bounds (``self`` continues
+            from its own parameters).
+        fixed : iterable of {"means", "covars", "durations"}
+            Parameters kept at ``init``'s values.
+        n_iter : int, optional
+            Maximum number of iterations; by default the ``n_iter`` hyperparameter.
+        shrinkage : (array, float), optional
+            ``(target_covars, alpha)`` with ``alpha`` in [0, 1]: every M-step
+            covariance is replaced by ``(1 - alpha) * Sigma + alpha * target``
+            (``target`` shaped like ``covars_``), a regulariser for few
+            sequences; EM is then no longer guaranteed monotone.
+        n_jobs : int, optional
+            Threads for the E-step in this call, overriding the constructor's ``n_jobs``.
+
+        Returns
+        -------
+        self
         """
+        if not isinstance(init, LeftRightHMM):
+            raise TypeError(f"init must be a fitted LeftRightHMM, got {type(init).__name__}.")
+        n_iter = training.check_options(self.n_iter if n_iter is None else n_iter, shrinkage)
+        fixed = training.check_fixed(fixed)
         low, high = self._bounds()
-        fixed = set(fixed)
-        unknown = fixed - {"means", "covars", "durations"}
-        if unknown:
-            raise ValueError(
-                f"fixed may only name 'means', 'covars' and 'durations', got {sorted(unknown)}."
-            )
-        sequences = check_sequences(sequences, None if init is None else init.n_dims)
-        shortest, longest = int(low.sum()), int(high.sum())
-        for k, X in enumerate(sequences):
-            if not shortest <= len(X) <= longest:
-                raise ValueError(
-                    f"sequence {k} has {len(X)} frames but the model accepts {shortest} to "
-                    f"{longest} frames ({self.n_states} states x {self.min_duration}.."
-                    f"{self.max_duration} frames); time-normalise it first, e.g. "
-                    f"ph.resample(X, {(shortest + longest) // 2})."
-                )
-        if init is None:
-            if fixed:
-                raise ValueError("fixed parameters need a starting model: pass init=model.")
-            self._initialize(sequences, low, high)
-        else:
-            self._copy_parameters(init, low, high)
-        X_all = np.concatenate(sequences)
-        offsets = np.cumsum([0] + [len(X) for X in sequences])
-        n_frames = len(X_all)
-        self.log_likelihood_history_ = []
-        self.converged_ = False
-        for _ in range(n_iter):
-            posteriors, duration_counts, log_likelihood = self._e_step(X_all, offsets, n_jobs)
-            history = self.log_likelihood_history_
-            if history and (log_likelihood - history[-1]) < self.tol * n_frames:
-                history.append(log_likelihood)
-                self.converged_ = True
-                break
-            history.append(log_likelihood)
-            self._m_step(X_all, posteriors, duration_counts, fixed)
-            if shrinkage is not None and "covars" not in fixed:
-                target, alpha = shrinkage
-                self.covars_ = (1.0 - alpha) * self.covars_ + alpha * target
-        return self.converged_
-
-    def _initialize(self, sequences, low, high):
-        """Uniform segmentation: every sequence cut into n_states equal parts."""
-        n_frames = sum(len(X) for X in sequences)
-        weights = np.zeros((n_frames, self.n_states))
-        row = 0
-        for X in sequences:
-            states = (np.arange(len(X)) * self.n_states) // len(X)
-            weights[row + np.arange(len(X)), states] = 1.0
-            row += len(X)
-        X_all = np.concatenate(sequences)
-        self.means_ = gaussian.weighted_means(X_all, weights)
-        self.covars_ = gaussian.weighted_covariances(
-            X_all, weights, self.means_, self.covariance_type, self.min_covar
-        )
-        # Uniform over the allowed range: a duration with zero initial
-        # probability would stay impossible in every later EM iteration.
-        durations = np.arange(1, high.max() + 1)
-        support = (durations >= low[:, None]) & (durations <= high[:, None])
-        self.duration_probs_ = support / support.sum(axis=1, keepdims=True)
-
-    def _copy_parameters(self, init, low, high):
         init._check_fitted()
-        if init.n_states != self.n_states or init.covariance_type != self.covariance_type:
-            raise ValueError(
-                f"init has {init.n_states} {init.covariance_type!r} states, this model "
-                f"{self.n_states} {self.covariance_type!r} states."
-            )
-        probs = init.duration_probs_
-        durations = np.arange(1, probs.shape[1] + 1)
-        outside = (durations < low[:, None]) | (durations > high[:, None])
-        if probs.shape[1] > high.max() or np.any(probs[outside] > 0):
-            raise ValueError(
-                "init's duration distributions lie outside this model's duration bounds."
-            )
-        self.means_ = init.means_.copy()
-        self.covars_ = init.covars_.copy()
-        self.duration_probs_ = np.zeros((self.n_states, high.max()))
-        self.duration_probs_[:, : probs.shape[1]] = probs
-
-    def _e_step(self, X_all, offsets, n_jobs=None):
-        factors, log_durations = self._inference_args()
-        # The sequences' emission and forward-backward passes are independent
-        # kernel calls (n_jobs threads run them at once); the sums below run
-        # in sequence order, so the result is the serial one exactly.
-        bounds = list(itertools.pairwise(offsets))
-        passes = map_chunks(
-            _forward_backward_chunk, bounds, shared=(X_all, factors, log_durations), n_jobs=n_jobs
-        )
-        posteriors = np.empty((len(X_all), len(log_durations)))
-        duration_counts = np.zeros_like(log_durations)
-        total = 0.0
-        for k, ((start, stop), result) in enumerate(zip(bounds, passes, strict=True)):
-            if result.log_likelihood == -np.inf:
-                self._raise_infeasible(X_all[start:stop], name=f"sequence {k}")
-            posteriors[start:stop] = result.state_posteriors
-            duration_counts += result.duration_posteriors
-            total += result.log_likelihood
-        return posteriors, duration_counts, total
-
-    def _m_step(self, X_all, posteriors, duration_counts, fixed):
-        # Every state is visited at least min_duration frames per sequence, so
-        # its posterior mass is positive and the divisions below are safe.
-        means = self.means_ if "means" in fixed else gaussian.weighted_means(X_all, posteriors)
-        if "covars" not in fixed:
-            self.covars_ = gaussian.weighted_covariances(
-                X_all, posteriors, means, self.covariance_type, self.min_covar
-            )
-        self.means_ = np.array(means)
-        if "durations" not in fixed:
-            self.duration_probs_ = duration_counts / duration_counts.sum(axis=1, keepdims=True)
+        sequences = training.check_sequences(self, sequences, init.n_dims, low, high)
+        training.copy_start(self, init, low, high)
+        training.baum_welch(
+            self, sequences, fixed=fixed, n_iter=n_iter, shrinkage=shrinkage,
+            n_jobs=self.n_jobs if n_jobs is None else n_jobs,
+        )  # fmt: skip
+        return self
 
 
-def _forward_backward_chunk(shared, bounds):
-    """Forward-backward results of the sequences X_all[start:stop], (start, stop) in bounds."""
-    X_all, factors, log_durations = shared
-    first = bounds[0][0]
-    log_b = gaussian.log_densities(X_all[first : bounds[-1][1]], factors)
-    return [
-        kernels.forward_backward(log_b[start - first : stop - first], log_durations)
-        for start, stop in bounds
-    ]
-
-
-def _check_duration_probs(duration_probs, n_states):
-    probs = np.array(duration_probs, dtype=float)
-    if probs.ndim != 2 or probs.shape[0] != n_states:
-        raise ValueError(
-            f"duration_probs must have shape (n_states={n_states}, max_duration), "
-            f"got {probs.shape}."
-        )
-    if not np.all(np.isfinite(probs)) or np.any(probs < 0):
-        raise ValueError("duration_probs must be finite and non-negative.")
-    sums = probs.sum(axis=1)
-    if not np.allclose(sums, 1.0, rtol=0, atol=1e-8):
-        raise ValueError(
-            f"duration_probs rows must sum to 1 (got row sums of {np.round(sums, 6).tolist()})."
-        )
-    return probs / sums[:, None]
+def _score_chunk(model, sequences):
+    """:meth:`LeftRightHMM.score_many` of one chunk, serially (a worker's task)."""
+    return model.score_many(sequences, n_jobs=1)

@@ -320,7 +320,7 @@ class ParametricHMM(SettingEstimation, Synthesis, ParamsMixin):
     def _start_exemplar(self, job):
         global_model, data = job
         local = self._hmm()
-        local._fit_em(data, init=global_model, fixed=(), n_iter=1)
+        local.fit_from(data, init=global_model, n_iter=1)
         return local
 
     def _refine_exemplar(self, job):
@@ -328,7 +328,7 @@ class ParametricHMM(SettingEstimation, Synthesis, ParamsMixin):
         alpha = self.covariance_shrinkage
         local.covars_ = (1 - alpha) * local.covars_ + alpha * pooled
         if self.local_iter > 0:
-            local._fit_em(
+            local.fit_from(
                 data,
                 init=local,
                 fixed=("means",),
