@@ -241,19 +241,19 @@ def test_provisional_estimates_track_the_prefix_at_a_fixed_cost(paper_models):
     recognizer = ph.MovementRecognizer(paper_models, observation_noise=0.02)
     online = ph.StreamingRecognizer(recognizer, rate=session.rate)
     budgets, gaps = [], []
-    original = recognizer._recognize
+    original = recognizer.recognize_resumable
 
-    def spy(X, complete, starts, max_evaluations):
+    def spy(X, *, complete, starts, max_evaluations):
         budgets.append(max_evaluations)
-        return original(X, complete, starts, max_evaluations)
+        return original(X, complete=complete, starts=starts, max_evaluations=max_evaluations)
 
-    recognizer._recognize = spy
+    recognizer.recognize_resumable = spy
     for t, frame in enumerate(session.frames):
         online.update(frame)
         if (provisional := online.current()) is None or budgets[-1] is None or t % 5:
             continue  # the first call of a movement searches to convergence
         X = np.array(online._frames)
-        full = original(X, False, None, None)[0]
+        full = original(X, complete=False)[0]
         assert provisional.label == full.label
         for label, model in paper_models.items():
             # Within one pass per type the estimate is a point the model was evaluated at,

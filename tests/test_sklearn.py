@@ -140,7 +140,7 @@ def test_cross_validated_recognizer_classifies_held_out_movements():
         recognizer, sequences, labels, cv=folds, params={"parameters": settings}
     )
     np.testing.assert_array_equal(scores, [1.0, 1.0])
-    assert recognizer.models_ is None  # cross_val_score fitted clones, not the original
+    assert not hasattr(recognizer, "models_")  # cross_val_score fitted clones, not the original
     held_out = reach([0.5, 0.3], kind="grasp", rng=np.random.default_rng(6))
     fitted = clone(recognizer).fit(sequences, labels, settings)
     assert fitted.predict([held_out]) == ["grasp"]

@@ -40,7 +40,6 @@ from pathlib import Path
 
 import numpy as np
 
-from .._core import gaussian
 from .._validation import check_nonnegative
 from .._version import __version__
 from ..hmm.model import LeftRightHMM
@@ -140,27 +139,33 @@ def _hmm_arrays(model, prefix=""):
     }
 
 
-def _set_hmm_parameters(model, means, covars, duration_probs, history, converged):
-    """Give a constructed LeftRightHMM its stored parameters, checking shapes."""
-    _, high = model._bounds()
+def _set_hmm_parameters(template, means, covars, duration_probs, history, converged):
+    """A fitted LeftRightHMM with the stored parameters and the hyperparameters of ``template``.
+
+    Built by :meth:`LeftRightHMM.from_parameters`, which validates the
+    parameters against the hyperparameters; the shapes are checked first so
+    a damaged file says which array is wrong.
+    """
+    _, high = template._bounds()
     means = np.array(means, dtype=float)
-    if means.ndim != 2 or means.shape[0] != model.n_states:
+    if means.ndim != 2 or means.shape[0] != template.n_states:
         raise _DamagedFile(
-            f"its means have shape {means.shape}, expected ({model.n_states}, n_dims)"
+            f"its means have shape {means.shape}, expected ({template.n_states}, n_dims)"
         )
-    covars = gaussian.check_covariances(covars, model.covariance_type, *means.shape)
     probs = np.array(duration_probs, dtype=float)
-    if probs.ndim != 2 or probs.shape[0] != model.n_states or probs.shape[1] < high.max():
+    if probs.ndim != 2 or probs.shape[0] != template.n_states or probs.shape[1] < high.max():
         raise _DamagedFile(
             f"its duration_probs have shape {probs.shape}, "
-            f"expected ({model.n_states}, at least {high.max()})"
+            f"expected ({template.n_states}, at least {high.max()})"
         )
-    model.means_ = means
-    model.covars_ = covars
-    model.duration_probs_ = probs
-    model.log_likelihood_history_ = [float(value) for value in history]
-    model.converged_ = bool(converged)
-    return model
+    return LeftRightHMM.from_parameters(
+        means,
+        covars,
+        probs,
+        log_likelihood_history=history,
+        converged=converged,
+        **template.get_params(deep=False),
+    )
 
 
 def _encode(model):

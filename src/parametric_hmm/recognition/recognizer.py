@@ -11,16 +11,17 @@ per-frame log-likelihood falls below a rejection threshold.
 from __future__ import annotations
 
 from collections.abc import Mapping
-from typing import NamedTuple
 
 import numpy as np
 
 from .._validation import check_frames, check_sequences
 from ..base import ParamsMixin, fresh_copy
+from ..exceptions import NotFittedError
 from ..execution.local import Each, is_path, map_chunks
 from ..hmm.model import LeftRightHMM
 from ..parametric.model import ParametricHMM
 from ..search.setting_search import SEARCHES
+from .result import Recognition, is_fitted, posterior_probabilities
 
 __all__ = ["MovementRecognizer", "Recognition"]
 
@@ -30,27 +31,15 @@ PRUNE_MARGIN = 750.0
 ``exp(-745.2)`` is the smallest positive double, so its posterior is exactly 0."""
 
 
-class Recognition(NamedTuple):
-    """Result of :meth:`MovementRecognizer.recognize`."""
-
-    label: str | None
-    """The most likely movement type; ``None`` if rejected."""
-    parameter: np.ndarray | None
-    """(d,) estimated setting of that type (``None`` for plain HMMs or rejection)."""
-    log_likelihoods: dict
-    """label -> maximised log-likelihood."""
-    parameters: dict
-    """label -> estimated setting (``None`` for plain HMMs)."""
-    probabilities: dict
-    """label -> posterior probability (Bayes with the priors)."""
-
-
 class MovementRecognizer(ParamsMixin):
     """Classify movements among several types and estimate their settings.
 
     Give it fitted models and call :meth:`recognize`, or give it unfitted
     ones and :meth:`fit` it on labelled movements (a scikit-learn
-    classifier: ``fit``/``predict``/``score``, ``clone`` and grid search work).
+    classifier: ``fit``/``predict``/``predict_proba``/``score``, ``clone``
+    and grid search work). scikit-learn's ``clone`` copies the models
+    unfitted, as for any estimator: a clone of a recognizer built from
+    fitted models must be :meth:`fit` before it recognizes.
 
     Parameters
     ----------
@@ -80,14 +69,20 @@ class MovementRecognizer(ParamsMixin):
         probability are those of a full search; that type's
         ``log_likelihoods`` and ``parameters`` entry is the start, below its
         maximum. ``False`` maximises every type.
+    n_jobs : int, optional
+        Worker processes for :meth:`recognize_many` and so :meth:`predict`,
+        :meth:`predict_proba` and :meth:`score` (``-1``: every core; ``None``: one).
 
     Attributes
     ----------
+    classes_ : array of str, shape (n_classes,)
+        The labels in the order of ``models``: the columns of
+        :meth:`predict_proba`. Available once the models in use are fitted.
     models_ : dict of str -> model
-        The models in use: fitted copies of ``models`` after :meth:`fit`,
-        else ``models`` themselves (which must then be fitted).
-    reject_below_ : float or None
-        The threshold learned by :meth:`calibrate_rejection`.
+        The fitted copies of ``models``; only after :meth:`fit` (a recognizer
+        given fitted models uses ``models`` themselves).
+    reject_below_ : float
+        The threshold learned by :meth:`calibrate_rejection`; only after it.
     """
 
     _estimator_type = "classifier"
@@ -101,6 +96,7 @@ class MovementRecognizer(ParamsMixin):
         observation_noise: float = 0.0,
         search: str = "gauss-newton",
         prune: bool = True,
+        n_jobs: int | None = None,
     ):
         self.models = models
         self.priors = priors
@@ -108,8 +104,7 @@ class MovementRecognizer(ParamsMixin):
         self.observation_noise = observation_noise
         self.search = search
         self.prune = prune
-        self.models_ = None
-        self.reject_below_ = None
+        self.n_jobs = n_jobs
 
     # ---------------------------------------------------------------- set-up
 
@@ -139,12 +134,29 @@ class MovementRecognizer(ParamsMixin):
         return {label: priors[label] / total for label in models}
 
     def _fitted_models(self):
-        models = self.models_ if self.models_ is not None else self.models
+        """The models in use (``models_`` after fit, else ``models``), checked to be fitted."""
         self._check_configuration()
-        dims = {label: model.n_dims for label, model in models.items()}  # raises if unfitted
+        models = vars(self).get("models_", self.models)
+        unfitted = [label for label, model in models.items() if not is_fitted(model)]
+        if unfitted:
+            raise NotFittedError(
+                f"this MovementRecognizer is not trained yet: call fit(sequences, labels"
+                f"[, parameters]) or give it fitted models (not fitted: {unfitted})."
+            )
+        dims = {label: model.n_dims for label, model in models.items()}
         if len(set(dims.values())) != 1:
             raise ValueError(f"all models must have the same frame dimension, got {dims}.")
         return models
+
+    def __sklearn_is_fitted__(self) -> bool:
+        """Whether the models in use are fitted (scikit-learn's ``check_is_fitted``)."""
+        models = vars(self).get("models_", self.models)
+        return isinstance(models, Mapping) and all(is_fitted(m) for m in models.values())
+
+    @property
+    def classes_(self) -> np.ndarray:
+        """The labels in the models' order (the columns of :meth:`predict_proba`)."""
+        return np.array(list(self._fitted_models()), dtype=object)
 
     @property
     def n_dims(self) -> int:
@@ -154,7 +166,7 @@ class MovementRecognizer(ParamsMixin):
     @property
     def threshold(self) -> float | None:
         """The rejection threshold in use: ``reject_below_`` if learned, else ``reject_below``."""
-        return self.reject_below if self.reject_below_ is None else self.reject_below_
+        return vars(self).get("reject_below_", self.reject_below)
 
     def fit(self, sequences, labels, parameters=None, *, progress: bool = False):
         """Fit a copy of every type's model on the movements of that type.
@@ -198,7 +210,7 @@ class MovementRecognizer(ParamsMixin):
                 model.fit(chosen)
             fitted[label] = model
         self.models_ = fitted
-        self.reject_below_ = None
+        vars(self).pop("reject_below_", None)  # learned for the old models
         return self
 
     # ------------------------------------------------------------ inference
@@ -267,14 +279,35 @@ class MovementRecognizer(ParamsMixin):
         -------
         Recognition
         """
-        return self._recognize(X, complete, starts, max_evaluations)[0]
+        return self.recognize_resumable(
+            X, complete=complete, starts=starts, max_evaluations=max_evaluations
+        )[0]
 
-    def _recognize(self, X, complete=True, starts=None, max_evaluations=None):
-        """:meth:`recognize`, and label -> the setting a budgeted search would try next.
+    def recognize_resumable(
+        self,
+        X,
+        *,
+        complete: bool = True,
+        starts: Mapping | None = None,
+        max_evaluations: int | None = None,
+    ) -> tuple[Recognition, dict]:
+        """:meth:`recognize`, and where each type's budgeted search would go on.
 
-        The settings continue each type's search in the next call
-        (:class:`~parametric_hmm.recognition.streaming.StreamingRecognizer`); a type
-        whose search converged, or a plain HMM, has none.
+        For a movement under way (``complete=False``) recognized again as
+        frames arrive: pass the next call ``starts`` = the settings evaluated
+        now (``Recognition.parameters``) updated with the settings returned
+        here, so each search resumes where this one stopped
+        (:class:`~parametric_hmm.recognition.streaming.StreamingRecognizer`).
+
+        Parameters are those of :meth:`recognize`.
+
+        Returns
+        -------
+        recognition : Recognition
+        next_settings : dict of str -> array of shape (d,)
+            label -> the setting a search cut short by ``max_evaluations``
+            would have tried next; a type whose search converged, or a plain
+            HMM, has none.
         """
         models = self._fitted_models()
         priors = self._check_configuration()
@@ -302,14 +335,8 @@ class MovementRecognizer(ParamsMixin):
         labels = list(models)
         log_likelihoods = {k: log_likelihoods[k] for k in labels}  # in the models' order
         parameters = {k: parameters[k] for k in labels}
-        joint = np.array([log_likelihoods[k] + log_priors[k] for k in labels])
-        if np.all(joint == -np.inf):
-            probabilities = dict.fromkeys(labels, 0.0)
-        else:
-            posterior = np.exp(joint - joint.max())  # a few types: no scipy call needed
-            posterior = (posterior / posterior.sum()).tolist()
-            probabilities = dict(zip(labels, posterior, strict=True))
-        best = labels[int(np.argmax(joint))]
+        probabilities = posterior_probabilities(log_likelihoods, log_priors)
+        best = max(labels, key=probabilities.__getitem__)  # the first of equal ones
         threshold = self.threshold
         if threshold is not None and per_frame[best] < threshold:
             result = Recognition(None, None, log_likelihoods, parameters, probabilities)
@@ -357,8 +384,9 @@ class MovementRecognizer(ParamsMixin):
             A path (str or path-like) names a file of one movement, read by
             ``load`` where it is recognized.
         n_jobs : int, optional
-            Worker processes on this machine (``-1``: every core). The
-            search holds the GIL most of the time, so processes, not threads.
+            Worker processes on this machine for this call (``-1``: every
+            core), overriding the constructor's ``n_jobs``. The search holds
+            the GIL most of the time, so processes, not threads.
         client : dask.distributed.Client, optional
             Recognize on this Dask cluster instead: the models travel to each
             worker once per call, the sequences in chunks.
@@ -382,14 +410,30 @@ class MovementRecognizer(ParamsMixin):
                 "load=parametric_hmm.datasets.load_sequence (or your own load(path, rate))."
             )
         task = Each(MovementRecognizer.recognize, load=load, rate=rate)
+        n_jobs = self.n_jobs if n_jobs is None else n_jobs
         return map_chunks(
             task, sequences, shared=self, n_jobs=n_jobs, prefer="processes", client=client,
             chunk_size=chunk_size, progress=progress, description="recognize",
         )  # fmt: skip
 
     def predict(self, sequences) -> list:
-        """The label of every movement (``None`` where rejected)."""
+        """The label of every movement (``None`` where rejected), in ``n_jobs`` processes."""
         return [result.label for result in self.recognize_many(sequences)]
+
+    def predict_proba(self, sequences) -> np.ndarray:
+        """Posterior probability of every type, array of shape (n_sequences, n_classes).
+
+        Column j is the type ``classes_[j]``; each row sums to one and is
+        the movement's ``Recognition.probabilities`` (Bayes with the priors;
+        the priors themselves if no type can produce it), also for a
+        rejected movement. :meth:`predict` gives the label of the largest
+        probability unless the movement is rejected.
+        """
+        classes = self.classes_
+        return np.array(
+            [[r.probabilities[k] for k in classes] for r in self.recognize_many(sequences)],
+            dtype=float,
+        ).reshape(-1, len(classes))
 
     def score(self, sequences, labels) -> float:
         """Fraction of movements whose recognized label equals ``labels`` (accuracy)."""

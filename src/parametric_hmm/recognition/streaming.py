@@ -16,20 +16,44 @@ import numpy as np
 
 from .._validation import check_count
 from ..preprocessing.gaps import fill_frames
+from .result import Recognition
 
 __all__ = ["Event", "StreamingRecognizer"]
 
 
 class Event(NamedTuple):
-    """One movement detected in a stream."""
+    """One movement detected in a stream: its recognition and where it lies in the stream.
 
-    label: str | None
-    parameter: np.ndarray | None
+    ``label``, ``parameter``, ``log_likelihoods`` and ``probabilities`` read
+    the recognition's fields of the same names.
+    """
+
+    recognition: Recognition
+    """The offline recognition of the detected segment."""
     start_frame: int
+    """First frame of the movement (with its padding), counted from the stream's start."""
     end_frame: int
     """Last frame of the movement (inclusive)."""
-    log_likelihoods: dict
-    probabilities: dict
+
+    @property
+    def label(self) -> str | None:
+        """The recognized movement type; ``None`` if rejected."""
+        return self.recognition.label
+
+    @property
+    def parameter(self) -> np.ndarray | None:
+        """(d,) estimated setting of that type (``None`` for plain HMMs or rejection)."""
+        return self.recognition.parameter
+
+    @property
+    def log_likelihoods(self) -> dict:
+        """label -> maximised log-likelihood."""
+        return self.recognition.log_likelihoods
+
+    @property
+    def probabilities(self) -> dict:
+        """label -> posterior probability."""
+        return self.recognition.probabilities
 
 
 class StreamingRecognizer:
@@ -236,17 +260,7 @@ class StreamingRecognizer:
         filled = _fill_gaps(segment)
         if filled is None:
             return []
-        result = self.recognizer.recognize(filled)
-        return [
-            Event(
-                result.label,
-                result.parameter,
-                start,
-                end,
-                result.log_likelihoods,
-                result.probabilities,
-            )
-        ]
+        return [Event(self.recognizer.recognize(filled), start, end)]
 
     def current(self):
         """Provisional recognition of the movement under way, or ``None`` at rest.
@@ -266,7 +280,7 @@ class StreamingRecognizer:
         if filled is None:
             return None
         budget = self.provisional_evaluations if self._starts else None
-        result, next_settings = self.recognizer._recognize(
+        result, next_settings = self.recognizer.recognize_resumable(
             filled, complete=False, starts=self._starts, max_evaluations=budget
         )
         evaluated = {k: p for k, p in result.parameters.items() if p is not None}
