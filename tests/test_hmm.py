@@ -395,3 +395,92 @@ def test_a_pickled_model_leaves_its_inference_cache_behind_and_scores_the_same(t
     copied = pickle.loads(pickle.dumps(hmm))
     assert copied._cache is None and hmm._cache is not None  # the original keeps its own
     assert copied.score(X) == score
+
+
+def test_from_parameters_takes_hyperparameters_and_a_training_record():
+    rng = np.random.default_rng(30)
+    source = random_model(rng, n_states=3, n_dims=2)
+    model = ph.LeftRightHMM.from_parameters(
+        source.means_,
+        source.covars_,
+        source.duration_probs_,
+        log_likelihood_history=[-5.0, -4.0],
+        converged=True,
+        min_duration=1,
+        max_duration=5,
+        n_iter=7,
+        n_jobs=2,
+    )
+    assert (model.n_iter, model.n_jobs, model.max_duration) == (7, 2, 5)
+    assert model.log_likelihood_history_ == [-5.0, -4.0] and model.converged_
+    assert source.log_likelihood_history_ == [] and not source.converged_
+    np.testing.assert_array_equal(model.duration_probs_[:, :4], source.duration_probs_)  # as given
+    np.testing.assert_array_equal(model.duration_probs_[:, 4], 0.0)
+    with pytest.raises(
+        ValueError, match=r"support \[2, 2, 2\]..\[4, 4, 4\] do not fit min_duration=\[3, 3, 3\]"
+    ):
+        ph.LeftRightHMM.from_parameters(
+            source.means_, source.covars_, source.duration_probs_, min_duration=3
+        )
+    with pytest.raises(ValueError, match="n_states=4 but means has 3 states"):
+        ph.LeftRightHMM.from_parameters(
+            source.means_, source.covars_, source.duration_probs_, n_states=4
+        )
+    with pytest.raises(TypeError, match="n_state"):
+        ph.LeftRightHMM.from_parameters(
+            source.means_, source.covars_, source.duration_probs_, n_state=3
+        )
+
+
+def test_fit_from_checks_its_start_and_options():
+    rng = np.random.default_rng(31)
+    start = random_model(rng, n_states=3, n_dims=2)
+    data = start.sample(5, random_state=32)
+    model = ph.LeftRightHMM(n_states=3, min_duration=2, max_duration=4)
+    with pytest.raises(TypeError, match="init must be a fitted LeftRightHMM, got dict"):
+        model.fit_from(data, init={})
+    with pytest.raises(ValueError, match="has no parameters yet"):
+        model.fit_from(data, init=ph.LeftRightHMM(n_states=3))
+    with pytest.raises(ValueError, match="fixed may only name"):
+        model.fit_from(data, init=start, fixed=("weights",))
+    with pytest.raises(TypeError, match="fixed must be an iterable of parameter names"):
+        model.fit_from(data, init=start, fixed="means")
+    with pytest.raises(ValueError, match="n_iter must be a positive integer, got 0"):
+        model.fit_from(data, init=start, n_iter=0)
+    with pytest.raises(ValueError, match=r"shrinkage weight must lie in \[0, 1\], got 2"):
+        model.fit_from(data, init=start, shrinkage=(start.covars_, 2))
+    with pytest.raises(ValueError, match="fixed parameters need a starting model"):
+        model.fit(data, fixed=("means",))
+    assert not hasattr(model, "means_")  # nothing started
+    assert model.fit_from(data, init=start, n_iter=2) is model
+    assert len(model.log_likelihood_history_) <= 2
+
+
+def test_the_constructor_n_jobs_is_used_and_the_keyword_overrides_it(monkeypatch):
+    from parametric_hmm.hmm import model as model_module
+    from parametric_hmm.hmm import training
+
+    seen = []
+
+    def record(original):
+        def spy(function, items, *, n_jobs=None, **options):
+            seen.append(n_jobs)
+            return original(function, items, n_jobs=None, **options)
+
+        return spy
+
+    monkeypatch.setattr(training, "map_chunks", record(training.map_chunks))
+    monkeypatch.setattr(model_module, "map_chunks", record(model_module.map_chunks))
+    rng = np.random.default_rng(33)
+    data = random_model(rng, n_states=3, n_dims=2).sample(4, random_state=34)
+    model = ph.LeftRightHMM(n_states=3, min_duration=2, max_duration=4, n_iter=1, n_jobs=3)
+    with pytest.warns(ph.ConvergenceWarning):
+        model.fit(data)
+    assert seen == [3]
+    with pytest.warns(ph.ConvergenceWarning):
+        model.fit(data, n_jobs=2)
+    assert seen == [3, 2]
+    serial = model.score_many(data, n_jobs=1)  # 1: no worker pool at all
+    assert seen == [3, 2]
+    np.testing.assert_array_equal(model.score_many(data), serial)
+    assert seen == [3, 2, 3]

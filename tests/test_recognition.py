@@ -436,3 +436,95 @@ def test_compiled_blend_gradient_equals_the_step_by_step_path(
     stepwise = toy_point_model.log_likelihood_gradient(X, np.array(p), **args)
     assert fused[0] == pytest.approx(stepwise[0], rel=1e-12)
     np.testing.assert_allclose(fused[1], stepwise[1], rtol=1e-9)
+
+
+def _two_hmm_recognizer(**options):
+    """A recognizer of two fitted 3-state 2-D LeftRightHMM types, and movements of each."""
+    rng = np.random.default_rng(40)
+    probs = np.zeros((3, 4))
+    probs[:, 1:] = 1 / 3
+    models, sequences, labels = {}, [], []
+    for label, sign in (("a", 1.0), ("b", -1.0)):
+        means = sign * np.array([[0.0, 0.0], [1.0, 2.0], [3.0, 1.0]])
+        models[label] = ph.LeftRightHMM.from_parameters(
+            means, np.full(3, 0.3), probs, covariance_type="spherical"
+        )
+        sequences += models[label].sample(5, random_state=rng)
+        labels += [label] * 5
+    return ph.MovementRecognizer(models, **options), sequences, labels
+
+
+def test_predict_proba_columns_follow_classes_and_agree_with_predict():
+    recognizer, sequences, labels = _two_hmm_recognizer(priors={"b": 0.5, "a": 0.5})
+    np.testing.assert_array_equal(recognizer.classes_, ["a", "b"])  # the models' order
+    proba = recognizer.predict_proba(sequences)
+    assert proba.shape == (10, 2)
+    np.testing.assert_allclose(proba.sum(axis=1), 1.0)
+    predicted = recognizer.predict(sequences)
+    assert predicted == list(recognizer.classes_[proba.argmax(axis=1)]) == labels
+    for row, X in zip(proba, sequences, strict=True):
+        assert (
+            dict(zip(recognizer.classes_, row, strict=True))
+            == recognizer.recognize(X).probabilities
+        )
+    assert recognizer.predict_proba([]).shape == (0, 2)
+
+
+def test_a_rejected_movement_keeps_its_probabilities():
+    recognizer, sequences, _ = _two_hmm_recognizer(reject_below=1e9)
+    assert recognizer.predict(sequences[:2]) == [None, None]
+    np.testing.assert_allclose(recognizer.predict_proba(sequences[:2]).sum(axis=1), 1.0)
+
+
+def test_a_movement_no_type_can_produce_gets_the_priors():
+    recognizer, _, _ = _two_hmm_recognizer(priors={"a": 1.0, "b": 3.0})
+    result = recognizer.recognize(np.zeros((50, 2)))  # longer than any movement of the types
+    assert result.log_likelihoods == {"a": -np.inf, "b": -np.inf}
+    assert result.probabilities == pytest.approx({"a": 0.25, "b": 0.75})
+    assert result.label == "b"
+
+
+def test_the_constructor_n_jobs_reaches_recognize_many_and_the_keyword_overrides_it(monkeypatch):
+    from parametric_hmm.recognition import recognizer as module
+
+    seen = []
+
+    def record(task, items, *, n_jobs, **options):
+        seen.append(n_jobs)
+        return [task(options["shared"], [x])[0] for x in items]
+
+    monkeypatch.setattr(module, "map_chunks", record)
+    recognizer, sequences, labels = _two_hmm_recognizer(n_jobs=3)
+    assert recognizer.get_params()["n_jobs"] == 3
+    recognizer.predict(sequences[:1])
+    recognizer.predict_proba(sequences[:1])
+    recognizer.score(sequences[:1], labels[:1])
+    recognizer.recognize_many(sequences[:1], n_jobs=2)
+    assert seen == [3, 3, 3, 2]
+
+
+def test_recognize_resumable_returns_the_recognition_and_where_searches_go_on(toy_point_model):
+    recognizer = ph.MovementRecognizer({"point": toy_point_model})
+    X = reach([0.3, 0.2])[:60]
+    result, next_settings = recognizer.recognize_resumable(X, complete=False, max_evaluations=1)
+    assert set(next_settings) == {"point"}  # one pass: the search was cut short
+    assert result.label == "point"
+    full, rest = recognizer.recognize_resumable(X, complete=False)
+    assert rest == {}  # converged
+    plain = recognizer.recognize(X, complete=False)
+    assert full.label == plain.label and full.log_likelihoods == plain.log_likelihoods
+    np.testing.assert_array_equal(full.parameter, plain.parameter)
+
+
+def test_an_event_holds_its_recognition_and_reads_its_fields():
+    recognizer, sequences, _ = _two_hmm_recognizer()
+    recognition = recognizer.recognize(sequences[0])
+    event = ph.Event(recognition, 10, 20)
+    assert event.recognition is recognition
+    assert (event.start_frame, event.end_frame) == (10, 20)
+    assert event.label == recognition.label == "a"
+    assert event.parameter is recognition.parameter
+    assert event.log_likelihoods is recognition.log_likelihoods
+    assert event.probabilities is recognition.probabilities
+    with pytest.raises(AttributeError):
+        event.label = "b"

@@ -14,8 +14,8 @@ from .._core import gaussian
 __all__ = [
     "check_duration_probs",
     "check_hyperparameters",
-    "check_support",
     "duration_bounds",
+    "fit_to_bounds",
     "raise_infeasible",
     "support_bounds",
     "uniform_duration_probs",
@@ -110,18 +110,22 @@ def check_hyperparameters(model):
     return low, high
 
 
-def check_support(probs, low, high):
-    """Raise ValueError unless every positive ``probs[i, d-1]`` has ``low[i] <= d <= high[i]``.
+def fit_to_bounds(probs, low, high):
+    """``probs`` with a column for every duration up to ``max(high)`` (zeros added), checked.
 
-    ``probs`` must also have a column for every duration up to ``max(high)``.
+    Raises
+    ------
+    ValueError
+        If a positive ``probs[i, d-1]`` lies outside ``[low[i], high[i]]``.
     """
     shortest, longest = support_bounds(probs)
-    if probs.shape[1] < high.max() or np.any((shortest < low) | (longest > high)):
+    if np.any((shortest < low) | (longest > high)):
         raise ValueError(
-            f"duration_probs of shape {probs.shape} with support {shortest.tolist()}.."
-            f"{longest.tolist()} do not fit min_duration={low.tolist()} and "
-            f"max_duration={high.tolist()}."
+            f"duration_probs with support {shortest.tolist()}..{longest.tolist()} do not "
+            f"fit min_duration={low.tolist()} and max_duration={high.tolist()}."
         )
+    missing = max(0, int(high.max()) - probs.shape[1])
+    return np.pad(probs, ((0, 0), (0, missing))) if missing else probs
 
 
 def raise_infeasible(model, X, name="X", *, complete=True):

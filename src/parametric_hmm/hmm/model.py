@@ -126,12 +126,12 @@ class LeftRightHMM(ParamsMixin):
         means : array of shape (n_states, n_dims)
         covars : array, shape depends on ``covariance_type``
         duration_probs : array of shape (n_states, n_durations)
-            Rows sum to one (within 1e-8) and are used as given.
+            Rows sum to one (within 1e-8) and are used as given (with zero
+            columns added up to ``max(max_duration)``).
         log_likelihood_history : sequence of float
-            The training record (``log_likelihood_history_``), e.g. of a model
-            restored from a file; empty by default.
         converged : bool
-            ``converged_``.
+            The training record (``log_likelihood_history_``, ``converged_``),
+            e.g. of a model restored from a file; by default none.
         **hyperparameters
             Any other constructor argument (``covariance_type``, ``min_covar``,
             ``n_iter``, ...). ``n_states`` is read from ``means``. Without
@@ -161,7 +161,7 @@ class LeftRightHMM(ParamsMixin):
         hyperparameters.setdefault("min_duration", low)
         hyperparameters.setdefault("max_duration", high)
         model = cls(n_states=n_states, **hyperparameters)
-        durations.check_support(probs, *model._bounds())
+        probs = durations.fit_to_bounds(probs, *model._bounds())
         model.means_ = means
         model.covars_ = gaussian.check_covariances(covars, model.covariance_type, n_states, n_dims)
         model.duration_probs_ = probs
