@@ -186,8 +186,6 @@ class LeftRightHMM(ParamsMixin):
         noisy.means_ = self.means_
         noisy.covars_ = gaussian.add_variance(self.covars_, float(sigma) ** 2)
         noisy.duration_probs_ = self.duration_probs_
-        noisy.log_likelihood_history_ = self.log_likelihood_history_
-        noisy.converged_ = self.converged_
         return noisy
 
     def _check_fitted(self):
