@@ -82,7 +82,8 @@ def test_bad_hyperparameters_fail_before_any_training(monkeypatch, kwargs, messa
     def no_training(*args, **kwargs):
         raise AssertionError("training started before the hyperparameters were checked")
 
-    monkeypatch.setattr(ph.LeftRightHMM, "_fit_em", no_training)
+    monkeypatch.setattr(ph.LeftRightHMM, "fit", no_training)
+    monkeypatch.setattr(ph.LeftRightHMM, "fit_from", no_training)
     sequences, parameters = training_set(repetitions=1)
     with pytest.raises(ValueError, match=message):
         ph.ParametricHMM(**kwargs).fit(sequences, parameters)
@@ -139,7 +140,7 @@ def test_cross_validated_recognizer_classifies_held_out_movements():
         recognizer, sequences, labels, cv=folds, params={"parameters": settings}
     )
     np.testing.assert_array_equal(scores, [1.0, 1.0])
-    assert recognizer.models_ is None  # cross_val_score fitted clones, not the original
+    assert not hasattr(recognizer, "models_")  # cross_val_score fitted clones, not the original
     held_out = reach([0.5, 0.3], kind="grasp", rng=np.random.default_rng(6))
     fitted = clone(recognizer).fit(sequences, labels, settings)
     assert fitted.predict([held_out]) == ["grasp"]

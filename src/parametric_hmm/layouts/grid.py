@@ -191,7 +191,8 @@ class RectilinearGrid:
         coarse.settings = self.settings
         return coarse
 
-    def _cell(self, g):
+    def cell_of(self, g):
+        """(d,) int index of the cell holding grid coordinates g (the outer cells extend)."""
         # minimum/maximum, not np.clip: a third of the cost on 2-3 element arrays
         return np.minimum(np.maximum(np.floor(g).astype(np.int64), 0), self._last_cell)
 
@@ -277,7 +278,7 @@ class RectilinearGrid:
     def to_setting(self, g):
         """Task-space setting at grid coordinates g (the forward multilinear map)."""
         g = np.asarray(g, dtype=float)
-        cell = self._cell(g)
+        cell = self.cell_of(g)
         weights, _ = multilinear_weights(g - cell)
         nodes, _ = self._corner_nodes(cell)
         return weights @ nodes
@@ -290,7 +291,7 @@ class RectilinearGrid:
         Jacobians differ; by default the cell that contains g.
         """
         g = np.asarray(g, dtype=float)
-        cell = self._cell(g) if cell is None else np.asarray(cell, dtype=np.int64)
+        cell = self.cell_of(g) if cell is None else np.asarray(cell, dtype=np.int64)
         weights, gradient = multilinear_weights(g - cell)
         nodes, exemplars = self._corner_nodes(cell)
         return Interpolation(exemplars, weights, gradient, weights @ nodes)
@@ -431,7 +432,7 @@ class RectilinearGrid:
 
     def settings_jacobian(self, g):
         """d p / d g at grid coordinates g, array of shape (d, d)."""
-        cell = self._cell(g)
+        cell = self.cell_of(g)
         _, gradient = multilinear_weights(np.asarray(g) - cell)
         nodes, _ = self._corner_nodes(cell)
         return nodes.T @ gradient

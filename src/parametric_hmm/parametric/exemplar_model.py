@@ -17,6 +17,7 @@ import numpy as np
 
 from .._validation import check_frames
 from ..base import ParamsMixin
+from ..exceptions import NotFittedError
 from ..hmm.model import LeftRightHMM
 from ..layouts.choice import make_layout
 from ..layouts.linear import loo_ridge
@@ -242,7 +243,7 @@ class ExemplarModel(ParamsMixin):
 
     def _fitted_stack(self) -> ExemplarStack:
         if not hasattr(self, "_stack"):
-            raise ValueError(
+            raise NotFittedError(
                 "this ParametricHMM is not trained yet: call fit(sequences, settings)."
             )
         return self._stack

@@ -15,7 +15,7 @@ __all__ = ["check_exemplars_keyword", "check_hyperparameters", "check_ridge", "c
 
 def check_hyperparameters(model) -> None:
     """Raise a clear ValueError for a bad hyperparameter of a ParametricHMM."""
-    low, high = model.base_model()._bounds()
+    low, high = model.base_model().duration_bounds()
     if model.n_samples is not None:
         shortest, longest = int(low.sum()), int(high.sum())
         if not isinstance(model.n_samples, (int, np.integer)) or not (

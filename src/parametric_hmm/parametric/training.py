@@ -127,7 +127,7 @@ def _start_exemplar(training, job):
     """The synchronizing EM step from the global model."""
     global_model, data = job
     local = fresh_copy(training.base)
-    local._fit_em(data, init=global_model, fixed=(), n_iter=1)
+    local.fit_from(data, init=global_model, n_iter=1)
     return local
 
 
@@ -137,7 +137,7 @@ def _refine_exemplar(training, job):
     alpha = training.covariance_shrinkage
     local.covars_ = (1 - alpha) * local.covars_ + alpha * pooled
     if training.local_iter > 0:
-        local._fit_em(
+        local.fit_from(
             data,
             init=local,
             fixed=("means",),
@@ -145,6 +145,6 @@ def _refine_exemplar(training, job):
             shrinkage=(pooled, alpha),
         )
     local.duration_probs_ = floor_duration_probs(
-        local.duration_probs_, training.duration_floor, *local._bounds()
+        local.duration_probs_, training.duration_floor, *local.duration_bounds()
     )
     return local

@@ -131,7 +131,7 @@ def _gauss_newton_curvature(point):
 
 def gauss_newton_on_grid(objective, grid, g, max_iter=50):
     """The Gauss-Newton strategy from grid coordinates g; returns (g, log-likelihood, converged)."""
-    point = _evaluate(objective, grid, g, grid._cell(g))
+    point = _evaluate(objective, grid, g, grid.cell_of(g))
     correction = np.zeros((grid.n_dims, grid.n_dims))
     ridges = set()
     handed_over = False
