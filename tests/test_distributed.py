@@ -3,8 +3,8 @@
 import importlib.util
 import os
 import signal
-import threading
-import time
+import uuid
+from concurrent.futures import ThreadPoolExecutor
 
 import numpy as np
 import pytest
@@ -21,7 +21,11 @@ from parametric_hmm.execution.cluster import (
 )
 from parametric_hmm.experiments import lasa
 
-pytest.importorskip("distributed", reason="needs the dask extra")
+distributed = pytest.importorskip("distributed", reason="needs the dask extra")
+Event, Variable = distributed.Event, distributed.Variable
+
+RELEASE_TIMEOUT = 120
+"""Seconds a blocked task waits for the test, and the test for its tasks, before failing."""
 
 
 def _movements(n, seed=5):
@@ -107,33 +111,41 @@ def test_a_workers_error_reaches_the_caller(client, recognizer):
         recognizer.recognize_many(movements, client=client, chunk_size=1)
 
 
+def _recognize_when_released(shared, chunk):
+    """Recognition of a chunk that first reports its worker's pid, then waits to be released."""
+    recognizer, run = shared
+    Variable(f"{run}-busy").set(os.getpid())
+    if not Event(f"{run}-release").wait(timeout=RELEASE_TIMEOUT):
+        raise TimeoutError("the test never released its tasks")
+    return [recognizer.recognize(X) for X in chunk]
+
+
 def test_a_worker_killed_mid_run_loses_and_duplicates_no_result(client, recognizer):
     movements = _movements(40, seed=11)
     local = recognizer.recognize_many(movements)
     pids = client.run(os.getpid)
-    killed = {}
-
-    def kill_a_busy_worker():
-        deadline = time.monotonic() + 60
-        while time.monotonic() < deadline and not killed:
-            for address, keys in client.processing().items():
-                if keys and address in pids:
-                    killed[address] = list(keys)
-                    os.kill(pids[address], signal.SIGKILL)
-                    return
-            time.sleep(0.005)
-
-    killer = threading.Thread(target=kill_a_busy_worker)
-    killer.start()
-    remote = recognizer.recognize_many(movements, client=client, chunk_size=2)
-    killer.join()
-    assert killed, "no worker was busy to be killed"
-    (tasks,) = killed.values()
-    assert any(key.startswith("recognize-") for key in tasks)
-    _same_recognitions(remote, local)
+    run = f"kill-{uuid.uuid4().hex}"
+    release = Event(f"{run}-release", client=client)
+    with ThreadPoolExecutor(1) as caller:
+        remote = caller.submit(
+            map_chunks_on_cluster,
+            client,
+            _recognize_when_released,
+            movements,
+            shared=(recognizer, run),
+            chunk_size=2,
+        )
+        try:
+            # Every task blocks until released: the worker that reported is busy with one.
+            busy = Variable(f"{run}-busy", client=client).get(timeout=RELEASE_TIMEOUT)
+            assert busy in pids.values()
+            os.kill(busy, signal.SIGKILL)
+        finally:
+            release.set()
+        _same_recognitions(remote.result(timeout=RELEASE_TIMEOUT), local)
     # The nanny restarted the killed worker: the cluster is whole again.
     client.wait_for_workers(2, timeout=120)
-    assert set(client.run(os.getpid).values()) != set(pids.values())
+    assert busy not in client.run(os.getpid).values()
 
 
 def test_connect_fails_fast_with_a_clear_message_when_no_scheduler_answers():
