@@ -1,10 +1,13 @@
 """The helpers the experiments share: one PHMM per movement type, and stage timing."""
 
+from types import SimpleNamespace
+
 import numpy as np
 import pytest
 
 import parametric_hmm as ph
 from parametric_hmm.datasets import simulate_table_top, table_raster
+from parametric_hmm.experiments import timing
 from parametric_hmm.experiments.timing import Stopwatch
 from parametric_hmm.experiments.training import fit_per_type
 
@@ -34,9 +37,13 @@ def test_fit_per_type_trains_only_the_kinds_asked_for_in_their_order(movements):
         fit_per_type(movements, ["wave"], **SMALL)
 
 
-def test_stopwatch_keeps_one_lap_per_stage_in_order():
+def test_stopwatch_keeps_one_lap_per_stage_in_order_measured_by_its_clock(monkeypatch):
+    readings = iter([10.0, 10.5, 12.0, 12.25])  # a scripted clock: no wall time
+    monkeypatch.setattr(timing, "time", SimpleNamespace(perf_counter=lambda: next(readings)))
     watch = Stopwatch()
-    first = watch.lap("data")
-    watch.lap("training")
-    assert list(watch.laps) == ["data", "training"]
-    assert watch.laps["data"] == first >= 0.0 and watch.laps["training"] >= 0.0
+    assert watch.lap("data") == 0.5
+    assert watch.lap("training") == 1.5
+    assert watch.lap("test") == 0.25
+    assert watch.laps == {"data": 0.5, "training": 1.5, "test": 0.25}
+    assert list(watch.laps) == ["data", "training", "test"]
+    assert sum(watch.laps.values()) == 12.25 - 10.0
