@@ -2,7 +2,8 @@
 
 Each text format starts from a small valid file in its real layout, which
 hypothesis then damages (lines dropped, doubled or swapped, characters
-replaced, text inserted, the file cut), plus arbitrary text; a C3D file gets
+replaced, text inserted, the file cut), plus arbitrary text; text without a
+single number is always refused. A C3D file gets
 its bytes flipped and is cut, each read in a forked child so that a crash of
 the C library would show as a failure instead of killing the run. The
 example counts are bounded to keep the suite fast in CI.
@@ -124,13 +125,51 @@ def test_damaged_text_files_load_or_raise_value_error(valid_files, tmp_path_fact
     load_or_refuse(path, load_movements)
 
 
-@FUZZ
-@given(text=st.text(max_size=300), suffix=st.sampled_from([".csv", ".tsv", ".trc", ".bvh", ".txt"]))
-def test_arbitrary_text_is_refused_with_value_error(tmp_path_factory, text, suffix):
-    path = tmp_path_factory.getbasetemp() / f"arbitrary{suffix}"
+LOADERS = (load_movements, load_vicon_csv, load_qualisys_tsv, load_trc, load_bvh)
+SUFFIXES = st.sampled_from([".csv", ".tsv", ".trc", ".bvh", ".txt"])
+
+
+def spells_no_nan_or_infinity(text):
+    """True unless ``text`` contains "nan" or "inf" in any case (numbers without digits)."""
+    lowered = text.lower()
+    return "nan" not in lowered and "inf" not in lowered
+
+
+# Text without a single number: never a movement, whatever its layout (no digit
+# of any script, and no NaN or infinity), with the formats' keywords mixed in.
+NUMBERLESS = (
+    st.lists(
+        st.one_of(
+            st.characters(exclude_categories=("N", "Cs")),
+            st.sampled_from(["Frame", "Frames:", "MOTION", "HIERARCHY", "ROOT", "End", "time"]),
+        ),
+        max_size=100,
+    )
+    .map("".join)
+    .filter(spells_no_nan_or_infinity)
+)
+
+
+def write_text(path, text):
     path.write_bytes(text.encode("utf-8", "surrogatepass"))
-    for loader in (load_movements, load_vicon_csv, load_qualisys_tsv, load_trc, load_bvh):
+    return path
+
+
+@FUZZ
+@given(text=st.text(max_size=300), suffix=SUFFIXES)
+def test_arbitrary_text_loads_or_is_refused_with_value_error(tmp_path_factory, text, suffix):
+    path = write_text(tmp_path_factory.getbasetemp() / f"arbitrary{suffix}", text)
+    for loader in LOADERS:
         load_or_refuse(path, loader)
+
+
+@FUZZ
+@given(text=NUMBERLESS, suffix=SUFFIXES)
+def test_text_without_a_number_is_refused_with_value_error(tmp_path_factory, text, suffix):
+    path = write_text(tmp_path_factory.getbasetemp() / f"numberless{suffix}", text)
+    for loader in LOADERS:
+        with pytest.raises(ValueError):
+            loader(path)
 
 
 def test_the_valid_seeds_load(valid_files, tmp_path_factory):
