@@ -54,6 +54,15 @@ def test_set_params_changes_hyperparameters_and_names_the_valid_ones():
     assert recognizer.get_params()["observation_noise"] == 0.02
 
 
+class UnreadableData:
+    """Training data that fails the test as soon as fit reads any of it."""
+
+    def _refuse(self, *args, **kwargs):
+        raise AssertionError("fit read the data before checking the hyperparameters")
+
+    __getitem__ = __iter__ = __len__ = __array__ = _refuse
+
+
 @pytest.mark.parametrize(
     ("kwargs", "message"),
     [
@@ -78,14 +87,9 @@ def test_set_params_changes_hyperparameters_and_names_the_valid_ones():
         ({"ridge": "loo"}, r"ridge='loo' .* but layout='auto': pass layout='linear'"),
     ],
 )
-def test_bad_hyperparameters_fail_before_any_training(monkeypatch, kwargs, message):
-    def no_training(*args, **kwargs):
-        raise AssertionError("training started before the hyperparameters were checked")
-
-    monkeypatch.setattr(ph.LeftRightHMM, "_fit_em", no_training)
-    sequences, parameters = training_set(repetitions=1)
+def test_bad_hyperparameters_fail_before_any_training(kwargs, message):
     with pytest.raises(ValueError, match=message):
-        ph.ParametricHMM(**kwargs).fit(sequences, parameters)
+        ph.ParametricHMM(**kwargs).fit(UnreadableData(), UnreadableData())
 
 
 def negative_position_error(model, sequences, parameters):
