@@ -268,27 +268,25 @@ def test_pruning_changes_no_label_setting_or_probability(paper_data, paper_model
     test = paper_data["test"]
     pruning = ph.MovementRecognizer(paper_models)
     searching = ph.MovementRecognizer(paper_models, prune=False)
-    budgets, original = [], pruning._fit_one
-
-    def spy(model, X, complete, start=None, max_evaluations=None):
-        budgets.append(max_evaluations)
-        return original(model, X, complete, start, max_evaluations)
-
-    pruning._fit_one = spy
     picks = range(0, len(test), 9)
+    n_started_only = 0
     for k in picks:
-        pruned, full = pruning.recognize(test.sequences[k]), searching.recognize(test.sequences[k])
+        X = test.sequences[k]
+        pruned, full = pruning.recognize(X), searching.recognize(X)
         assert pruned.label == full.label == test.labels[k]
         assert pruned.probabilities == full.probabilities  # exactly: 0 stays 0
         np.testing.assert_array_equal(pruned.parameter, full.parameter)
         assert pruned.log_likelihoods[pruned.label] == full.log_likelihoods[full.label]
-        for label, value in pruned.log_likelihoods.items():
-            assert value <= full.log_likelihoods[label] + 1e-9  # a start, not the maximum
         assert list(pruned.log_likelihoods) == list(paper_models)
+        for label, value in pruned.log_likelihoods.items():
+            # Each type is either searched as without pruning or evaluated at its start only.
+            start = paper_models[label].estimate(X, max_evaluations=1)
+            assert value in (full.log_likelihoods[label], start.log_likelihood), (k, label)
+            assert value <= full.log_likelihoods[label] + 1e-9  # a start, not the maximum
+            n_started_only += value == start.log_likelihood != full.log_likelihoods[label]
     # On the noise-free simulator the other type is nearly always provably hopeless
     # (31 of these 32 movements): one pass for it instead of a search.
-    assert budgets.count(1) > 0.8 * len(picks)
-    assert budgets.count(None) + budgets.count(1) == 2 * len(picks)
+    assert n_started_only > 0.8 * len(picks)
     with pytest.raises(TypeError, match="prune must be True or False"):
         ph.MovementRecognizer(paper_models, prune="yes").recognize(test.sequences[0])
 
