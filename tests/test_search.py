@@ -1,5 +1,6 @@
 """The Gauss-Newton setting search on known objectives, and the weight model it uses."""
 
+import copy
 import itertools
 
 import numpy as np
@@ -236,24 +237,41 @@ def test_an_evaluation_budget_returns_the_best_setting_evaluated(toy_point_model
             toy_point_model.estimate(X, max_evaluations=bad)
 
 
+def counting_estimates(models, calls):
+    """Shallow copies of the models whose ``estimate`` appends (max_evaluations, n_evaluations)."""
+    counted = {}
+    for label, model in models.items():
+        counted[label] = copy.copy(model)
+
+        def estimate(X, *, _estimate=model.estimate, **options):
+            result = _estimate(X, **options)
+            calls.append((options.get("max_evaluations"), result.n_evaluations))
+            return result
+
+        counted[label].estimate = estimate
+    return counted
+
+
 def test_provisional_estimates_track_the_prefix_at_a_fixed_cost(paper_models):
     session = ph.datasets.simulate_session(3, tracker_noise=0.02, drop_rate=0.0, seed=21)
-    recognizer = ph.MovementRecognizer(paper_models, observation_noise=0.02)
+    calls = []
+    recognizer = ph.MovementRecognizer(
+        counting_estimates(paper_models, calls), observation_noise=0.02
+    )
     online = ph.StreamingRecognizer(recognizer, rate=session.rate)
-    budgets, gaps = [], []
-    original = recognizer._recognize
-
-    def spy(X, complete, starts, max_evaluations):
-        budgets.append(max_evaluations)
-        return original(X, complete, starts, max_evaluations)
-
-    recognizer._recognize = spy
+    budgets, gaps = set(), []
     for t, frame in enumerate(session.frames):
         online.update(frame)
-        if (provisional := online.current()) is None or budgets[-1] is None or t % 5:
+        calls.clear()
+        provisional = online.current()
+        call_budgets = {budget for budget, _ in calls}
+        budgets |= call_budgets
+        if provisional is None or None in call_budgets or t % 5:
             continue  # the first call of a movement searches to convergence
+        # Every later call costs one likelihood pass per type.
+        assert [passes for _, passes in calls] == [1] * len(paper_models)
         X = np.array(online._frames)
-        full = original(X, False, None, None)[0]
+        full = recognizer.recognize(X, complete=False)
         assert provisional.label == full.label
         for label, model in paper_models.items():
             # Within one pass per type the estimate is a point the model was evaluated at,
@@ -264,7 +282,7 @@ def test_provisional_estimates_track_the_prefix_at_a_fixed_cost(paper_models):
                 rel=1e-9,
             )
             gaps.append(full.log_likelihoods[label] - provisional.log_likelihoods[label])
-    assert len(gaps) > 100 and set(budgets) == {None, 1}
+    assert len(gaps) > 100 and budgets == {None, 1}
     # ... that follows the growing prefix's maximum a Gauss-Newton step behind:
     # mostly within hundredths of a nat of a fresh full search (which now and
     # then lands on a lower local maximum, so some gaps are negative).
