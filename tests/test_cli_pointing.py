@@ -34,6 +34,7 @@ def quick_run(capture, tmp_path_factory):
     return results, out
 
 
+@pytest.mark.slow
 def test_quick_run_writes_every_file(quick_run):
     results, out = quick_run
     for name in (
@@ -59,6 +60,7 @@ def test_quick_run_writes_every_file(quick_run):
     assert "thesis (reference) | 87.46 %" in report and "## Synthesis" in report
 
 
+@pytest.mark.slow
 def test_predictions_name_trials_and_reproduce_the_scores(quick_run, capture):
     results, out = quick_run
     rows = read_csv(out / "predictions.csv")
@@ -142,6 +144,7 @@ def test_cli_errors(capture, tmp_path, capsys):
     assert "unknown pointing method ray" in capsys.readouterr().err
 
 
+@pytest.mark.slow
 @pytest.mark.skipif(
     not (REAL / "raw_data").is_dir(),
     reason=f"the real VR pointing capture is not at {REAL} (it is not redistributed)",
@@ -184,6 +187,7 @@ def _without_timings(value):
     return value
 
 
+@pytest.mark.slow
 def test_folds_in_worker_processes_give_the_serial_results(capture, quick_run):
     serial, _ = quick_run
     parallel = run_pointing_benchmark(capture, quick=True, progress=False, n_jobs=2)

@@ -239,6 +239,7 @@ def test_lasa_folds_as_tasks_give_the_serial_benchmark(lasa_folds, client, where
     _same_lasa_runs(runs, reference)
 
 
+@pytest.mark.slow
 def test_pointing_benchmark_folds_as_tasks_equal_the_local_run(client, tmp_path):
     from _vr_pointing_fixture import write_capture
     from parametric_hmm.experiments.pointing.benchmark import run_pointing_benchmark
