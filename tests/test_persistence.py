@@ -521,7 +521,9 @@ def test_a_missing_file_raises_file_not_found(tmp_path):
 
 
 def test_save_rejects_unfitted_models_other_objects_and_unstorable_hyperparameters(tmp_path):
-    with pytest.raises(ValueError, match=r"LeftRightHMM is not trained yet: fit it before saving it"):
+    with pytest.raises(
+        ValueError, match=r"LeftRightHMM is not trained yet: fit it before saving it"
+    ):
         ph.save(ph.LeftRightHMM(), tmp_path / "a.phmm")
     with pytest.raises(ValueError, match=r"not trained yet"):
         ph.save(ph.ParametricHMM(), tmp_path / "b.phmm")
