@@ -25,11 +25,18 @@ from pathlib import Path
 import numpy as np
 
 from ..preprocessing.settings import group_settings
+from ._set_checks import (
+    check_metadata,
+    check_parameters,
+    check_point_names,
+    check_rates,
+    check_sequences,
+    check_strings,
+)
+from ._set_file import read_set, write_set
+from ._set_summary import counts, format_rate, summary_lines
 
 __all__ = ["MovementSet"]
-
-_FORMAT = "parametric-hmm/MovementSet"
-_FORMAT_VERSION = 1
 
 
 class MovementSet:
@@ -89,17 +96,17 @@ class MovementSet:
         subjects: Sequence[str] | None = None,
         metadata: Mapping | None = None,
     ) -> None:
-        self._sequences = _check_sequences(sequences)
+        self._sequences = check_sequences(sequences)
         n_sequences = len(self._sequences)
         n_dims = self._sequences[0].shape[1]
-        self._labels = _check_strings(labels, n_sequences, "labels")
-        self._parameters = _check_parameters(parameters, n_sequences)
-        self._rates = _check_rates(rate, n_sequences)
-        self._point_names = _check_point_names(point_names, n_dims)
+        self._labels = check_strings(labels, n_sequences, "labels")
+        self._parameters = check_parameters(parameters, n_sequences)
+        self._rates = check_rates(rate, n_sequences)
+        self._point_names = check_point_names(point_names, n_dims)
         if subjects is None:
             subjects = [""] * n_sequences
-        self._subjects = _check_strings(subjects, n_sequences, "subjects")
-        self._metadata = _check_metadata(metadata)
+        self._subjects = check_strings(subjects, n_sequences, "subjects")
+        self._metadata = check_metadata(metadata)
 
     # ------------------------------------------------------------ attributes
 
@@ -213,10 +220,10 @@ class MovementSet:
         return MovementSet.concat([self, other])
 
     def __repr__(self) -> str:
-        kinds = ", ".join(f"{k}: {n}" for k, n in _counts(self._labels).items())
+        kinds = ", ".join(f"{k}: {n}" for k, n in counts(self._labels).items())
         return (
             f"MovementSet({len(self)} sequences [{kinds}], D={self.n_dims}, "
-            f"d={self._parameters.shape[1]}, rate={_format_rate(self._rates)})"
+            f"d={self._parameters.shape[1]}, rate={format_rate(self._rates)})"
         )
 
     # -------------------------------------------------------------- deriving
@@ -372,34 +379,7 @@ class MovementSet:
 
     def summary(self) -> str:
         """A few lines describing the set: sizes, types, settings, rate, lengths."""
-        lengths = self.lengths
-        durations = self.durations
-        lines = [
-            f"{_plural(len(self), 'sequence')}, {self.n_dims} dimensions "
-            f"({len(self._point_names)} points x {self.n_axes}: {', '.join(self._point_names)})",
-            f"rate: {_format_rate(self._rates)} Hz",
-            f"frames per sequence: {lengths.min()}-{lengths.max()} (mean {lengths.mean():.1f}); "
-            f"duration {durations.min():.2f}-{durations.max():.2f} s",
-        ]
-        for label, count in _counts(self._labels).items():
-            mask = np.array([name == label for name in self._labels])
-            settings = group_settings(self._parameters[mask], tol=0.0).settings
-            line = (
-                f"label {label!r}: {_plural(count, 'sequence')} at "
-                f"{_plural(len(settings), 'setting')}"
-            )
-            if settings.shape[1]:
-                low, high = settings.min(axis=0), settings.max(axis=0)
-                line += ", range " + " x ".join(
-                    f"[{a:.3g}, {b:.3g}]" for a, b in zip(low, high, strict=True)
-                )
-            lines.append(line)
-        subjects = sorted(set(self._subjects) - {""})
-        if subjects:
-            lines.append(f"subjects: {', '.join(subjects)}")
-        for key, value in self._metadata.items():
-            lines.append(f"{key}: {value}")
-        return "\n".join(lines)
+        return "\n".join(summary_lines(self))
 
     # ------------------------------------------------------------ persistence
 
@@ -416,22 +396,7 @@ class MovementSet:
         Path
             The file written.
         """
-        path = Path(path)
-        with path.open("wb") as stream:
-            np.savez_compressed(
-                stream,
-                format=np.array(_FORMAT),
-                format_version=np.array(_FORMAT_VERSION),
-                data=np.concatenate(self._sequences),
-                lengths=self.lengths,
-                labels=np.array(self._labels, dtype=str),
-                parameters=self._parameters,
-                rates=self._rates,
-                point_names=np.array(self._point_names, dtype=str),
-                subjects=np.array(self._subjects, dtype=str),
-                metadata=np.array(json.dumps(self._metadata)),
-            )
-        return path
+        return write_set(self, path)
 
     @classmethod
     def load(cls, path) -> MovementSet:
@@ -442,164 +407,4 @@ class MovementSet:
         ValueError
             If the file is not a MovementSet archive or has a newer format.
         """
-        with np.load(Path(path), allow_pickle=False) as archive:
-            if "format" not in archive.files or str(archive["format"]) != _FORMAT:
-                raise ValueError(
-                    f"{path} is not a MovementSet file (no '{_FORMAT}' marker); "
-                    "to read plain arrays use parametric_hmm.datasets.load_numpy"
-                )
-            version = int(archive["format_version"])
-            if version > _FORMAT_VERSION:
-                raise ValueError(
-                    f"{path} has MovementSet format version {version}, newer than this "
-                    f"library reads ({_FORMAT_VERSION}); upgrade parametric-hmm"
-                )
-            boundaries = np.cumsum(archive["lengths"])[:-1]
-            return cls(
-                np.split(archive["data"], boundaries),
-                [str(name) for name in archive["labels"]],
-                archive["parameters"],
-                archive["rates"],
-                point_names=[str(name) for name in archive["point_names"]],
-                subjects=[str(name) for name in archive["subjects"]],
-                metadata=json.loads(str(archive["metadata"])),
-            )
-
-
-# ------------------------------------------------------------------ validation
-
-
-def _check_sequences(sequences) -> tuple[np.ndarray, ...]:
-    if isinstance(sequences, np.ndarray) and sequences.ndim == 2:
-        raise TypeError(
-            "sequences must be a list of (T_k, D) arrays (got one 2-D array; wrap it in a list)"
-        )
-    try:
-        items = list(sequences)
-    except TypeError:
-        raise TypeError(
-            f"sequences must be a list of (T_k, D) arrays (got {type(sequences).__name__})"
-        ) from None
-    if not items:
-        raise ValueError("a MovementSet needs at least one sequence (got none)")
-    checked = []
-    for k, item in enumerate(items):
-        X = np.array(item, dtype=float)
-        if X.ndim != 2 or X.shape[0] < 1 or X.shape[1] < 1:
-            raise ValueError(
-                f"sequence {k} must be a 2-D array of shape (n_frames, n_dims) with at least "
-                f"one frame and one column (got shape {X.shape})"
-            )
-        if X.shape[1] != (checked[0].shape[1] if checked else X.shape[1]):
-            raise ValueError(
-                f"all sequences must have the same number of columns D: sequence 0 has "
-                f"{checked[0].shape[1]}, sequence {k} has {X.shape[1]}"
-            )
-        if not np.all(np.isfinite(X)):
-            frames = np.flatnonzero(~np.all(np.isfinite(X), axis=1))
-            raise ValueError(
-                f"sequence {k} has non-finite values in frames {_frame_list(frames)}; "
-                "fill marker gaps first (parametric_hmm.datasets.fill_gaps)"
-            )
-        X.setflags(write=False)
-        checked.append(X)
-    return tuple(checked)
-
-
-def _check_strings(values, n_sequences: int, name: str) -> tuple[str, ...]:
-    if isinstance(values, str):
-        raise TypeError(f"{name} must be a sequence of str, one per sequence (got one str)")
-    values = tuple(values)
-    if len(values) != n_sequences:
-        raise ValueError(
-            f"{name} must have one entry per sequence: {n_sequences} (got {len(values)})"
-        )
-    for value in values:
-        if not isinstance(value, str):
-            raise TypeError(f"{name} must be strings (got {type(value).__name__}: {value!r})")
-    return values
-
-
-def _check_parameters(parameters, n_sequences: int) -> np.ndarray:
-    array = np.array(parameters, dtype=float)
-    if array.ndim == 1:
-        array = array.reshape(-1, 1)
-    if array.ndim != 2 or array.shape[0] != n_sequences:
-        raise ValueError(
-            f"parameters must have shape (n_sequences, d) = ({n_sequences}, d) "
-            f"(got {np.shape(parameters)})"
-        )
-    if not np.all(np.isfinite(array)):
-        raise ValueError("parameters must be finite")
-    array.setflags(write=False)
-    return array
-
-
-def _check_rates(rate, n_sequences: int) -> np.ndarray:
-    array = np.array(rate, dtype=float)
-    if array.ndim == 0:
-        array = np.full(n_sequences, float(array))
-    if array.shape != (n_sequences,):
-        raise ValueError(
-            f"rate must be one number or one per sequence, shape ({n_sequences},) "
-            f"(got shape {np.shape(rate)})"
-        )
-    if not np.all(np.isfinite(array) & (array > 0)):
-        raise ValueError(f"rate must be positive and finite, in Hz (got {rate!r})")
-    array.setflags(write=False)
-    return array
-
-
-def _check_point_names(point_names, n_dims: int) -> tuple[str, ...]:
-    if point_names is None:
-        if n_dims % 3:
-            raise ValueError(
-                f"cannot name points for D={n_dims} columns (not a multiple of 3); pass point_names"
-            )
-        return tuple(f"p{k}" for k in range(n_dims // 3))
-    names = _check_strings(point_names, len(tuple(point_names)), "point_names")
-    if not names:
-        raise ValueError("point_names must name at least one point")
-    if len(set(names)) != len(names):
-        raise ValueError(f"point_names must be unique (got {list(names)})")
-    if n_dims % len(names):
-        raise ValueError(
-            f"D={n_dims} columns do not split evenly over {len(names)} points {list(names)}"
-        )
-    return names
-
-
-def _check_metadata(metadata) -> dict:
-    if metadata is None:
-        return {}
-    if not isinstance(metadata, Mapping):
-        raise TypeError(f"metadata must be a mapping (got {type(metadata).__name__})")
-    try:
-        return json.loads(json.dumps(dict(metadata)))
-    except TypeError as error:
-        raise TypeError(f"metadata must be JSON serialisable: {error}") from None
-
-
-# --------------------------------------------------------------------- helpers
-
-
-def _counts(values) -> dict[str, int]:
-    counts: dict[str, int] = {}
-    for value in values:
-        counts[value] = counts.get(value, 0) + 1
-    return counts
-
-
-def _plural(count: int, noun: str) -> str:
-    return f"{count} {noun}" + ("" if count == 1 else "s")
-
-
-def _format_rate(rates: np.ndarray) -> str:
-    if np.all(rates == rates[0]):
-        return f"{rates[0]:g}"
-    return f"{rates.min():g}-{rates.max():g}"
-
-
-def _frame_list(frames: np.ndarray, limit: int = 8) -> str:
-    shown = ", ".join(str(int(f)) for f in frames[:limit])
-    return shown + (f", ... ({len(frames)} frames)" if len(frames) > limit else "")
+        return cls(**read_set(path))

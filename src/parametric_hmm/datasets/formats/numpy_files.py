@@ -7,7 +7,8 @@ from pathlib import Path
 
 import numpy as np
 
-from ..movement_set import _FORMAT, MovementSet
+from .._set_file import FORMAT
+from ..movement_set import MovementSet
 from ._common import check_rate, finish_trial, trial_set
 
 __all__ = ["load_numpy"]
@@ -53,7 +54,7 @@ def load_numpy(
         arrays = [content]
     else:
         with content:
-            if "format" in content.files and str(content["format"]) == _FORMAT:
+            if "format" in content.files and str(content["format"]) == FORMAT:
                 return MovementSet.load(path)
             arrays = [content[name] for name in content.files]
     if not arrays:

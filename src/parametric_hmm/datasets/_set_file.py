@@ -1,0 +1,73 @@
+"""A :class:`~parametric_hmm.datasets.MovementSet` as one ``.npz`` archive of plain arrays.
+
+The archive holds a format marker and version, every sequence stacked into
+one ``data`` array with their ``lengths``, and the labels, settings, rates,
+point names, subjects and JSON metadata; nothing is pickled.
+"""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+
+import numpy as np
+
+__all__ = ["FORMAT", "FORMAT_VERSION", "read_set", "write_set"]
+
+FORMAT = "parametric-hmm/MovementSet"
+"""The marker that tells a saved set from other ``.npz`` files."""
+
+FORMAT_VERSION = 1
+"""The newest archive layout this library writes and reads."""
+
+
+def write_set(movements, path) -> Path:
+    """Write ``movements`` to ``path`` exactly as given; returns the path."""
+    path = Path(path)
+    with path.open("wb") as stream:
+        np.savez_compressed(
+            stream,
+            format=np.array(FORMAT),
+            format_version=np.array(FORMAT_VERSION),
+            data=np.concatenate(movements.sequences),
+            lengths=movements.lengths,
+            labels=np.array(movements.labels, dtype=str),
+            parameters=movements.parameters,
+            rates=movements.rates,
+            point_names=np.array(movements.point_names, dtype=str),
+            subjects=np.array(movements.subjects, dtype=str),
+            metadata=np.array(json.dumps(movements.metadata)),
+        )
+    return path
+
+
+def read_set(path) -> dict:
+    """The constructor arguments of the set saved in ``path``, as keywords.
+
+    Raises
+    ------
+    ValueError
+        If the file is not a MovementSet archive or has a newer format.
+    """
+    with np.load(Path(path), allow_pickle=False) as archive:
+        if "format" not in archive.files or str(archive["format"]) != FORMAT:
+            raise ValueError(
+                f"{path} is not a MovementSet file (no '{FORMAT}' marker); "
+                "to read plain arrays use parametric_hmm.datasets.load_numpy"
+            )
+        version = int(archive["format_version"])
+        if version > FORMAT_VERSION:
+            raise ValueError(
+                f"{path} has MovementSet format version {version}, newer than this "
+                f"library reads ({FORMAT_VERSION}); upgrade parametric-hmm"
+            )
+        boundaries = np.cumsum(archive["lengths"])[:-1]
+        return {
+            "sequences": np.split(archive["data"], boundaries),
+            "labels": [str(name) for name in archive["labels"]],
+            "parameters": archive["parameters"],
+            "rate": archive["rates"],
+            "point_names": [str(name) for name in archive["point_names"]],
+            "subjects": [str(name) for name in archive["subjects"]],
+            "metadata": json.loads(str(archive["metadata"])),
+        }
