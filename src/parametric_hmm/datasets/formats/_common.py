@@ -15,6 +15,7 @@ from pathlib import Path
 import numpy as np
 
 from ...preprocessing.gaps import fill_gaps
+from .._loader_options import TrialOptions
 from ..movement_set import MovementSet
 
 __all__ = ["UNITS", "FormatError", "PointChoice"]
@@ -287,23 +288,16 @@ def trial_labels(label, n_trials: int) -> list[str]:
 
 
 def finish_trial(
-    raw: np.ndarray,
-    *,
-    rate: float,
-    names: list[str],
-    units: str,
-    path,
-    max_gap: float,
-    zero_is_gap: bool,
+    raw: np.ndarray, *, rate: float, names: list[str], units: str, path, options: TrialOptions
 ) -> np.ndarray:
     """Raw coordinates (n_frames, n_axes * n_points) in ``units`` -> metres, gaps filled."""
     X = to_metres(raw, units, len(names), path)
     return fill_gaps(
         X,
         rate=rate,
-        max_gap=max_gap,
+        max_gap=options.max_gap,
         point_names=names,
-        zero_is_gap=zero_is_gap,
+        zero_is_gap=options.zero_is_gap,
         source=str(path),
     )
 
@@ -315,32 +309,18 @@ def single_trial(
     names: list[str],
     units: str,
     path,
-    max_gap: float,
-    zero_is_gap: bool,
-    label,
-    parameter,
-    subject: str,
+    options: TrialOptions,
     file_format: str,
     **metadata,
 ) -> MovementSet:
     """A file read as one trial: :func:`finish_trial`, then :func:`trial_set`."""
-    X = finish_trial(
-        raw,
-        rate=rate,
-        names=names,
-        units=units,
-        path=path,
-        max_gap=max_gap,
-        zero_is_gap=zero_is_gap,
-    )
+    X = finish_trial(raw, rate=rate, names=names, units=units, path=path, options=options)
     return trial_set(
         [X],
         rate=rate,
         names=names,
-        label=label,
-        parameter=parameter,
-        subject=subject,
         path=path,
+        options=options,
         file_format=file_format,
         **metadata,
     )
@@ -351,20 +331,18 @@ def trial_set(
     *,
     rate: float,
     names: list[str],
-    label,
-    parameter,
-    subject: str,
     path,
+    options: TrialOptions,
     file_format: str,
     **metadata,
 ) -> MovementSet:
     """The loaded trials as a :class:`MovementSet` (metadata: source, format, units)."""
     return MovementSet(
         sequences,
-        trial_labels(label, len(sequences)),
-        parameter_rows(parameter, len(sequences)),
+        trial_labels(options.label, len(sequences)),
+        parameter_rows(options.parameter, len(sequences)),
         float(rate),
         point_names=names,
-        subjects=[subject] * len(sequences),
+        subjects=[options.subject] * len(sequences),
         metadata={"source": str(path), "format": file_format, "units": "m", **metadata},
     )

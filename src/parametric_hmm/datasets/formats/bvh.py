@@ -44,6 +44,7 @@ from pathlib import Path
 
 import numpy as np
 
+from .._loader_options import TrialOptions, shared_options
 from ..movement_set import MovementSet
 from ._common import (
     FormatError,
@@ -89,6 +90,7 @@ class Joint:
     end_site: bool = False
 
 
+@shared_options("label", "parameter", "subject")
 def load_bvh(
     path,
     *,
@@ -118,8 +120,7 @@ def load_bvh(
     units : {"m", "cm", "mm"}, default "cm"
         Units of the offsets and position channels (BVH does not state them;
         most capture exports use centimetres).
-    label, parameter, subject
-        As in :func:`load_c3d`.
+    {shared_options}
 
     Returns
     -------
@@ -136,6 +137,7 @@ def load_bvh(
     ValueError
         For a missing joint or implausible units.
     """
+    options = TrialOptions(label, parameter, max_gap=0.0, zero_is_gap=False, subject=subject)
     path = Path(path)
     joints, frames, frame_time = parse_bvh(path)
     rate = 1.0 / frame_time
@@ -161,10 +163,8 @@ def load_bvh(
             [X],
             rate=rate,
             names=names,
-            label=label,
-            parameter=parameter,
-            subject=subject,
             path=path,
+            options=options,
             file_format="BVH",
             units="rad",
             angle_order=orders,
@@ -178,17 +178,14 @@ def load_bvh(
         names=names,
         units=units,
         path=path,
-        max_gap=0.0,
-        zero_is_gap=False,
+        options=options,
     )
     return trial_set(
         [X],
         rate=rate,
         names=names,
-        label=label,
-        parameter=parameter,
-        subject=subject,
         path=path,
+        options=options,
         file_format="BVH",
     )
 

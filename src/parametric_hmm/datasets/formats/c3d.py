@@ -22,6 +22,7 @@ from pathlib import Path
 
 import numpy as np
 
+from .._loader_options import TrialOptions, shared_options
 from ..movement_set import MovementSet
 from ._common import (
     UNITS,
@@ -50,6 +51,7 @@ def _ezc3d():
 # ----------------------------------------------------------------------- read
 
 
+@shared_options("point_names", "label", "parameter", "max_gap", "zero_is_gap", "subject")
 def load_c3d(
     path,
     *,
@@ -68,12 +70,6 @@ def load_c3d(
     Parameters
     ----------
     path : str or path-like
-    point_names : mapping or sequence of str, optional
-        Which markers to keep, in this order: a mapping from the file's
-        marker label to the point name (e.g. ``{"RFIN": "index_tip"}``), or
-        a list of labels kept under their own names. A label matches
-        exactly or, if that fails, after a ``subject:`` prefix (Vicon writes
-        ``Anna:RFIN``). Default: every marker, under its label.
     events : str or (str, str), optional
         Cut the file into trials at its events: ``("Start", "End")`` gives one
         trial from each ``Start`` to the next ``End`` (both frames included);
@@ -83,18 +79,9 @@ def load_c3d(
     context : {"Left", "Right", "General"}, optional
         Use only the events of this context (side). Default: every context,
         each paired within itself; trials are ordered by their start.
-    label : str or sequence of str, default "unlabelled"
-        Movement type of every trial, or one per trial.
-    parameter : array-like of shape (d,) or (n_trials, d), optional
-        Setting of every trial, or one row per trial. Default: none (d = 0).
     units : {"m", "cm", "mm"}, optional
         Units of the file's coordinates. Default: the file's ``POINT:UNITS``.
-    max_gap : float, default 0.2
-        Longest marker gap filled, seconds (see ``fill_gaps``).
-    zero_is_gap : bool, default True
-        Treat markers at exactly (0, 0, 0) as missing.
-    subject : str, default ""
-        Who performed the trials.
+    {shared_options}
 
     Returns
     -------
@@ -113,6 +100,7 @@ def load_c3d(
         units, no matching events, events that do not pair, or an event
         outside the recorded frames.
     """
+    options = TrialOptions(label, parameter, max_gap, zero_is_gap, subject)
     ezc3d = _ezc3d()
     path = Path(path)
     if not path.is_file():
@@ -152,8 +140,7 @@ def load_c3d(
             names=names,
             units=units,
             path=path if events is None else f"{path} (trial {k + 1}, frames {first}-{last})",
-            max_gap=max_gap,
-            zero_is_gap=zero_is_gap,
+            options=options,
         )
         for k, (first, last) in enumerate(spans)
     ]
@@ -162,10 +149,8 @@ def load_c3d(
         sequences,
         rate=rate,
         names=names,
-        label=label,
-        parameter=parameter,
-        subject=subject,
         path=path,
+        options=options,
         file_format="C3D",
         **extra,
     )

@@ -12,6 +12,7 @@ from pathlib import Path
 
 import numpy as np
 
+from .._loader_options import TrialOptions, shared_options
 from ..movement_set import MovementSet
 from ._common import (
     FormatError,
@@ -24,6 +25,7 @@ from ._common import (
 __all__ = ["load_csv"]
 
 
+@shared_options("label", "parameter", "units", "max_gap", "zero_is_gap", "subject")
 def load_csv(
     path,
     *,
@@ -48,10 +50,7 @@ def load_csv(
         Frame rate, Hz. Needed without a ``time`` column; with one it must agree.
     point_names : sequence of str, optional
         Points to keep, in this order. Default: all, in header order.
-    label, parameter, max_gap, zero_is_gap, subject
-        As in :func:`load_c3d`.
-    units : {"m", "cm", "mm"}, default "m"
-        Units of the coordinates.
+    {shared_options}
 
     Returns
     -------
@@ -97,11 +96,7 @@ def load_csv(
         names=names,
         units=units,
         path=path,
-        max_gap=max_gap,
-        zero_is_gap=zero_is_gap,
-        label=label,
-        parameter=parameter,
-        subject=subject,
+        options=TrialOptions(label, parameter, max_gap, zero_is_gap, subject),
         file_format="CSV",
     )
 

@@ -7,6 +7,7 @@ from pathlib import Path
 
 import numpy as np
 
+from .._loader_options import TrialOptions, shared_options
 from .._set_file import FORMAT
 from ..movement_set import MovementSet
 from ._common import check_rate, finish_trial, trial_set
@@ -14,6 +15,7 @@ from ._common import check_rate, finish_trial, trial_set
 __all__ = ["load_numpy"]
 
 
+@shared_options("label", "parameter", "units", "max_gap", "zero_is_gap", "subject")
 def load_numpy(
     path,
     *,
@@ -39,10 +41,7 @@ def load_numpy(
         Frame rate, Hz (required for plain arrays).
     point_names : sequence of str, optional
         Names of the points (the arrays carry none); default one per 3 columns.
-    label, parameter, units, max_gap, subject
-        As in :func:`load_csv`.
-    zero_is_gap : bool, default False
-        Treat all-zero points as missing.
+    {shared_options}
 
     Returns
     -------
@@ -62,6 +61,7 @@ def load_numpy(
     if rate is None:
         raise ValueError(f"{path} holds plain arrays without a frame rate; pass rate= (Hz)")
     rate = check_rate(rate)
+    options = TrialOptions(label, parameter, max_gap, zero_is_gap, subject)
     if isinstance(point_names, str):
         raise TypeError("point_names must be a list of point names (got one str)")
     sequences = []
@@ -79,18 +79,15 @@ def load_numpy(
                 names=names,
                 units=units,
                 path=f"{path} (sequence {k})" if len(arrays) > 1 else path,
-                max_gap=max_gap,
-                zero_is_gap=zero_is_gap,
+                options=options,
             )
         )
     return trial_set(
         sequences,
         rate=rate,
         names=names,
-        label=label,
-        parameter=parameter,
-        subject=subject,
         path=path,
+        options=options,
         file_format="NumPy",
     )
 

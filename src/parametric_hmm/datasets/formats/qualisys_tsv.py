@@ -26,6 +26,7 @@ from __future__ import annotations
 
 from pathlib import Path
 
+from .._loader_options import TrialOptions, shared_options
 from ..movement_set import MovementSet
 from ._common import (
     FormatError,
@@ -43,6 +44,7 @@ from ._common import (
 __all__ = ["is_qualisys_tsv", "load_qualisys_tsv"]
 
 
+@shared_options("point_names", "label", "parameter", "max_gap", "zero_is_gap", "subject")
 def load_qualisys_tsv(
     path,
     *,
@@ -59,13 +61,9 @@ def load_qualisys_tsv(
     Parameters
     ----------
     path : str or path-like
-    point_names : mapping or sequence of str, optional
-        Markers to keep, as in :func:`load_c3d`. Default: every marker of
-        ``MARKER_NAMES``.
     units : {"m", "cm", "mm"}, default "mm"
         Units of the coordinates (QTM exports millimetres and does not say so).
-    label, parameter, max_gap, zero_is_gap, subject
-        As in :func:`load_c3d`.
+    {shared_options}
 
     Returns
     -------
@@ -112,11 +110,7 @@ def load_qualisys_tsv(
         names=names,
         units=units,
         path=path,
-        max_gap=max_gap,
-        zero_is_gap=zero_is_gap,
-        label=label,
-        parameter=parameter,
-        subject=subject,
+        options=TrialOptions(label, parameter, max_gap, zero_is_gap, subject),
         file_format="Qualisys TSV",
         events=events,
     )

@@ -21,6 +21,7 @@ from pathlib import Path
 
 import numpy as np
 
+from .._loader_options import TrialOptions, shared_options
 from ..movement_set import MovementSet
 from ._common import (
     UNITS,
@@ -52,6 +53,7 @@ _WRITTEN_KEYS = (
 )
 
 
+@shared_options("point_names", "label", "parameter", "max_gap", "subject")
 def load_trc(
     path,
     *,
@@ -68,15 +70,12 @@ def load_trc(
     Parameters
     ----------
     path : str or path-like
-    point_names : mapping or sequence of str, optional
-        Markers to keep, as in :func:`load_c3d`. Default: every marker.
     units : {"m", "cm", "mm"}, optional
         Units of the coordinates. Default: the header's ``Units``.
     zero_is_gap : bool, default False
         Treat markers at exactly (0, 0, 0) as missing (TRC marks missing
         markers with empty cells, so zeros are kept by default).
-    label, parameter, max_gap, subject
-        As in :func:`load_c3d`.
+    {shared_options}
 
     Returns
     -------
@@ -132,11 +131,7 @@ def load_trc(
         names=names,
         units=units,
         path=path,
-        max_gap=max_gap,
-        zero_is_gap=zero_is_gap,
-        label=label,
-        parameter=parameter,
-        subject=subject,
+        options=TrialOptions(label, parameter, max_gap, zero_is_gap, subject),
         file_format="TRC",
     )
 

@@ -20,6 +20,7 @@ from __future__ import annotations
 import csv
 from pathlib import Path
 
+from .._loader_options import TrialOptions, shared_options
 from ..movement_set import MovementSet
 from ._common import (
     FormatError,
@@ -37,6 +38,7 @@ __all__ = ["is_vicon_csv", "load_vicon_csv"]
 SECTION = "Trajectories"
 
 
+@shared_options("point_names", "label", "parameter", "max_gap", "zero_is_gap", "subject")
 def load_vicon_csv(
     path,
     *,
@@ -53,14 +55,9 @@ def load_vicon_csv(
     Parameters
     ----------
     path : str or path-like
-    point_names : mapping or sequence of str, optional
-        Markers to keep, as in :func:`load_c3d` (``{"RFIN": "index_tip"}``;
-        ``Subject:`` prefixes are matched). Default: every marker, named as
-        in the file.
     units : {"m", "cm", "mm"}, optional
         Units of the coordinates. Default: the section's units row.
-    label, parameter, max_gap, zero_is_gap, subject
-        As in :func:`load_c3d`.
+    {shared_options}
 
     Returns
     -------
@@ -106,11 +103,7 @@ def load_vicon_csv(
         names=names,
         units=units,
         path=path,
-        max_gap=max_gap,
-        zero_is_gap=zero_is_gap,
-        label=label,
-        parameter=parameter,
-        subject=subject,
+        options=TrialOptions(label, parameter, max_gap, zero_is_gap, subject),
         file_format="Vicon Nexus CSV",
     )
 
