@@ -63,7 +63,12 @@ def test_one_dimensional_parameters_are_a_single_setting_and_none_is_allowed():
 
 def test_per_sequence_rates_are_kept():
     movements = MovementSet(
-        [np.zeros((3, 2))] * 2, ["a", "a"], [[0], [1]], [50.0, 100.0], point_names=["pen"]
+        [np.zeros((3, 2))] * 2,
+        ["a", "a"],
+        [[0], [1]],
+        [50.0, 100.0],
+        point_names=["pen"],
+        point_dim=2,
     )
     np.testing.assert_array_equal(movements.rate, [50.0, 100.0])
     np.testing.assert_array_equal(movements.rates, [50.0, 100.0])
@@ -116,7 +121,7 @@ def test_concatenation_keeps_order_and_agreeing_metadata():
     assert both.subjects[-1] == ""
     np.testing.assert_array_equal(both[-1], b[0])
     assert MovementSet.concat([a]).labels == a.labels
-    with pytest.raises(ValueError, match="different points"):
+    with pytest.raises(ValueError, match="different columns"):
         a + MovementSet([np.zeros((2, 6))], ["x"], [[0.0, 0.0]], 60.0)
     with pytest.raises(ValueError, match="settings of different dimension"):
         a + MovementSet([np.zeros((2, 6))], ["x"], [[0.0]], 60.0, point_names=["wrist", "tip"])
@@ -202,6 +207,16 @@ def test_summary_names_sizes_labels_settings_and_rate():
         ({"point_names": ["a", "a"]}, ValueError, "unique"),
         ({"point_names": ["a", "b"]}, ValueError, "do not split evenly"),
         ({"point_names": None, "sequences": [np.zeros((2, 4))]}, ValueError, "pass point_names"),
+        ({"point_dim": 4}, ValueError, "point_dim must be 2 or 3"),
+        ({"point_dim": True}, ValueError, "point_dim must be 2 or 3"),
+        ({"column_names": ["a", "b", "c", "d"]}, ValueError, "name at most 3"),
+        ({"column_names": "angle"}, TypeError, "one str"),
+        (
+            {"point_names": ["a"], "column_names": ["a"], "sequences": [np.zeros((2, 4))]},
+            ValueError,
+            "both point_names and column_names",
+        ),
+        ({"units": 1.0}, TypeError, "units must be a str"),
         ({"metadata": [1]}, TypeError, "metadata must be a mapping"),
         ({"metadata": {"a": object()}}, TypeError, "JSON serialisable"),
     ],
@@ -246,3 +261,82 @@ def test_any_valid_set_survives_a_file_round_trip(tmp_path_factory, lengths, n_p
     assert [X.tolist() for X in loaded] == [X.tolist() for X in movements]
     assert loaded.parameters.tolist() == movements.parameters.tolist()
     assert loaded.rates.tolist() == movements.rates.tolist()
+
+
+def test_points_of_two_coordinates_are_stated_not_guessed_from_the_column_count():
+    X = np.arange(12.0).reshape(2, 6)
+    planar = MovementSet([X], ["a"], [[0.0]], 30.0, point_dim=2, units="px")
+    assert planar.point_names == ["p0", "p1", "p2"] and planar.n_points == 3
+    assert planar.point_dim == planar.n_axes == 2 and planar.units == "px"
+    assert planar.point_columns("p1") == slice(2, 4)
+    assert MovementSet([X], ["a"], [[0.0]], 30.0).point_names == ["p0", "p1"]
+    with pytest.raises(ValueError, match="do not split evenly"):
+        MovementSet([X], ["a"], [[0.0]], 30.0, point_names=["a", "b", "c"])
+
+
+def derived_set(label="a", units="px"):
+    X = np.arange(20.0).reshape(4, 5)  # two 2-D points, then an aperture column
+    return MovementSet(
+        [X, X + 1],
+        [label, label],
+        [[0.0], [1.0]],
+        30.0,
+        point_names=["thumb", "index"],
+        point_dim=2,
+        column_names=["aperture"],
+        units=units,
+    )
+
+
+def test_named_extra_columns_follow_the_points():
+    movements = derived_set()
+    assert movements.column("aperture") == 4
+    assert movements.point_columns("index") == slice(2, 4)
+    assert "index, aperture" in movements.summary() and "units: px" in movements.summary()
+    with pytest.raises(ValueError, match="no column named 'angle'; the named columns are aperture"):
+        movements.column("angle")
+    with pytest.raises(ValueError, match="no point named 'aperture'"):
+        movements.point_columns("aperture")
+
+
+def test_extra_columns_and_units_survive_save_load_subsets_concat_and_map(tmp_path):
+    movements = derived_set()
+    layout = ("point_names", "point_dim", "column_names", "units")
+    loaded = MovementSet.load(movements.save(tmp_path / "set.npz"))
+    joined = movements + derived_set("b")
+    for derived in (loaded, movements[1:], movements.select(label="a"), joined):
+        assert [getattr(derived, name) for name in layout] == [
+            ["thumb", "index"],
+            2,
+            ["aperture"],
+            "px",
+        ]
+    assert joined.labels == ["a", "a", "b", "b"]
+    widened = movements.map(
+        lambda X: np.column_stack([X, X[:, 4]]), column_names=["aperture", "twice"]
+    )
+    assert widened.column("twice") == 5 and widened.units == "px"
+    with pytest.raises(ValueError, match="different columns"):
+        movements + derived_set(units="m")
+    with pytest.raises(ValueError, match="different columns"):
+        movements + movements.map(lambda X: X, column_names=["width"])
+
+
+def test_a_version_1_file_still_loads_with_its_points_and_units(tmp_path):
+    path = tmp_path / "old.npz"
+    np.savez_compressed(
+        path,
+        format=np.array("parametric-hmm/MovementSet"),
+        format_version=np.array(1),
+        data=np.zeros((5, 4)),
+        lengths=np.array([2, 3]),
+        labels=np.array(["a", "b"]),
+        parameters=np.zeros((2, 0)),
+        rates=np.array([60.0, 60.0]),
+        point_names=np.array(["pen", "tip"]),
+        subjects=np.array(["", ""]),
+        metadata=np.array(json.dumps({"units": "mm"})),
+    )
+    old = MovementSet.load(path)
+    assert (old.point_dim, old.column_names, old.units) == (2, [], "mm")
+    assert old.lengths.tolist() == [2, 3]

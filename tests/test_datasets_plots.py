@@ -47,6 +47,6 @@ def test_bad_plot_input_is_refused(movements):
         plot_movements(movements, points=["nose"])
     with pytest.raises(ValueError, match=r"no movements labelled \['wave'\]"):
         plot_movements(movements, labels=["wave"])
-    planar = MovementSet([np.zeros((3, 2))], ["a"], [[0.0]], 10.0, point_names=["pen"])
+    planar = MovementSet([np.zeros((3, 2))], ["a"], [[0.0]], 10.0, point_names=["pen"], point_dim=2)
     with pytest.raises(ValueError, match="draws 3-D points"):
         plot_movements(planar, points=["pen"])

@@ -112,7 +112,7 @@ def test_joint_angles_are_the_rotation_channels_in_radians_unwrapped(tmp_path):
     rows = [[0, 0, 0, 0, 0, 0, z, 10, -20] for z in (170, 179, -175, -160)]
     path = chain(tmp_path, "Zrotation Xrotation Yrotation", rows)
     angles = load_bvh(path, angles=True)
-    assert angles.point_names == ["A", "B"] and angles.metadata["units"] == "rad"
+    assert angles.point_names == ["A", "B"] and angles.units == "rad"
     assert angles.metadata["angle_order"] == {"A": "ZXY", "B": "ZXY"}
     np.testing.assert_allclose(np.degrees(angles[0][:, 3]), [170, 179, 185, 200], atol=1e-9)
     np.testing.assert_allclose(np.degrees(angles[0][:, 4:]), [[10, -20]] * 4, atol=1e-9)

@@ -13,9 +13,9 @@ from collections.abc import Mapping
 import numpy as np
 
 __all__ = [
+    "check_columns",
     "check_metadata",
     "check_parameters",
-    "check_point_names",
     "check_rates",
     "check_sequences",
     "check_strings",
@@ -103,22 +103,56 @@ def check_rates(rate, n_sequences: int) -> np.ndarray:
     return array
 
 
-def check_point_names(point_names, n_dims: int) -> tuple[str, ...]:
+def check_columns(
+    point_names, point_dim, column_names, units, n_dims: int
+) -> tuple[tuple[str, ...], int, tuple[str, ...], str]:
+    """(point names, point_dim, extra column names, units) for sequences of D = ``n_dims``.
+
+    The first ``len(point_names) * point_dim`` columns are the points, the
+    rest are named by ``column_names``. Without ``point_names`` the points
+    are ``"p0", "p1", ...``, as many as the point columns hold.
+    """
+    if isinstance(point_dim, bool) or point_dim not in (2, 3):
+        raise ValueError(f"point_dim must be 2 or 3 coordinates per point (got {point_dim!r})")
+    point_dim = int(point_dim)
+    extra = () if column_names is None else _unique_names(column_names, "column_names")
+    n_point_columns = n_dims - len(extra)
+    if n_point_columns < 0:
+        raise ValueError(f"{len(extra)} column_names for D={n_dims} columns; name at most {n_dims}")
     if point_names is None:
-        if n_dims % 3:
+        if n_point_columns % point_dim:
             raise ValueError(
-                f"cannot name points for D={n_dims} columns (not a multiple of 3); pass point_names"
+                f"cannot name points for {n_point_columns} point columns (D={n_dims} minus "
+                f"{len(extra)} named columns), not a multiple of point_dim={point_dim}; "
+                "pass point_names, column_names or point_dim"
             )
-        return tuple(f"p{k}" for k in range(n_dims // 3))
-    names = check_strings(point_names, len(tuple(point_names)), "point_names")
-    if not names:
-        raise ValueError("point_names must name at least one point")
+        names = tuple(f"p{k}" for k in range(n_point_columns // point_dim))
+    else:
+        names = _unique_names(point_names, "point_names")
+        if len(names) * point_dim != n_point_columns:
+            raise ValueError(
+                f"D={n_dims} columns do not split evenly into the points {list(names)} x "
+                f"point_dim={point_dim} and the named columns {list(extra)}"
+            )
+    if not names and not extra:
+        raise ValueError("point_names must name at least one point (or pass column_names)")
+    shared = sorted(set(names) & set(extra))
+    if shared:
+        raise ValueError(f"{shared} are both point_names and column_names; use distinct names")
+    if not isinstance(units, str):
+        raise TypeError(f'units must be a str such as "m", "px" or "rad" (got {units!r})')
+    return names, point_dim, extra, units
+
+
+def _unique_names(values, name: str) -> tuple[str, ...]:
+    if isinstance(values, str):
+        raise TypeError(f"{name} must be a sequence of str (got one str: {values!r})")
+    names = tuple(values)
+    for value in names:
+        if not isinstance(value, str):
+            raise TypeError(f"{name} must be strings (got {type(value).__name__}: {value!r})")
     if len(set(names)) != len(names):
-        raise ValueError(f"point_names must be unique (got {list(names)})")
-    if n_dims % len(names):
-        raise ValueError(
-            f"D={n_dims} columns do not split evenly over {len(names)} points {list(names)}"
-        )
+        raise ValueError(f"{name} must be unique (got {list(names)})")
     return names
 
 

@@ -2,7 +2,8 @@
 
 The archive holds a format marker and version, every sequence stacked into
 one ``data`` array with their ``lengths``, and the labels, settings, rates,
-point names, subjects and JSON metadata; nothing is pickled.
+point names, coordinates per point, extra column names, units, subjects and
+JSON metadata; nothing is pickled.
 """
 
 from __future__ import annotations
@@ -17,8 +18,13 @@ __all__ = ["FORMAT", "FORMAT_VERSION", "read_set", "write_set"]
 FORMAT = "parametric-hmm/MovementSet"
 """The marker that tells a saved set from other ``.npz`` files."""
 
-FORMAT_VERSION = 1
-"""The newest archive layout this library writes and reads."""
+FORMAT_VERSION = 2
+"""The newest archive layout this library writes and reads.
+
+Version 2 added ``point_dim``, ``column_names`` and ``units``; a version 1
+file has no extra columns, so its points split its columns evenly, and its
+units are those its metadata recorded.
+"""
 
 
 def write_set(movements, path) -> Path:
@@ -35,6 +41,9 @@ def write_set(movements, path) -> Path:
             parameters=movements.parameters,
             rates=movements.rates,
             point_names=np.array(movements.point_names, dtype=str),
+            point_dim=np.array(movements.point_dim),
+            column_names=np.array(movements.column_names, dtype=str),
+            units=np.array(movements.units),
             subjects=np.array(movements.subjects, dtype=str),
             metadata=np.array(json.dumps(movements.metadata)),
         )
@@ -62,12 +71,26 @@ def read_set(path) -> dict:
                 f"library reads ({FORMAT_VERSION}); upgrade parametric-hmm"
             )
         boundaries = np.cumsum(archive["lengths"])[:-1]
+        point_names = [str(name) for name in archive["point_names"]]
+        metadata = json.loads(str(archive["metadata"]))
+        if version == 1:
+            layout = {
+                "point_dim": archive["data"].shape[1] // len(point_names),
+                "units": metadata["units"] if isinstance(metadata.get("units"), str) else "",
+            }
+        else:
+            layout = {
+                "point_dim": int(archive["point_dim"]),
+                "column_names": [str(name) for name in archive["column_names"]],
+                "units": str(archive["units"]),
+            }
         return {
             "sequences": np.split(archive["data"], boundaries),
             "labels": [str(name) for name in archive["labels"]],
             "parameters": archive["parameters"],
             "rate": archive["rates"],
-            "point_names": [str(name) for name in archive["point_names"]],
+            "point_names": point_names,
+            **layout,
             "subjects": [str(name) for name in archive["subjects"]],
-            "metadata": json.loads(str(archive["metadata"])),
+            "metadata": metadata,
         }

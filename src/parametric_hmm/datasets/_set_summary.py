@@ -16,7 +16,10 @@ def summary_lines(movements) -> list[str]:
     points = movements.point_names
     lines = [
         f"{plural(len(movements), 'sequence')}, {movements.n_dims} dimensions "
-        f"({len(points)} points x {movements.n_axes}: {', '.join(points)})",
+        f"({len(points)} points x {movements.point_dim}: {', '.join(points)}"
+        + "".join(f", {name}" for name in movements.column_names)
+        + ")",
+        f"units: {movements.units or 'not stated'}",
         f"rate: {format_rate(movements.rates)} Hz",
         f"frames per sequence: {lengths.min()}-{lengths.max()} (mean {lengths.mean():.1f}); "
         f"duration {durations.min():.2f}-{durations.max():.2f} s",

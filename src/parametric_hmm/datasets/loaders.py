@@ -210,6 +210,9 @@ def _relabelled(trials: MovementSet, k: int, label: str, setting: list[float]) -
         [setting],
         trials.rates[k],
         point_names=trials.point_names,
+        point_dim=trials.point_dim,
+        column_names=trials.column_names,
+        units=trials.units,
         subjects=[trials.subjects[k]],
         metadata=metadata,
     )

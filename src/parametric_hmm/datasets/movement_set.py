@@ -1,9 +1,12 @@
 """``MovementSet``: the container of recorded or simulated movements.
 
 A movement set holds K sequences, each an array of shape (T_k, D): frames
-by stacked point coordinates. Point k of ``point_names`` occupies columns
-``n_axes*k : n_axes*(k+1)`` (``n_axes = D // len(point_names)``, 3 for
-motion capture: x, y, z in metres). Each sequence carries a ``label`` (its
+by columns. The first columns are stacked point coordinates: point k of
+``point_names`` occupies columns ``point_dim*k : point_dim*(k+1)``, with
+``point_dim`` stated (3 for motion capture, x, y, z in metres; 2 for video
+keypoints, x, y in pixels), never guessed from D. Any further columns are
+derived features (apertures, angles, ...) named by ``column_names``. Each
+sequence carries a ``label`` (its
 movement type, e.g. ``"point"``), a ``parameter`` (its setting, a row of the
 (K, d) array ``parameters``, e.g. the table-top x, y in metres), a
 ``subject`` and a frame ``rate`` in Hz.
@@ -26,9 +29,9 @@ import numpy as np
 
 from ..preprocessing.settings import group_settings
 from ._set_checks import (
+    check_columns,
     check_metadata,
     check_parameters,
-    check_point_names,
     check_rates,
     check_sequences,
     check_strings,
@@ -56,8 +59,19 @@ class MovementSet:
     rate : float or array-like of shape (K,)
         Frame rate in Hz, one for all sequences or one per sequence.
     point_names : sequence of str, optional
-        Names of the tracked points, unique; D must be a multiple of their
-        number. Default: ``"p0", "p1", ...`` with 3 coordinates per point.
+        Names of the tracked points, unique, in column order. Default:
+        ``"p0", "p1", ...``, as many as the point columns hold.
+    point_dim : {3, 2}, default 3
+        Coordinates per point: columns ``point_dim*k : point_dim*(k+1)``
+        are point k. D must equal ``len(point_names) * point_dim +
+        len(column_names)``.
+    column_names : sequence of str, optional
+        Names of the columns after the points (derived features such as an
+        aperture or an angle), unique and distinct from the point names.
+        Default: none.
+    units : str, default ""
+        Units of the point coordinates (``"m"``, ``"px"``, ``"rad"``, ...);
+        ``""`` when not stated.
     subjects : sequence of str, optional
         Who performed each sequence. Default: ``""`` (not recorded).
     metadata : mapping, optional
@@ -74,6 +88,9 @@ class MovementSet:
         A float when all sequences share one rate (the usual case), else the
         per-sequence rates (see also :attr:`rates`).
     point_names : list of str
+    point_dim : int
+    column_names : list of str
+    units : str
     subjects : list of str
     metadata : dict
 
@@ -93,6 +110,9 @@ class MovementSet:
         rate,
         *,
         point_names: Sequence[str] | None = None,
+        point_dim: int = 3,
+        column_names: Sequence[str] | None = None,
+        units: str = "",
         subjects: Sequence[str] | None = None,
         metadata: Mapping | None = None,
     ) -> None:
@@ -102,7 +122,9 @@ class MovementSet:
         self._labels = check_strings(labels, n_sequences, "labels")
         self._parameters = check_parameters(parameters, n_sequences)
         self._rates = check_rates(rate, n_sequences)
-        self._point_names = check_point_names(point_names, n_dims)
+        self._point_names, self._point_dim, self._column_names, self._units = check_columns(
+            point_names, point_dim, column_names, units, n_dims
+        )
         if subjects is None:
             subjects = [""] * n_sequences
         self._subjects = check_strings(subjects, n_sequences, "subjects")
@@ -143,6 +165,21 @@ class MovementSet:
         return list(self._point_names)
 
     @property
+    def point_dim(self) -> int:
+        """Coordinates per point: 3 (x, y, z) or 2 (x, y)."""
+        return self._point_dim
+
+    @property
+    def column_names(self) -> list[str]:
+        """Names of the columns after the points (derived features), in order."""
+        return list(self._column_names)
+
+    @property
+    def units(self) -> str:
+        """Units of the point coordinates (``""`` when not stated)."""
+        return self._units
+
+    @property
     def subjects(self) -> list[str]:
         """Who performed each sequence (``""`` when not recorded)."""
         return list(self._subjects)
@@ -159,8 +196,13 @@ class MovementSet:
 
     @property
     def n_axes(self) -> int:
-        """Coordinates per point (3 for x, y, z)."""
-        return self.n_dims // len(self._point_names)
+        """Coordinates per point, the same as :attr:`point_dim`."""
+        return self._point_dim
+
+    @property
+    def n_points(self) -> int:
+        """Number of points (the point columns are ``n_points * point_dim``)."""
+        return len(self._point_names)
 
     @property
     def lengths(self) -> np.ndarray:
@@ -185,7 +227,20 @@ class MovementSet:
                 f"no point named {name!r}; the points are {', '.join(self._point_names)}"
             )
         k = self._point_names.index(name)
-        return slice(self.n_axes * k, self.n_axes * (k + 1))
+        return slice(self._point_dim * k, self._point_dim * (k + 1))
+
+    def column(self, name: str) -> int:
+        """Index of a named extra column, e.g. ``X[:, movements.column("aperture")]``.
+
+        Raises
+        ------
+        ValueError
+            If the set has no extra column of that name.
+        """
+        if name not in self._column_names:
+            shown = ", ".join(self._column_names) or "none"
+            raise ValueError(f"no column named {name!r}; the named columns are {shown}")
+        return self._point_dim * len(self._point_names) + self._column_names.index(name)
 
     # ------------------------------------------------------- container protocol
 
@@ -288,6 +343,9 @@ class MovementSet:
         *,
         rate=None,
         point_names: Sequence[str] | None = None,
+        point_dim: int | None = None,
+        column_names: Sequence[str] | None = None,
+        units: str | None = None,
     ) -> MovementSet:
         """Apply ``function`` to every sequence; labels, settings and subjects are kept.
 
@@ -298,9 +356,12 @@ class MovementSet:
             (T'_k, D'), e.g. ``lambda X: center(X, names)``.
         rate : float or array-like of shape (K,), optional
             Frame rate of the results, Hz. Default: unchanged.
-        point_names : sequence of str, optional
-            Names for the results' points. Default: unchanged (D' must then
-            equal D).
+        point_names, point_dim, column_names, units : optional
+            The results' points, coordinates per point, extra columns and
+            units (see :class:`MovementSet`). Each defaults to the set's own,
+            so a D' other than D needs new names, e.g.
+            ``column_names=[*movements.column_names, "aperture"]`` for a
+            function that appends an aperture column.
 
         Returns
         -------
@@ -312,20 +373,24 @@ class MovementSet:
             self._parameters,
             self._rates if rate is None else rate,
             point_names=self._point_names if point_names is None else point_names,
+            point_dim=self._point_dim if point_dim is None else point_dim,
+            column_names=self._column_names if column_names is None else column_names,
+            units=self._units if units is None else units,
             subjects=self._subjects,
             metadata=self._metadata,
         )
 
     @classmethod
     def concat(cls, sets: Iterable[MovementSet]) -> MovementSet:
-        """Join sets with the same points and setting dimension, in order.
+        """Join sets with the same columns, units and setting dimension, in order.
 
         The result keeps the metadata entries on which all sets agree.
 
         Raises
         ------
         ValueError
-            If there are no sets, or their points, D or d differ.
+            If there are no sets, or their points, point_dim, named columns,
+            units or d differ.
         """
         sets = list(sets)
         if not sets:
@@ -335,11 +400,10 @@ class MovementSet:
                 raise TypeError(f"concat joins MovementSets (got {type(item).__name__})")
         first = sets[0]
         for item in sets[1:]:
-            if item._point_names != first._point_names or item.n_dims != first.n_dims:
+            if item._layout() != first._layout():
                 raise ValueError(
-                    "cannot concatenate sets with different points: "
-                    f"{first._point_names} (D={first.n_dims}) vs "
-                    f"{item._point_names} (D={item.n_dims})"
+                    "cannot concatenate sets with different columns: "
+                    f"{first._describe_layout()} vs {item._describe_layout()}"
                 )
             if item._parameters.shape[1] != first._parameters.shape[1]:
                 raise ValueError(
@@ -357,6 +421,9 @@ class MovementSet:
             np.concatenate([item._parameters for item in sets]),
             np.concatenate([item._rates for item in sets]),
             point_names=first._point_names,
+            point_dim=first._point_dim,
+            column_names=first._column_names,
+            units=first._units,
             subjects=[name for item in sets for name in item._subjects],
             metadata=metadata,
         )
@@ -371,8 +438,20 @@ class MovementSet:
             self._parameters[indices],
             self._rates[indices],
             point_names=self._point_names,
+            point_dim=self._point_dim,
+            column_names=self._column_names,
+            units=self._units,
             subjects=[self._subjects[i] for i in indices],
             metadata=self._metadata,
+        )
+
+    def _layout(self) -> tuple:
+        return self._point_names, self._point_dim, self._column_names, self._units
+
+    def _describe_layout(self) -> str:
+        return (
+            f"points {list(self._point_names)} x {self._point_dim} in {self._units or '?'}, "
+            f"columns {list(self._column_names)}"
         )
 
     # ---------------------------------------------------------------- summary

@@ -173,7 +173,7 @@ def load_vr_pointing(
         (:data:`VR_POINTING_POINTS`) x (x, y, z), metres, the world frame of
         the capture. ``labels``: ``"point"``. ``parameters``: the target of
         each trial, shape (K, 3), metres. ``subjects``: the participant ids
-        as strings. ``metadata``: ``source``, ``units``, ``frame``,
+        as strings. ``units``: ``"m"``. ``metadata``: ``source``, ``frame``,
         ``participants`` (ids loaded), ``trials`` (one ``[participant,
         trial id]`` pair per sequence, in order: the dataset's trial id of
         each sequence, valid for the set as loaded, not for subsets) and
@@ -238,11 +238,11 @@ def load_vr_pointing(
         np.array(targets),
         rate,
         point_names=VR_POINTING_POINTS,
+        units="m",
         subjects=subjects,
         metadata={
             "source": _SOURCE,
             "path": str(raw),
-            "units": "m",
             "frame": "capture world frame: y up, person near x=0, z=-0.25 facing +z",
             "parameter": "target position (x, y, z), m",
             "participants": ids,

@@ -311,6 +311,7 @@ def single_trial(
     path,
     options: TrialOptions,
     file_format: str,
+    point_dim: int = 3,
     **metadata,
 ) -> MovementSet:
     """A file read as one trial: :func:`finish_trial`, then :func:`trial_set`."""
@@ -322,6 +323,7 @@ def single_trial(
         path=path,
         options=options,
         file_format=file_format,
+        point_dim=point_dim,
         **metadata,
     )
 
@@ -334,15 +336,19 @@ def trial_set(
     path,
     options: TrialOptions,
     file_format: str,
+    point_dim: int = 3,
+    units: str = "m",
     **metadata,
 ) -> MovementSet:
-    """The loaded trials as a :class:`MovementSet` (metadata: source, format, units)."""
+    """The loaded trials as a :class:`MovementSet` (metadata: source, format)."""
     return MovementSet(
         sequences,
         trial_labels(options.label, len(sequences)),
         parameter_rows(options.parameter, len(sequences)),
         float(rate),
         point_names=names,
+        point_dim=point_dim,
+        units=units,
         subjects=[options.subject] * len(sequences),
-        metadata={"source": str(path), "format": file_format, "units": "m", **metadata},
+        metadata={"source": str(path), "format": file_format, **metadata},
     )

@@ -55,7 +55,7 @@ def load_csv(
     Returns
     -------
     MovementSet
-        One sequence, metres.
+        One sequence, metres, ``point_dim`` 3 (or 2 for x, y columns only).
 
     Raises
     ------
@@ -88,7 +88,7 @@ def load_csv(
     )
     lower = [name.lower() for name in header]
     time = values[:, lower.index("time")] if "time" in lower else None
-    names, columns = _coordinate_columns(header, point_names, path)
+    names, columns, point_dim = _coordinate_columns(header, point_names, path)
     rate = _csv_rate(time, rate, path)
     return single_trial(
         values[:, columns],
@@ -98,10 +98,12 @@ def load_csv(
         path=path,
         options=TrialOptions(label, parameter, max_gap, zero_is_gap, subject),
         file_format="CSV",
+        point_dim=point_dim,
     )
 
 
-def _coordinate_columns(header: list[str], points, path: Path) -> tuple[list[str], list[int]]:
+def _coordinate_columns(header: list[str], points, path: Path) -> tuple[list[str], list[int], int]:
+    """Point names, their columns (x, y[, z] each) and the coordinates per point."""
     found: dict[str, dict[str, int]] = {}
     for k, name in enumerate(header):
         if name.lower() in ("time", "frame"):
@@ -131,7 +133,7 @@ def _coordinate_columns(header: list[str], points, path: Path) -> tuple[list[str
     for name in names:
         if name not in found:
             raise ValueError(f"{path} has no point {name!r}; its points are {', '.join(found)}")
-    return names, [found[name][a] for name in names for a in axes]
+    return names, [found[name][a] for name in names for a in axes], len(axes)
 
 
 def _csv_rate(time, rate, path: Path) -> float:

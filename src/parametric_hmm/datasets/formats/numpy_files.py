@@ -21,6 +21,7 @@ def load_numpy(
     *,
     rate: float | None = None,
     point_names: Sequence[str] | None = None,
+    point_dim: int = 3,
     label: str = "unlabelled",
     parameter=None,
     units: str = "m",
@@ -40,7 +41,10 @@ def load_numpy(
     rate : float
         Frame rate, Hz (required for plain arrays).
     point_names : sequence of str, optional
-        Names of the points (the arrays carry none); default one per 3 columns.
+        Names of the points (the arrays carry none); default one per
+        ``point_dim`` columns.
+    point_dim : {3, 2}, default 3
+        Coordinates per point (the arrays do not say).
     {shared_options}
 
     Returns
@@ -71,7 +75,11 @@ def load_numpy(
             raise ValueError(
                 f"{path}: array {k} must have shape (n_frames, n_dims) (got {X.shape})"
             )
-        names = list(point_names) if point_names is not None else _default_names(X.shape[1], path)
+        names = (
+            list(point_names)
+            if point_names is not None
+            else _default_names(X.shape[1], point_dim, path)
+        )
         sequences.append(
             finish_trial(
                 X,
@@ -89,10 +97,13 @@ def load_numpy(
         path=path,
         options=options,
         file_format="NumPy",
+        point_dim=point_dim,
     )
 
 
-def _default_names(n_dims: int, path: Path) -> list[str]:
-    if n_dims % 3:
-        raise ValueError(f"{path}: {n_dims} columns are not 3-D points; pass point_names")
-    return [f"p{k}" for k in range(n_dims // 3)]
+def _default_names(n_dims: int, point_dim: int, path: Path) -> list[str]:
+    if n_dims % point_dim:
+        raise ValueError(
+            f"{path}: {n_dims} columns are not {point_dim}-D points; pass point_names or point_dim"
+        )
+    return [f"p{k}" for k in range(n_dims // point_dim)]

@@ -146,7 +146,6 @@ def simulate_table_top(
             parameters.append(target)
     metadata = {
         "source": "simulate_table_top",
-        "units": "m",
         "height": float(height),
         "marker_noise": float(marker_noise),
         "variability": asdict(variability),
@@ -159,6 +158,7 @@ def simulate_table_top(
         np.array(parameters),
         float(rate),
         point_names=POINT_NAMES,
+        units="m",
         subjects=[subject] * len(sequences),
         metadata=metadata,
     )
@@ -219,6 +219,7 @@ def paper_protocol(
             combined.parameters,
             combined.rate,
             point_names=combined.point_names,
+            units=combined.units,
             subjects=combined.subjects,
             metadata=metadata,
         )
