@@ -112,7 +112,7 @@ def test_broken_trials_are_dropped_with_reasons_and_one_warning(tmp_path):
     reasons = {item["trial"]: item["reason"] for item in movements.metadata["dropped"]}
     assert reasons == {
         27: "missing file",
-        28: "too short",
+        28: "too few frames",
         29: "too long",
         30: "time not increasing",
     }
@@ -126,7 +126,7 @@ def test_duration_limits_are_settings(tmp_path):
     movements = load_quietly(raw, max_duration=20.0)
     assert {item["reason"] for item in movements.metadata["dropped"]} == {
         "missing file",
-        "too short",
+        "too few frames",
         "time not increasing",
     }
     assert np.max(movements.durations) > 11.0
@@ -177,16 +177,85 @@ def test_malformed_cell_names_file_line_and_column(tmp_path):
     lines = path.read_text().splitlines()
     path.write_text("\n".join(lines[:4] + [lines[4] + ",0.1"] + lines[5:]) + "\n")
     with pytest.raises(ValueError, match=r"collection_1.csv, line 5: 44 fields but the header"):
-        ph.datasets.load_vr_pointing(raw)
+        ph.datasets.load_vr_pointing(raw, errors="raise")
     path.write_text("\n".join(lines) + "\n")
     rows = read_rows(path)
     rows[4][rows[0].index("hmd.Y")] = "1.5x"
     with path.open("w", newline="") as stream:
         csv.writer(stream).writerows(rows)
     with pytest.raises(
-        ValueError, match=r"collection_1.csv, line 5, column 'hmd.Y': '1.5x' is not a number"
+        ValueError, match=r"collection_1.csv, line 5, column hmd.Y: '1.5x' is not a number"
     ):
-        ph.datasets.load_vr_pointing(raw)
+        ph.datasets.load_vr_pointing(raw, errors="raise")
+    with pytest.warns(DroppedTrialsWarning, match="dropped 1 of 2 trials"):
+        movements = ph.datasets.load_vr_pointing(raw)
+    assert movements.metadata["dropped"] == [
+        {
+            "participant": "1",
+            "trial": 1,
+            "file": "collection_1.csv",
+            "reason": "not a number",
+            "detail": "'1.5x' is not a number",
+            "line": 5,
+            "column": "hmd.Y",
+        }
+    ]
+
+
+def damage(path, kind):
+    """Rewrite one trial file with one kind of damage."""
+    lines = path.read_text().splitlines()
+    if kind == "empty file":
+        path.write_text("")
+    elif kind == "truncated line":
+        path.write_text("\n".join([*lines[:-1], lines[-1][: len(lines[-1]) // 2]]))
+    elif kind == "not a number":
+        cells = lines[3].split(",")
+        cells[2] = "n/a?"
+        path.write_text("\n".join([*lines[:3], ",".join(cells), *lines[4:]]) + "\n")
+    elif kind == "missing file":
+        path.unlink()
+    elif kind == "time not increasing":
+        cells = lines[4].split(",")
+        cells[0] = lines[2].split(",")[0]
+        path.write_text("\n".join([*lines[:4], ",".join(cells), *lines[5:]]) + "\n")
+    elif kind == "too few frames":
+        path.write_text("\n".join(lines[:4]) + "\n")
+
+
+KINDS = [
+    "empty file",
+    "truncated line",
+    "not a number",
+    "missing file",
+    "time not increasing",
+    "too few frames",
+]
+
+
+def test_each_kind_of_damaged_trial_file_is_dropped_and_counted_once(tmp_path):
+    raw = write_capture(tmp_path, participants=(1,), targets=TARGETS[: len(KINDS) + 1])
+    for trial, kind in enumerate(KINDS):
+        damage(raw / "1" / f"collection_{trial}.csv", kind)
+    with pytest.warns(DroppedTrialsWarning, match=f"dropped {len(KINDS)} of 7 trials") as caught:
+        movements = ph.datasets.load_vr_pointing(raw)
+    assert len(caught) == 1 and len(movements) == 1
+    dropped = movements.metadata["dropped"]
+    assert [item["reason"] for item in dropped] == KINDS
+    assert [item["file"] for item in dropped] == [f"collection_{k}.csv" for k in range(6)]
+    assert dropped[1]["line"] == len((raw / "1" / "collection_1.csv").read_text().splitlines())
+    assert (dropped[2]["line"], dropped[2]["column"]) == (4, "indexfinger.Y")
+    assert (dropped[4]["line"], dropped[4]["column"]) == (5, "time")
+
+
+@pytest.mark.parametrize("kind", KINDS)
+def test_errors_raise_names_the_damaged_file(tmp_path, kind):
+    raw = write_capture(tmp_path, participants=(1,), targets=TARGETS[:2])
+    damage(raw / "1" / "collection_0.csv", kind)
+    with pytest.raises(ValueError, match=r"collection_0.csv"):
+        ph.datasets.load_vr_pointing(raw, errors="raise")
+    with pytest.raises(ValueError, match="errors must be 'drop' or 'raise'"):
+        ph.datasets.load_vr_pointing(raw, errors="ignore")
 
 
 def test_missing_column_and_malformed_target(tmp_path):

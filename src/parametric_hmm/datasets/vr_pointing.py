@@ -21,10 +21,13 @@ Only positions are read; the orientation triplets (documented as Euler
 angles, yet all within +-1) are ignored. The world frame is kept: metres,
 y up, the person near x = 0, z = -0.25, facing +z.
 
-Broken trials are dropped, not repaired (limits below; the reasons are kept
-in ``metadata["dropped"]`` and one :class:`DroppedTrialsWarning` counts them):
+Broken trials are dropped, not repaired (the reasons are kept in
+``metadata["dropped"]`` and one :class:`DroppedTrialsWarning` counts them),
+or with ``errors="raise"`` raise a ``FormatError`` naming file, line and
+column:
 
-* the trial file is missing;
+* the trial file is missing, empty, lacks a column, has a ragged or
+  truncated line or a cell that is not a number;
 * a frame has a non-finite value;
 * the time column does not strictly increase;
 * fewer than :data:`MIN_FRAMES` frames or shorter than ``min_duration``
@@ -32,21 +35,20 @@ in ``metadata["dropped"]`` and one :class:`DroppedTrialsWarning` counts them):
 * longer than ``max_duration`` (10 s by default: the person waited; 99 % of
   trials are under 6.1 s).
 
-A file that does not parse (a ragged row, a cell that is not a number, a
-header without the expected columns) is an error, not a dropped trial: it
-means the folder is not this data set or was damaged.
+A damaged ``participants.csv``, ``collections.csv`` or ``calibration.csv``
+is an error: it means the folder is not this data set.
 """
 
 from __future__ import annotations
 
 import csv
-import warnings
 from collections.abc import Iterable
 from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
 
+from ._archive import DamagedTrial, DroppedTrialsWarning, TrialLog, check_time, read_trial_table
 from .movement_set import MovementSet
 
 __all__ = [
@@ -104,10 +106,6 @@ _SOURCE = (
 )
 
 
-class DroppedTrialsWarning(UserWarning):
-    """Some trials of the capture were broken and left out (see ``metadata["dropped"]``)."""
-
-
 @dataclass(frozen=True)
 class VRPointingParticipant:
     """What a deployed system would know of a person before any labelled trial.
@@ -146,6 +144,7 @@ def load_vr_pointing(
     rate: float = 50.0,
     min_duration: float = 0.5,
     max_duration: float = 10.0,
+    errors: str = "drop",
 ) -> MovementSet:
     """Load the pointing trials of the ``modelling-human-pointing`` capture.
 
@@ -165,6 +164,9 @@ def load_vr_pointing(
     min_duration, max_duration : float, default 0.5 and 10.0
         Trials shorter or longer than this (seconds, first to last frame)
         are dropped as broken.
+    errors : {"drop", "raise"}, default "drop"
+        What a damaged trial file does: dropped with its reason, or raises a
+        ``FormatError`` naming the file, line and column.
 
     Returns
     -------
@@ -178,16 +180,19 @@ def load_vr_pointing(
         trial id]`` pair per sequence, in order: the dataset's trial id of
         each sequence, valid for the set as loaded, not for subsets) and
         ``dropped`` (one ``{participant, trial, reason, detail}`` per
-        dropped trial; ``reason`` one of ``"missing file"``, ``"too
-        short"``, ``"too long"``, ``"non-finite values"``, ``"time not
-        increasing"``).
+        dropped trial, with ``file`` and, where known, ``line`` and
+        ``column``; ``reason`` one of ``"missing file"``, ``"empty file"``,
+        ``"missing column"``, ``"truncated line"``, ``"ragged line"``,
+        ``"not a number"``, ``"too few frames"``, ``"too short"``, ``"too
+        long"``, ``"non-finite values"``, ``"time not increasing"``).
 
     Raises
     ------
     ValueError
-        If ``root`` is not this layout, a participant is missing, a file is
-        malformed (the message names the file, line and column), the
-        settings are not positive, or no trial is left.
+        If ``root`` is not this layout, a participant is missing, a
+        participant's ``collections.csv`` is malformed (the message names the
+        file, line and column), the settings are not positive, or no trial
+        is left; with ``errors="raise"``, a damaged trial file.
 
     Warns
     -----
@@ -201,35 +206,25 @@ def load_vr_pointing(
         raise ValueError(
             f"max_duration must exceed min_duration (got {max_duration} <= {min_duration} s)"
         )
+    log = TrialLog(errors)
     raw = _raw_data(root)
     ids = _participant_ids(raw, participants)
     sequences: list[np.ndarray] = []
     targets: list[np.ndarray] = []
     subjects: list[str] = []
     trials: list[list] = []
-    dropped: list[dict] = []
     for pid in ids:
         for trial, target in _collections(raw / pid):
             path = raw / pid / f"collection_{trial}.csv"
-            if not path.is_file():
-                dropped.append(_drop(pid, trial, ("missing file", f"no {path.name}")))
+            entry = {"participant": pid, "trial": trial}
+            X = log.attempt(entry, _read_trial, path, rate, min_duration, max_duration)
+            if X is None:
                 continue
-            time, positions = _read_frames(path)
-            broken = _broken(time, positions, min_duration, max_duration)
-            if broken:
-                dropped.append(_drop(pid, trial, broken))
-                continue
-            sequences.append(_resample_to_rate(time, positions, rate))
+            sequences.append(X)
             targets.append(target)
             subjects.append(pid)
             trials.append([pid, trial])
-    if dropped:
-        warnings.warn(
-            f"dropped {len(dropped)} of {len(dropped) + len(sequences)} trials as broken "
-            f"({_reason_counts(dropped)}); the reasons are in metadata['dropped']",
-            DroppedTrialsWarning,
-            stacklevel=2,
-        )
+    log.warn(len(sequences))
     if not sequences:
         raise ValueError(f"no usable trial in {raw} for participants {', '.join(ids)}")
     return MovementSet(
@@ -247,7 +242,7 @@ def load_vr_pointing(
             "parameter": "target position (x, y, z), m",
             "participants": ids,
             "trials": trials,
-            "dropped": dropped,
+            "dropped": log.dropped,
             "limits": {
                 "min_frames": MIN_FRAMES,
                 "min_duration_s": min_duration,
@@ -390,15 +385,10 @@ def _collections(folder: Path) -> list[tuple[int, np.ndarray]]:
     return trials
 
 
-def _read_frames(path: Path) -> tuple[np.ndarray, np.ndarray]:
-    """(time (T,), positions (T, 21)) of a trial or calibration file."""
-    header, body = _read_table(path, ("time", *_POSITION_COLUMNS))
-    columns = [header.index(name) for name in ("time", *_POSITION_COLUMNS)]
-    values = np.empty((len(body), len(columns)))
-    for i, (line, row) in enumerate(body):
-        for j, k in enumerate(columns):
-            values[i, j] = _number(row[k], path, line, header[k])
-    return values[:, 0], values[:, 1:]
+def _read_frames(path: Path) -> tuple[np.ndarray, np.ndarray, list[int]]:
+    """(time (T,), positions (T, 21), line of each frame) of a trial or calibration file."""
+    values, lines = read_trial_table(path, ("time", *_POSITION_COLUMNS))
+    return values[:, 0], values[:, 1:], lines
 
 
 def _read_table(path: Path, required: tuple[str, ...]) -> tuple[list[str], list]:
@@ -436,22 +426,22 @@ def _number(cell: str, path: Path, line: int, column: str) -> float:
 # ---------------------------------------------------------------- the trials
 
 
-def _broken(time: np.ndarray, positions: np.ndarray, min_duration, max_duration):
-    """(kind, detail) of why a trial is unusable, or ``None``."""
-    if len(time) < MIN_FRAMES:
-        return "too short", f"{len(time)} frames, fewer than {MIN_FRAMES}"
-    if not (np.all(np.isfinite(time)) and np.all(np.isfinite(positions))):
-        return "non-finite values", "a frame holds NaN or an infinite value"
-    steps = np.diff(time)
-    if np.any(steps <= 0):
-        frame = int(np.flatnonzero(steps <= 0)[0]) + 1
-        return "time not increasing", f"time does not increase at frame {frame}"
+def _read_trial(path: Path, rate: float, min_duration: float, max_duration: float) -> np.ndarray:
+    """One trial file resampled to ``rate``, shape (T, 21); :class:`DamagedTrial` if broken."""
+    time, positions, lines = _read_frames(path)
+    check_time(time, lines, path, MIN_FRAMES, "time")
+    lost = np.flatnonzero(~np.all(np.isfinite(positions), axis=1))
+    if lost.size:
+        line = lines[int(lost[0])]
+        raise DamagedTrial(path, "non-finite values", "a frame lacks a position", line=line)
     duration = float(time[-1] - time[0])
     if duration < min_duration:
-        return "too short", f"{duration:.3g} s, shorter than {min_duration:g} s"
+        message = f"{duration:.3g} s, shorter than {min_duration:g} s"
+        raise DamagedTrial(path, "too short", message)
     if duration > max_duration:
-        return "too long", f"{duration:.3g} s, longer than {max_duration:g} s"
-    return None
+        message = f"{duration:.3g} s, longer than {max_duration:g} s"
+        raise DamagedTrial(path, "too long", message)
+    return _resample_to_rate(time, positions, rate)
 
 
 def _resample_to_rate(time: np.ndarray, positions: np.ndarray, rate: float) -> np.ndarray:
@@ -459,17 +449,6 @@ def _resample_to_rate(time: np.ndarray, positions: np.ndarray, rate: float) -> n
     n_frames = int(np.floor((time[-1] - time[0]) * rate + 1e-9)) + 1
     grid = time[-1] - np.arange(n_frames)[::-1] / rate
     return np.column_stack([np.interp(grid, time, column) for column in positions.T])
-
-
-def _drop(pid: str, trial: int, why: tuple[str, str]) -> dict:
-    return {"participant": pid, "trial": trial, "reason": why[0], "detail": why[1]}
-
-
-def _reason_counts(dropped: list[dict]) -> str:
-    kinds: dict[str, int] = {}
-    for item in dropped:
-        kinds[item["reason"]] = kinds.get(item["reason"], 0) + 1
-    return ", ".join(f"{count} {kind}" for kind, count in kinds.items())
 
 
 def _positive(value, name: str, unit: str) -> float:
