@@ -9,13 +9,23 @@ from parametric_hmm.datasets import (
     load_c3d,
     load_csv,
     load_numpy,
+    load_openpose,
     load_qualisys_tsv,
     load_trc,
     load_vicon_csv,
 )
 from parametric_hmm.datasets._loader_options import OPTION_DOCS, TrialOptions, shared_options
 
-LOADERS = [load_bvh, load_c3d, load_csv, load_numpy, load_qualisys_tsv, load_trc, load_vicon_csv]
+LOADERS = [
+    load_bvh,
+    load_c3d,
+    load_csv,
+    load_numpy,
+    load_openpose,
+    load_qualisys_tsv,
+    load_trc,
+    load_vicon_csv,
+]
 
 
 @pytest.mark.parametrize("loader", LOADERS, ids=lambda f: f.__name__)

@@ -4,17 +4,26 @@ from ..preprocessing.gaps import fill_gaps, missing_frames
 from ..preprocessing.resampling import center_on, resample, trim_rest
 from .diagnostic import DiagnosticBaseline, diagnostic_baseline, diagnostic_feature
 from .formats import (
+    OPENPOSE_PARTS,
     UNITS,
     FormatError,
     load_bvh,
     load_c3d,
     load_csv,
     load_numpy,
+    load_openpose,
     load_qualisys_tsv,
     load_trc,
     load_vicon_csv,
     save_c3d,
     save_trc,
+)
+from .keypoints import (
+    HAND_21,
+    MEDIAPIPE_LANDMARKS,
+    MEDIAPIPE_POSE_33,
+    OPENPOSE_BODY_25,
+    from_mediapipe,
 )
 from .lasa import LASA_SHAPES, load_lasa  # LASA loader, optional extra "lasa"
 from .loaders import FORMATS, detect_format, load_movements, load_sequence, load_table
@@ -42,9 +51,14 @@ from .vr_pointing import (
 
 __all__ = [
     "FORMATS",
+    "HAND_21",
     "KINDS",
     "LASA_SHAPES",
+    "MEDIAPIPE_LANDMARKS",
+    "MEDIAPIPE_POSE_33",
     "OBJECT_HEIGHT",
+    "OPENPOSE_BODY_25",
+    "OPENPOSE_PARTS",
     "POINT_NAMES",
     "TABLE_REGION",
     "UNITS",
@@ -62,12 +76,14 @@ __all__ = [
     "diagnostic_baseline",
     "diagnostic_feature",
     "fill_gaps",
+    "from_mediapipe",
     "load_bvh",
     "load_c3d",
     "load_csv",
     "load_lasa",
     "load_movements",
     "load_numpy",
+    "load_openpose",
     "load_qualisys_tsv",
     "load_sequence",
     "load_table",

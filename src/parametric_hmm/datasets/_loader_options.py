@@ -39,6 +39,16 @@ OPTION_DOCS: dict[str, str] = {
     Treat markers at exactly (0, 0, 0) as missing.""",
     "subject": """subject : str, default {default}
     Who performed the trials.""",
+    "min_confidence": """min_confidence : float, default {default}
+    Keypoints detected with a lower confidence (0 to 1; 0 means not
+    detected) are gaps, filled like marker gaps (see ``max_gap``).""",
+    "errors": """errors : {{"drop", "raise"}}, default {default}
+    What a damaged trial file does (missing, empty, a truncated line, text
+    in a number cell, time not increasing, too few frames, an unfillable
+    gap): ``"drop"`` leaves the trial out, records ``{{file, reason, detail,
+    line, column}}`` in ``metadata["dropped"]`` and warns once
+    (``DroppedTrialsWarning``) counting them; ``"raise"`` raises a
+    ``FormatError`` naming the file, line and column.""",
 }
 """The numpydoc entry of each shared option; ``{default}`` is the loader's default."""
 
