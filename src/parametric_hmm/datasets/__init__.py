@@ -28,6 +28,7 @@ from .keypoints import (
 from .lasa import LASA_SHAPES, load_lasa  # LASA loader, optional extra "lasa"
 from .loaders import FORMATS, detect_format, load_movements, load_sequence, load_table
 from .movement_set import MovementSet
+from .reach_to_grasp import REACH_TO_GRASP_EDGES, load_reach_to_grasp
 from .session import SessionMovement, SessionRecording, simulate_session
 from .simulator import (
     KINDS,
@@ -60,6 +61,7 @@ __all__ = [
     "OPENPOSE_BODY_25",
     "OPENPOSE_PARTS",
     "POINT_NAMES",
+    "REACH_TO_GRASP_EDGES",
     "TABLE_REGION",
     "UNITS",
     "VR_POINTING_POINTS",
@@ -85,6 +87,7 @@ __all__ = [
     "load_numpy",
     "load_openpose",
     "load_qualisys_tsv",
+    "load_reach_to_grasp",
     "load_sequence",
     "load_table",
     "load_trc",
