@@ -11,8 +11,10 @@ from parametric_hmm.datasets import (
     load_numpy,
     load_openpose,
     load_qualisys_tsv,
+    load_reach_to_grasp,
     load_trc,
     load_vicon_csv,
+    load_vr_pointing,
 )
 from parametric_hmm.datasets._loader_options import OPTION_DOCS, TrialOptions, shared_options
 
@@ -23,8 +25,10 @@ LOADERS = [
     load_numpy,
     load_openpose,
     load_qualisys_tsv,
+    load_reach_to_grasp,
     load_trc,
     load_vicon_csv,
+    load_vr_pointing,
 ]
 
 

@@ -49,6 +49,7 @@ from pathlib import Path
 import numpy as np
 
 from ._archive import DamagedTrial, DroppedTrialsWarning, TrialLog, check_time, read_trial_table
+from ._loader_options import shared_options
 from .movement_set import MovementSet
 
 __all__ = [
@@ -137,6 +138,7 @@ class VRPointingParticipant:
 # ---------------------------------------------------------------- public API
 
 
+@shared_options("errors")
 def load_vr_pointing(
     root,
     *,
@@ -164,9 +166,7 @@ def load_vr_pointing(
     min_duration, max_duration : float, default 0.5 and 10.0
         Trials shorter or longer than this (seconds, first to last frame)
         are dropped as broken.
-    errors : {"drop", "raise"}, default "drop"
-        What a damaged trial file does: dropped with its reason, or raises a
-        ``FormatError`` naming the file, line and column.
+    {shared_options}
 
     Returns
     -------
