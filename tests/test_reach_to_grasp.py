@@ -172,3 +172,14 @@ def test_a_folder_of_another_layout_is_refused(tmp_path):
         load_reach_to_grasp(tmp_path)
     with pytest.raises(ValueError, match="is not a folder"):
         load_reach_to_grasp(tmp_path / "nowhere")
+
+
+def test_a_repeated_time_stamp_is_left_out_not_the_trial(tmp_path):
+    dataset = write_dataset(tmp_path, participants=(1,), sizes="S", repetitions=1)
+    path = dataset / "data" / "P1" / "P1_S_01.csv"
+    lines = path.read_text().splitlines()
+    cells = lines[-1].split(",")
+    cells[0] = lines[-2].split(",")[0]  # the last frame repeats the time before it
+    path.write_text("\n".join([*lines[:-1], ",".join(cells)]) + "\n")
+    movements = load_reach_to_grasp(dataset, window="full")
+    assert movements.metadata["dropped"] == [] and len(movements) == 1

@@ -17,8 +17,10 @@ Layout (``dataset/``)::
                                <joint>.prob (OpenPose's confidence; all 0 when not found)
                                for 50 joints (8 of the upper body, 21 of each hand)
 
-Each trial is cut to its reach (``window="reach"``: frames with onset <= Time
-<= end) or kept whole, low-confidence joints become gaps filled by
+A frame whose ``Time`` repeats the previous frame's (the recordings end
+with one) is left out; a time that goes back is damage. Each trial is cut
+to its reach (``window="reach"``: frames with onset <= Time <= end) or kept
+whole, low-confidence joints become gaps filled by
 :func:`~parametric_hmm.preprocessing.fill_gaps`, and the frames are
 interpolated linearly onto a uniform ``rate``.
 """
@@ -255,6 +257,8 @@ def _read_trial(path: Path, window, span, rate, min_confidence, max_gap, names) 
         raise DamagedTrial(path, "other joints", f"joints {joints} differ from {names}", line=1)
     columns = ["Time", *(f"{joint}.{c}" for joint in joints for c in ("x", "y", "prob"))]
     values, lines = read_trial_table(path, columns)
+    kept = np.concatenate([[True], np.diff(values[:, 0]) != 0])  # not the camera's repeats
+    values, lines = values[kept], [lines[k] for k in np.flatnonzero(kept)]
     time = values[:, 0]
     check_time(time, lines, path, _MIN_FRAMES, "Time")
     if window == "reach":
