@@ -1,9 +1,12 @@
 """``MovementSet``: the container of recorded or simulated movements.
 
 A movement set holds K sequences, each an array of shape (T_k, D): frames
-by stacked point coordinates. Point k of ``point_names`` occupies columns
-``n_axes*k : n_axes*(k+1)`` (``n_axes = D // len(point_names)``, 3 for
-motion capture: x, y, z in metres). Each sequence carries a ``label`` (its
+by columns. The first columns are stacked point coordinates: point k of
+``point_names`` occupies columns ``point_dim*k : point_dim*(k+1)``, with
+``point_dim`` stated (3 for motion capture, x, y, z in metres; 2 for video
+keypoints, x, y in pixels), never guessed from D. Any further columns are
+derived features (apertures, angles, ...) named by ``column_names``. Each
+sequence carries a ``label`` (its
 movement type, e.g. ``"point"``), a ``parameter`` (its setting, a row of the
 (K, d) array ``parameters``, e.g. the table-top x, y in metres), a
 ``subject`` and a frame ``rate`` in Hz.
@@ -25,11 +28,18 @@ from pathlib import Path
 import numpy as np
 
 from ..preprocessing.settings import group_settings
+from ._set_checks import (
+    check_columns,
+    check_metadata,
+    check_parameters,
+    check_rates,
+    check_sequences,
+    check_strings,
+)
+from ._set_file import read_set, write_set
+from ._set_summary import counts, format_rate, summary_lines
 
 __all__ = ["MovementSet"]
-
-_FORMAT = "parametric-hmm/MovementSet"
-_FORMAT_VERSION = 1
 
 
 class MovementSet:
@@ -49,8 +59,19 @@ class MovementSet:
     rate : float or array-like of shape (K,)
         Frame rate in Hz, one for all sequences or one per sequence.
     point_names : sequence of str, optional
-        Names of the tracked points, unique; D must be a multiple of their
-        number. Default: ``"p0", "p1", ...`` with 3 coordinates per point.
+        Names of the tracked points, unique, in column order. Default:
+        ``"p0", "p1", ...``, as many as the point columns hold.
+    point_dim : {3, 2}, default 3
+        Coordinates per point: columns ``point_dim*k : point_dim*(k+1)``
+        are point k. D must equal ``len(point_names) * point_dim +
+        len(column_names)``.
+    column_names : sequence of str, optional
+        Names of the columns after the points (derived features such as an
+        aperture or an angle), unique and distinct from the point names.
+        Default: none.
+    units : str, default ""
+        Units of the point coordinates (``"m"``, ``"px"``, ``"rad"``, ...);
+        ``""`` when not stated.
     subjects : sequence of str, optional
         Who performed each sequence. Default: ``""`` (not recorded).
     metadata : mapping, optional
@@ -67,6 +88,9 @@ class MovementSet:
         A float when all sequences share one rate (the usual case), else the
         per-sequence rates (see also :attr:`rates`).
     point_names : list of str
+    point_dim : int
+    column_names : list of str
+    units : str
     subjects : list of str
     metadata : dict
 
@@ -86,20 +110,25 @@ class MovementSet:
         rate,
         *,
         point_names: Sequence[str] | None = None,
+        point_dim: int = 3,
+        column_names: Sequence[str] | None = None,
+        units: str = "",
         subjects: Sequence[str] | None = None,
         metadata: Mapping | None = None,
     ) -> None:
-        self._sequences = _check_sequences(sequences)
+        self._sequences = check_sequences(sequences)
         n_sequences = len(self._sequences)
         n_dims = self._sequences[0].shape[1]
-        self._labels = _check_strings(labels, n_sequences, "labels")
-        self._parameters = _check_parameters(parameters, n_sequences)
-        self._rates = _check_rates(rate, n_sequences)
-        self._point_names = _check_point_names(point_names, n_dims)
+        self._labels = check_strings(labels, n_sequences, "labels")
+        self._parameters = check_parameters(parameters, n_sequences)
+        self._rates = check_rates(rate, n_sequences)
+        self._point_names, self._point_dim, self._column_names, self._units = check_columns(
+            point_names, point_dim, column_names, units, n_dims
+        )
         if subjects is None:
             subjects = [""] * n_sequences
-        self._subjects = _check_strings(subjects, n_sequences, "subjects")
-        self._metadata = _check_metadata(metadata)
+        self._subjects = check_strings(subjects, n_sequences, "subjects")
+        self._metadata = check_metadata(metadata)
 
     # ------------------------------------------------------------ attributes
 
@@ -136,6 +165,21 @@ class MovementSet:
         return list(self._point_names)
 
     @property
+    def point_dim(self) -> int:
+        """Coordinates per point: 3 (x, y, z) or 2 (x, y)."""
+        return self._point_dim
+
+    @property
+    def column_names(self) -> list[str]:
+        """Names of the columns after the points (derived features), in order."""
+        return list(self._column_names)
+
+    @property
+    def units(self) -> str:
+        """Units of the point coordinates (``""`` when not stated)."""
+        return self._units
+
+    @property
     def subjects(self) -> list[str]:
         """Who performed each sequence (``""`` when not recorded)."""
         return list(self._subjects)
@@ -152,8 +196,13 @@ class MovementSet:
 
     @property
     def n_axes(self) -> int:
-        """Coordinates per point (3 for x, y, z)."""
-        return self.n_dims // len(self._point_names)
+        """Coordinates per point, the same as :attr:`point_dim`."""
+        return self._point_dim
+
+    @property
+    def n_points(self) -> int:
+        """Number of points (the point columns are ``n_points * point_dim``)."""
+        return len(self._point_names)
 
     @property
     def lengths(self) -> np.ndarray:
@@ -178,7 +227,20 @@ class MovementSet:
                 f"no point named {name!r}; the points are {', '.join(self._point_names)}"
             )
         k = self._point_names.index(name)
-        return slice(self.n_axes * k, self.n_axes * (k + 1))
+        return slice(self._point_dim * k, self._point_dim * (k + 1))
+
+    def column(self, name: str) -> int:
+        """Index of a named extra column, e.g. ``X[:, movements.column("aperture")]``.
+
+        Raises
+        ------
+        ValueError
+            If the set has no extra column of that name.
+        """
+        if name not in self._column_names:
+            shown = ", ".join(self._column_names) or "none"
+            raise ValueError(f"no column named {name!r}; the named columns are {shown}")
+        return self._point_dim * len(self._point_names) + self._column_names.index(name)
 
     # ------------------------------------------------------- container protocol
 
@@ -213,10 +275,10 @@ class MovementSet:
         return MovementSet.concat([self, other])
 
     def __repr__(self) -> str:
-        kinds = ", ".join(f"{k}: {n}" for k, n in _counts(self._labels).items())
+        kinds = ", ".join(f"{k}: {n}" for k, n in counts(self._labels).items())
         return (
             f"MovementSet({len(self)} sequences [{kinds}], D={self.n_dims}, "
-            f"d={self._parameters.shape[1]}, rate={_format_rate(self._rates)})"
+            f"d={self._parameters.shape[1]}, rate={format_rate(self._rates)})"
         )
 
     # -------------------------------------------------------------- deriving
@@ -281,6 +343,9 @@ class MovementSet:
         *,
         rate=None,
         point_names: Sequence[str] | None = None,
+        point_dim: int | None = None,
+        column_names: Sequence[str] | None = None,
+        units: str | None = None,
     ) -> MovementSet:
         """Apply ``function`` to every sequence; labels, settings and subjects are kept.
 
@@ -291,9 +356,12 @@ class MovementSet:
             (T'_k, D'), e.g. ``lambda X: center(X, names)``.
         rate : float or array-like of shape (K,), optional
             Frame rate of the results, Hz. Default: unchanged.
-        point_names : sequence of str, optional
-            Names for the results' points. Default: unchanged (D' must then
-            equal D).
+        point_names, point_dim, column_names, units : optional
+            The results' points, coordinates per point, extra columns and
+            units (see :class:`MovementSet`). Each defaults to the set's own,
+            so a D' other than D needs new names, e.g.
+            ``column_names=[*movements.column_names, "aperture"]`` for a
+            function that appends an aperture column.
 
         Returns
         -------
@@ -305,20 +373,24 @@ class MovementSet:
             self._parameters,
             self._rates if rate is None else rate,
             point_names=self._point_names if point_names is None else point_names,
+            point_dim=self._point_dim if point_dim is None else point_dim,
+            column_names=self._column_names if column_names is None else column_names,
+            units=self._units if units is None else units,
             subjects=self._subjects,
             metadata=self._metadata,
         )
 
     @classmethod
     def concat(cls, sets: Iterable[MovementSet]) -> MovementSet:
-        """Join sets with the same points and setting dimension, in order.
+        """Join sets with the same columns, units and setting dimension, in order.
 
         The result keeps the metadata entries on which all sets agree.
 
         Raises
         ------
         ValueError
-            If there are no sets, or their points, D or d differ.
+            If there are no sets, or their points, point_dim, named columns,
+            units or d differ.
         """
         sets = list(sets)
         if not sets:
@@ -328,11 +400,10 @@ class MovementSet:
                 raise TypeError(f"concat joins MovementSets (got {type(item).__name__})")
         first = sets[0]
         for item in sets[1:]:
-            if item._point_names != first._point_names or item.n_dims != first.n_dims:
+            if item._layout() != first._layout():
                 raise ValueError(
-                    "cannot concatenate sets with different points: "
-                    f"{first._point_names} (D={first.n_dims}) vs "
-                    f"{item._point_names} (D={item.n_dims})"
+                    "cannot concatenate sets with different columns: "
+                    f"{first._describe_layout()} vs {item._describe_layout()}"
                 )
             if item._parameters.shape[1] != first._parameters.shape[1]:
                 raise ValueError(
@@ -350,6 +421,9 @@ class MovementSet:
             np.concatenate([item._parameters for item in sets]),
             np.concatenate([item._rates for item in sets]),
             point_names=first._point_names,
+            point_dim=first._point_dim,
+            column_names=first._column_names,
+            units=first._units,
             subjects=[name for item in sets for name in item._subjects],
             metadata=metadata,
         )
@@ -364,42 +438,27 @@ class MovementSet:
             self._parameters[indices],
             self._rates[indices],
             point_names=self._point_names,
+            point_dim=self._point_dim,
+            column_names=self._column_names,
+            units=self._units,
             subjects=[self._subjects[i] for i in indices],
             metadata=self._metadata,
+        )
+
+    def _layout(self) -> tuple:
+        return self._point_names, self._point_dim, self._column_names, self._units
+
+    def _describe_layout(self) -> str:
+        return (
+            f"points {list(self._point_names)} x {self._point_dim} in {self._units or '?'}, "
+            f"columns {list(self._column_names)}"
         )
 
     # ---------------------------------------------------------------- summary
 
     def summary(self) -> str:
         """A few lines describing the set: sizes, types, settings, rate, lengths."""
-        lengths = self.lengths
-        durations = self.durations
-        lines = [
-            f"{_plural(len(self), 'sequence')}, {self.n_dims} dimensions "
-            f"({len(self._point_names)} points x {self.n_axes}: {', '.join(self._point_names)})",
-            f"rate: {_format_rate(self._rates)} Hz",
-            f"frames per sequence: {lengths.min()}-{lengths.max()} (mean {lengths.mean():.1f}); "
-            f"duration {durations.min():.2f}-{durations.max():.2f} s",
-        ]
-        for label, count in _counts(self._labels).items():
-            mask = np.array([name == label for name in self._labels])
-            settings = group_settings(self._parameters[mask], tol=0.0).settings
-            line = (
-                f"label {label!r}: {_plural(count, 'sequence')} at "
-                f"{_plural(len(settings), 'setting')}"
-            )
-            if settings.shape[1]:
-                low, high = settings.min(axis=0), settings.max(axis=0)
-                line += ", range " + " x ".join(
-                    f"[{a:.3g}, {b:.3g}]" for a, b in zip(low, high, strict=True)
-                )
-            lines.append(line)
-        subjects = sorted(set(self._subjects) - {""})
-        if subjects:
-            lines.append(f"subjects: {', '.join(subjects)}")
-        for key, value in self._metadata.items():
-            lines.append(f"{key}: {value}")
-        return "\n".join(lines)
+        return "\n".join(summary_lines(self))
 
     # ------------------------------------------------------------ persistence
 
@@ -416,22 +475,7 @@ class MovementSet:
         Path
             The file written.
         """
-        path = Path(path)
-        with path.open("wb") as stream:
-            np.savez_compressed(
-                stream,
-                format=np.array(_FORMAT),
-                format_version=np.array(_FORMAT_VERSION),
-                data=np.concatenate(self._sequences),
-                lengths=self.lengths,
-                labels=np.array(self._labels, dtype=str),
-                parameters=self._parameters,
-                rates=self._rates,
-                point_names=np.array(self._point_names, dtype=str),
-                subjects=np.array(self._subjects, dtype=str),
-                metadata=np.array(json.dumps(self._metadata)),
-            )
-        return path
+        return write_set(self, path)
 
     @classmethod
     def load(cls, path) -> MovementSet:
@@ -442,164 +486,4 @@ class MovementSet:
         ValueError
             If the file is not a MovementSet archive or has a newer format.
         """
-        with np.load(Path(path), allow_pickle=False) as archive:
-            if "format" not in archive.files or str(archive["format"]) != _FORMAT:
-                raise ValueError(
-                    f"{path} is not a MovementSet file (no '{_FORMAT}' marker); "
-                    "to read plain arrays use parametric_hmm.datasets.load_numpy"
-                )
-            version = int(archive["format_version"])
-            if version > _FORMAT_VERSION:
-                raise ValueError(
-                    f"{path} has MovementSet format version {version}, newer than this "
-                    f"library reads ({_FORMAT_VERSION}); upgrade parametric-hmm"
-                )
-            boundaries = np.cumsum(archive["lengths"])[:-1]
-            return cls(
-                np.split(archive["data"], boundaries),
-                [str(name) for name in archive["labels"]],
-                archive["parameters"],
-                archive["rates"],
-                point_names=[str(name) for name in archive["point_names"]],
-                subjects=[str(name) for name in archive["subjects"]],
-                metadata=json.loads(str(archive["metadata"])),
-            )
-
-
-# ------------------------------------------------------------------ validation
-
-
-def _check_sequences(sequences) -> tuple[np.ndarray, ...]:
-    if isinstance(sequences, np.ndarray) and sequences.ndim == 2:
-        raise TypeError(
-            "sequences must be a list of (T_k, D) arrays (got one 2-D array; wrap it in a list)"
-        )
-    try:
-        items = list(sequences)
-    except TypeError:
-        raise TypeError(
-            f"sequences must be a list of (T_k, D) arrays (got {type(sequences).__name__})"
-        ) from None
-    if not items:
-        raise ValueError("a MovementSet needs at least one sequence (got none)")
-    checked = []
-    for k, item in enumerate(items):
-        X = np.array(item, dtype=float)
-        if X.ndim != 2 or X.shape[0] < 1 or X.shape[1] < 1:
-            raise ValueError(
-                f"sequence {k} must be a 2-D array of shape (n_frames, n_dims) with at least "
-                f"one frame and one column (got shape {X.shape})"
-            )
-        if X.shape[1] != (checked[0].shape[1] if checked else X.shape[1]):
-            raise ValueError(
-                f"all sequences must have the same number of columns D: sequence 0 has "
-                f"{checked[0].shape[1]}, sequence {k} has {X.shape[1]}"
-            )
-        if not np.all(np.isfinite(X)):
-            frames = np.flatnonzero(~np.all(np.isfinite(X), axis=1))
-            raise ValueError(
-                f"sequence {k} has non-finite values in frames {_frame_list(frames)}; "
-                "fill marker gaps first (parametric_hmm.datasets.fill_gaps)"
-            )
-        X.setflags(write=False)
-        checked.append(X)
-    return tuple(checked)
-
-
-def _check_strings(values, n_sequences: int, name: str) -> tuple[str, ...]:
-    if isinstance(values, str):
-        raise TypeError(f"{name} must be a sequence of str, one per sequence (got one str)")
-    values = tuple(values)
-    if len(values) != n_sequences:
-        raise ValueError(
-            f"{name} must have one entry per sequence: {n_sequences} (got {len(values)})"
-        )
-    for value in values:
-        if not isinstance(value, str):
-            raise TypeError(f"{name} must be strings (got {type(value).__name__}: {value!r})")
-    return values
-
-
-def _check_parameters(parameters, n_sequences: int) -> np.ndarray:
-    array = np.array(parameters, dtype=float)
-    if array.ndim == 1:
-        array = array.reshape(-1, 1)
-    if array.ndim != 2 or array.shape[0] != n_sequences:
-        raise ValueError(
-            f"parameters must have shape (n_sequences, d) = ({n_sequences}, d) "
-            f"(got {np.shape(parameters)})"
-        )
-    if not np.all(np.isfinite(array)):
-        raise ValueError("parameters must be finite")
-    array.setflags(write=False)
-    return array
-
-
-def _check_rates(rate, n_sequences: int) -> np.ndarray:
-    array = np.array(rate, dtype=float)
-    if array.ndim == 0:
-        array = np.full(n_sequences, float(array))
-    if array.shape != (n_sequences,):
-        raise ValueError(
-            f"rate must be one number or one per sequence, shape ({n_sequences},) "
-            f"(got shape {np.shape(rate)})"
-        )
-    if not np.all(np.isfinite(array) & (array > 0)):
-        raise ValueError(f"rate must be positive and finite, in Hz (got {rate!r})")
-    array.setflags(write=False)
-    return array
-
-
-def _check_point_names(point_names, n_dims: int) -> tuple[str, ...]:
-    if point_names is None:
-        if n_dims % 3:
-            raise ValueError(
-                f"cannot name points for D={n_dims} columns (not a multiple of 3); pass point_names"
-            )
-        return tuple(f"p{k}" for k in range(n_dims // 3))
-    names = _check_strings(point_names, len(tuple(point_names)), "point_names")
-    if not names:
-        raise ValueError("point_names must name at least one point")
-    if len(set(names)) != len(names):
-        raise ValueError(f"point_names must be unique (got {list(names)})")
-    if n_dims % len(names):
-        raise ValueError(
-            f"D={n_dims} columns do not split evenly over {len(names)} points {list(names)}"
-        )
-    return names
-
-
-def _check_metadata(metadata) -> dict:
-    if metadata is None:
-        return {}
-    if not isinstance(metadata, Mapping):
-        raise TypeError(f"metadata must be a mapping (got {type(metadata).__name__})")
-    try:
-        return json.loads(json.dumps(dict(metadata)))
-    except TypeError as error:
-        raise TypeError(f"metadata must be JSON serialisable: {error}") from None
-
-
-# --------------------------------------------------------------------- helpers
-
-
-def _counts(values) -> dict[str, int]:
-    counts: dict[str, int] = {}
-    for value in values:
-        counts[value] = counts.get(value, 0) + 1
-    return counts
-
-
-def _plural(count: int, noun: str) -> str:
-    return f"{count} {noun}" + ("" if count == 1 else "s")
-
-
-def _format_rate(rates: np.ndarray) -> str:
-    if np.all(rates == rates[0]):
-        return f"{rates[0]:g}"
-    return f"{rates.min():g}-{rates.max():g}"
-
-
-def _frame_list(frames: np.ndarray, limit: int = 8) -> str:
-    shown = ", ".join(str(int(f)) for f in frames[:limit])
-    return shown + (f", ... ({len(frames)} frames)" if len(frames) > limit else "")
+        return cls(**read_set(path))

@@ -12,6 +12,7 @@ from pathlib import Path
 
 import numpy as np
 
+from .._loader_options import TrialOptions, shared_options
 from ..movement_set import MovementSet
 from ._common import (
     FormatError,
@@ -24,6 +25,7 @@ from ._common import (
 __all__ = ["load_csv"]
 
 
+@shared_options("label", "parameter", "units", "max_gap", "zero_is_gap", "subject")
 def load_csv(
     path,
     *,
@@ -48,15 +50,12 @@ def load_csv(
         Frame rate, Hz. Needed without a ``time`` column; with one it must agree.
     point_names : sequence of str, optional
         Points to keep, in this order. Default: all, in header order.
-    label, parameter, max_gap, zero_is_gap, subject
-        As in :func:`load_c3d`.
-    units : {"m", "cm", "mm"}, default "m"
-        Units of the coordinates.
+    {shared_options}
 
     Returns
     -------
     MovementSet
-        One sequence, metres.
+        One sequence, metres, ``point_dim`` 3 (or 2 for x, y columns only).
 
     Raises
     ------
@@ -89,7 +88,7 @@ def load_csv(
     )
     lower = [name.lower() for name in header]
     time = values[:, lower.index("time")] if "time" in lower else None
-    names, columns = _coordinate_columns(header, point_names, path)
+    names, columns, point_dim = _coordinate_columns(header, point_names, path)
     rate = _csv_rate(time, rate, path)
     return single_trial(
         values[:, columns],
@@ -97,16 +96,14 @@ def load_csv(
         names=names,
         units=units,
         path=path,
-        max_gap=max_gap,
-        zero_is_gap=zero_is_gap,
-        label=label,
-        parameter=parameter,
-        subject=subject,
+        options=TrialOptions(label, parameter, max_gap, zero_is_gap, subject),
         file_format="CSV",
+        point_dim=point_dim,
     )
 
 
-def _coordinate_columns(header: list[str], points, path: Path) -> tuple[list[str], list[int]]:
+def _coordinate_columns(header: list[str], points, path: Path) -> tuple[list[str], list[int], int]:
+    """Point names, their columns (x, y[, z] each) and the coordinates per point."""
     found: dict[str, dict[str, int]] = {}
     for k, name in enumerate(header):
         if name.lower() in ("time", "frame"):
@@ -136,7 +133,7 @@ def _coordinate_columns(header: list[str], points, path: Path) -> tuple[list[str
     for name in names:
         if name not in found:
             raise ValueError(f"{path} has no point {name!r}; its points are {', '.join(found)}")
-    return names, [found[name][a] for name in names for a in axes]
+    return names, [found[name][a] for name in names for a in axes], len(axes)
 
 
 def _csv_rate(time, rate, path: Path) -> float:

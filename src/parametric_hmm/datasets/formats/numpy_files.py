@@ -7,17 +7,21 @@ from pathlib import Path
 
 import numpy as np
 
-from ..movement_set import _FORMAT, MovementSet
+from .._loader_options import TrialOptions, shared_options
+from .._set_file import FORMAT
+from ..movement_set import MovementSet
 from ._common import check_rate, finish_trial, trial_set
 
 __all__ = ["load_numpy"]
 
 
+@shared_options("label", "parameter", "units", "max_gap", "zero_is_gap", "subject")
 def load_numpy(
     path,
     *,
     rate: float | None = None,
     point_names: Sequence[str] | None = None,
+    point_dim: int = 3,
     label: str = "unlabelled",
     parameter=None,
     units: str = "m",
@@ -37,11 +41,11 @@ def load_numpy(
     rate : float
         Frame rate, Hz (required for plain arrays).
     point_names : sequence of str, optional
-        Names of the points (the arrays carry none); default one per 3 columns.
-    label, parameter, units, max_gap, subject
-        As in :func:`load_csv`.
-    zero_is_gap : bool, default False
-        Treat all-zero points as missing.
+        Names of the points (the arrays carry none); default one per
+        ``point_dim`` columns.
+    point_dim : {3, 2}, default 3
+        Coordinates per point (the arrays do not say).
+    {shared_options}
 
     Returns
     -------
@@ -53,7 +57,7 @@ def load_numpy(
         arrays = [content]
     else:
         with content:
-            if "format" in content.files and str(content["format"]) == _FORMAT:
+            if "format" in content.files and str(content["format"]) == FORMAT:
                 return MovementSet.load(path)
             arrays = [content[name] for name in content.files]
     if not arrays:
@@ -61,6 +65,7 @@ def load_numpy(
     if rate is None:
         raise ValueError(f"{path} holds plain arrays without a frame rate; pass rate= (Hz)")
     rate = check_rate(rate)
+    options = TrialOptions(label, parameter, max_gap, zero_is_gap, subject)
     if isinstance(point_names, str):
         raise TypeError("point_names must be a list of point names (got one str)")
     sequences = []
@@ -70,7 +75,11 @@ def load_numpy(
             raise ValueError(
                 f"{path}: array {k} must have shape (n_frames, n_dims) (got {X.shape})"
             )
-        names = list(point_names) if point_names is not None else _default_names(X.shape[1], path)
+        names = (
+            list(point_names)
+            if point_names is not None
+            else _default_names(X.shape[1], point_dim, path)
+        )
         sequences.append(
             finish_trial(
                 X,
@@ -78,23 +87,23 @@ def load_numpy(
                 names=names,
                 units=units,
                 path=f"{path} (sequence {k})" if len(arrays) > 1 else path,
-                max_gap=max_gap,
-                zero_is_gap=zero_is_gap,
+                options=options,
             )
         )
     return trial_set(
         sequences,
         rate=rate,
         names=names,
-        label=label,
-        parameter=parameter,
-        subject=subject,
         path=path,
+        options=options,
         file_format="NumPy",
+        point_dim=point_dim,
     )
 
 
-def _default_names(n_dims: int, path: Path) -> list[str]:
-    if n_dims % 3:
-        raise ValueError(f"{path}: {n_dims} columns are not 3-D points; pass point_names")
-    return [f"p{k}" for k in range(n_dims // 3)]
+def _default_names(n_dims: int, point_dim: int, path: Path) -> list[str]:
+    if n_dims % point_dim:
+        raise ValueError(
+            f"{path}: {n_dims} columns are not {point_dim}-D points; pass point_names or point_dim"
+        )
+    return [f"p{k}" for k in range(n_dims // point_dim)]
