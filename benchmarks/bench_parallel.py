@@ -120,7 +120,7 @@ def same_recognitions(a, b):
         x.label == y.label
         and x.log_likelihoods == y.log_likelihoods
         and x.probabilities == y.probabilities
-        and all(np.array_equal(x.parameters[k], y.parameters[k]) for k in x.parameters)
+        and all(np.array_equal(x.settings[k], y.settings[k]) for k in x.settings)
         for x, y in zip(a, b, strict=True)
     )
 
@@ -194,7 +194,7 @@ def main(argv=None):
             ph.save(model, files[-1])
         data = os.path.join(folder, "movements.npz")
         MovementSet(
-            movements, list(test.labels)[:n_movements], test.parameters[:n_movements],
+            movements, list(test.labels)[:n_movements], test.settings[:n_movements],
             60.0, point_names=test.point_names,
         ).save(data)  # fmt: skip
         command = ["recognize", *files, data, "--json", "--no-progress"]

@@ -49,7 +49,7 @@ def main(argv=None):
     args = parser.parse_args(argv)
 
     movements = paper_protocol(seed=0)["train"].select(label="point")
-    n_settings = len(np.unique(movements.parameters, axis=0))
+    n_settings = len(np.unique(movements.settings, axis=0))
     print(
         f"data: {len(movements)} sequences, {n_settings} settings, {movements.n_dims}-D, "
         f"{movements.rate:g} Hz; backend {BACKEND}; {os.cpu_count()} CPUs"

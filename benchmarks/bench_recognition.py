@@ -242,7 +242,7 @@ def main(argv=None):
         agreement.append(
             (
                 best == result.label,
-                np.linalg.norm(dense[best][0] - result.parameters[best]),
+                np.linalg.norm(dense[best][0] - result.settings[best]),
                 result.log_likelihoods[best] - dense[best][1],
             )
         )

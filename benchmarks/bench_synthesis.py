@@ -48,7 +48,7 @@ def main() -> None:
     setting = model.exemplar_settings_[4]
     demos = [
         ph.resample(X, 100)
-        for X, p in zip(train, train.parameters, strict=True)
+        for X, p in zip(train, train.settings, strict=True)
         if np.allclose(p, setting, atol=1e-3)
     ]
     start, goal = demos[0][0], demos[0][-1]

@@ -33,7 +33,7 @@ def main(argv=None) -> None:
         cpu.append(time.process_time() - start_cpu)
         result = diagnostic_baseline(protocol["train"], protocol["test"])
         rates.append(result.accuracy)
-        rows = protocol["test"].parameters[:, 1]
+        rows = protocol["test"].settings[:, 1]
         correct = np.array(result.predicted) == np.array(result.labels)
         per_row = "  ".join(
             f"y={100 * y:.1f} cm: {100 * correct[rows == y].mean():5.1f} %" for y in np.unique(rows)

@@ -73,3 +73,35 @@ def test_from_old_import_works_in_a_fresh_interpreter():
         "warned: parametric_hmm.grid is deprecated: import from parametric_hmm.layouts"
         in out.stdout
     )
+
+
+def test_renamed_result_fields_keep_their_old_names_with_a_warning(toy_point_model):
+    from conftest import reach
+
+    X = reach([0.4, 0.3])
+    estimate = toy_point_model.estimate(X)
+    with pytest.warns(DeprecationWarning, match="parameter is deprecated: use setting"):
+        assert estimate.parameter is estimate.setting
+    recognition = ph.MovementRecognizer({"point": toy_point_model}).recognize(X)
+    with pytest.warns(DeprecationWarning, match="parameters is deprecated: use settings"):
+        assert recognition.parameters is recognition.settings
+    with pytest.warns(DeprecationWarning, match="parameter is deprecated: use setting"):
+        assert recognition.parameter is recognition.setting
+    with pytest.warns(DeprecationWarning, match="ParameterEstimate is deprecated"):
+        assert ph.ParameterEstimate is ph.SettingEstimate
+
+
+def test_a_movement_set_takes_and_gives_its_settings_under_the_old_name_too():
+    import numpy as np
+
+    sequences, settings = [np.zeros((3, 3)), np.ones((4, 3))], [[0.1], [0.2]]
+    with pytest.warns(DeprecationWarning, match=r"MovementSet\(parameters=...\) is deprecated"):
+        old = ph.MovementSet(sequences, ["a", "b"], parameters=settings, rate=60.0)
+    new = ph.MovementSet(sequences, ["a", "b"], settings, 60.0)
+    np.testing.assert_array_equal(old.settings, new.settings)
+    with pytest.warns(DeprecationWarning, match="parameters is deprecated: use settings"):
+        np.testing.assert_array_equal(old.parameters, new.settings)
+    with pytest.warns(DeprecationWarning, match=r"select\(parameter=...\) is deprecated"):
+        assert len(new.select(parameter=[0.2])) == 1
+    with pytest.raises(TypeError, match="needs the settings and the rate"):
+        ph.MovementSet(sequences, ["a", "b"], settings)

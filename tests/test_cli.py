@@ -132,7 +132,7 @@ def test_synthesize_with_frames_rate_and_a_plot(model_file, tmp_path):
 def test_synthesize_names_columns_dim_k_for_a_model_without_point_names(tmp_path):
     movements = simulate_table_top("point", CORNERS, repetitions=2, seed=3)
     model = ph.ParametricHMM(n_states=6, min_duration=3, max_duration=6, n_samples=30)
-    model.fit(movements.sequences, movements.parameters)
+    model.fit(movements.sequences, movements.settings)
     path = ph.save(model, tmp_path / "plain.phmm")
     out = tmp_path / "plain.csv"
     assert main(["synthesize", str(path), "--at", "0.0,0.2", "-o", str(out)]) == 0

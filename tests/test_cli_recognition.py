@@ -35,8 +35,8 @@ def test_recognize_prints_json_with_labels_settings_and_probabilities(
     rows = json.loads(capsys.readouterr().out)
     assert [row["true_label"] for row in rows] == ["grasp", "grasp", "point"]
     assert [row["label"] for row in rows] == ["grasp", "grasp", "point"]
-    for row, truth in zip(rows, test.parameters, strict=True):
-        assert np.linalg.norm(np.array(row["parameter"]) - truth) < 0.05
+    for row, truth in zip(rows, test.settings, strict=True):
+        assert np.linalg.norm(np.array(row["setting"]) - truth) < 0.05
         assert sum(row["probabilities"].values()) == pytest.approx(1.0)
 
 

@@ -27,7 +27,7 @@ def test_a_pose_array_becomes_one_sequence_of_named_3d_points():
     assert movements.point_names == list(MEDIAPIPE_POSE_33)
     assert (movements.point_dim, movements.units, movements.rate) == (3, "normalised", 30.0)
     np.testing.assert_array_equal(movements[0][:, movements.point_columns("nose")], array[:, 0])
-    assert movements.labels == ["wave"] and movements.parameters.shape == (1, 0)
+    assert movements.labels == ["wave"] and movements.settings.shape == (1, 0)
 
 
 def test_a_2d_hand_array_with_visibility_fills_the_unseen_landmarks():
@@ -41,7 +41,7 @@ def test_a_2d_hand_array_with_visibility_fills_the_unseen_landmarks():
     )
     assert (movements.point_dim, movements.n_points, movements.units) == (2, 21, "px")
     np.testing.assert_allclose(movements[0][3, movements.point_columns("thumb_tip")], [3, 6])
-    assert movements.parameters.tolist() == [[0.05]]
+    assert movements.settings.tolist() == [[0.05]]
 
 
 @pytest.mark.parametrize(

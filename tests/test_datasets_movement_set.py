@@ -30,7 +30,7 @@ def test_attributes_describe_the_sequences():
     movements = small_set()
     assert len(movements) == 4
     assert movements.labels == ["point", "grasp", "point", "grasp"]
-    assert movements.parameters.shape == (4, 2)
+    assert movements.settings.shape == (4, 2)
     assert movements.rate == 60.0 and isinstance(movements.rate, float)
     assert movements.point_names == ["wrist", "tip"]
     assert (movements.n_dims, movements.n_axes) == (6, 3)
@@ -48,16 +48,16 @@ def test_the_set_copies_its_input_and_its_arrays_are_read_only():
     with pytest.raises(ValueError, match="read-only"):
         movements[0][0, 0] = 1.0
     with pytest.raises(ValueError, match="read-only"):
-        movements.parameters[0, 0] = 1.0
+        movements.settings[0, 0] = 1.0
     movements.sequences.append(X)  # a fresh list: the set does not change
     assert len(movements) == 1
 
 
 def test_one_dimensional_parameters_are_a_single_setting_and_none_is_allowed():
     movements = MovementSet([np.zeros((2, 3))] * 2, ["a", "b"], np.array([0.1, 0.2]), 60.0)
-    assert movements.parameters.shape == (2, 1)
+    assert movements.settings.shape == (2, 1)
     unset = MovementSet([np.zeros((2, 3))], ["a"], np.zeros((1, 0)), 60.0)
-    assert unset.parameters.shape == (1, 0)
+    assert unset.settings.shape == (1, 0)
     assert "label 'a': 1 sequence at 1 setting" in unset.summary()
 
 
@@ -92,17 +92,17 @@ def test_iteration_and_indexing():
         movements[2:2]
 
 
-def test_select_by_label_parameter_and_subject():
+def test_select_by_label_setting_and_subject():
     movements = small_set()
     assert movements.select(label="grasp").lengths.tolist() == [7, 4]
     assert len(movements.select(label=["grasp", "point"])) == 4
-    assert movements.select(parameter=(0.3, 0.2)).lengths.tolist() == [6, 4]
-    assert movements.select(parameter=(0.3005, 0.2), atol=0.001).lengths.tolist() == [6, 4]
+    assert movements.select(setting=(0.3, 0.2)).lengths.tolist() == [6, 4]
+    assert movements.select(setting=(0.3005, 0.2), atol=0.001).lengths.tolist() == [6, 4]
     assert movements.select(label="point", subject="ben").lengths.tolist() == [6]
     with pytest.raises(ValueError, match=r"no sequence matches label='wave'.*'grasp', 'point'"):
         movements.select(label="wave")
-    with pytest.raises(ValueError, match="parameter must have 2 components"):
-        movements.select(parameter=0.3)
+    with pytest.raises(ValueError, match="setting must have 2 components"):
+        movements.select(setting=0.3)
 
 
 def test_concatenation_keeps_order_and_agreeing_metadata():
@@ -155,7 +155,7 @@ def test_save_and_load_round_trip_exactly_without_pickle(tmp_path):
         np.testing.assert_array_equal(X, Y)
     assert loaded.labels == movements.labels
     assert loaded.subjects == movements.subjects
-    np.testing.assert_array_equal(loaded.parameters, movements.parameters)
+    np.testing.assert_array_equal(loaded.settings, movements.settings)
     np.testing.assert_array_equal(loaded.rates, movements.rates)
     assert loaded.point_names == movements.point_names
     assert loaded.metadata == movements.metadata
@@ -201,7 +201,7 @@ def test_summary_names_sizes_labels_settings_and_rate():
         ({"labels": ["a", "b"]}, ValueError, "one entry per sequence: 1"),
         ({"labels": [1]}, TypeError, "labels must be strings"),
         ({"parameters": [[0.0], [1.0]]}, ValueError, r"shape \(n_sequences, d\) = \(1, d\)"),
-        ({"parameters": [[np.inf]]}, ValueError, "parameters must be finite"),
+        ({"parameters": [[np.inf]]}, ValueError, "settings must be finite"),
         ({"rate": -60.0}, ValueError, "rate must be positive"),
         ({"rate": [60.0, 30.0]}, ValueError, r"one per sequence, shape \(1,\)"),
         ({"point_names": ["a", "a"]}, ValueError, "unique"),
@@ -259,7 +259,7 @@ def test_any_valid_set_survives_a_file_round_trip(tmp_path_factory, lengths, n_p
     loaded = MovementSet.load(movements.save(path))
     assert json.dumps(loaded.metadata) == json.dumps(movements.metadata)
     assert [X.tolist() for X in loaded] == [X.tolist() for X in movements]
-    assert loaded.parameters.tolist() == movements.parameters.tolist()
+    assert loaded.settings.tolist() == movements.settings.tolist()
     assert loaded.rates.tolist() == movements.rates.tolist()
 
 

@@ -59,7 +59,7 @@ def test_start_end_events_cut_a_session_into_trials(tmp_path, session, first_fra
     )
     assert len(trials) == 3 and trials.point_names == list(POINT_NAMES)
     assert trials.labels == ["point", "grasp", "point"]
-    np.testing.assert_array_equal(trials.parameters, [[0.1, 0.2], [0.3, 0.2], [0.1, 0.3]])
+    np.testing.assert_array_equal(trials.settings, [[0.1, 0.2], [0.3, 0.2], [0.1, 0.3]])
     assert trials.metadata["trial_frames"] == [[a + 5, b - 5] for a, b in spans]
     for trial, (first, last) in zip(trials, spans, strict=True):
         np.testing.assert_allclose(trial, frames[first + 5 : last - 4], atol=1e-6)
@@ -197,7 +197,7 @@ def test_a_settings_table_gives_each_trial_of_a_session_its_label_and_setting(tm
         tmp_path / "settings.csv", events=("Start", "End"), point_names=MAPPING
     )
     assert data["train"].labels == ["point", "point"] and data["test"].labels == ["grasp"]
-    np.testing.assert_array_equal(data["train"].parameters, [[0.1, 0.2], [0.2, 0.2]])
+    np.testing.assert_array_equal(data["train"].settings, [[0.1, 0.2], [0.2, 0.2]])
     np.testing.assert_allclose(data["test"][0], frames[spans[2][0] : spans[2][1] + 1], atol=1e-6)
     np.testing.assert_allclose(data["train"][1], frames[spans[1][0] : spans[1][1] + 1], atol=1e-6)
     (tmp_path / "settings.csv").write_text("file,trial,label,x\nsession.c3d,4,point,0.1\n")

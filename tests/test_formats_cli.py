@@ -82,7 +82,7 @@ def test_data_info_names_the_format_of_each_export(tmp_path, capsys):
 def test_train_reads_a_settings_table_of_trials_in_any_format(tmp_path, capsys):
     data = simulate_table_top("point", table_raster(2, 2), repetitions=2, seed=4)
     rows = ["file,label,split,x,y"]
-    for k, (X, p) in enumerate(zip(data.sequences, data.parameters, strict=True)):
+    for k, (X, p) in enumerate(zip(data.sequences, data.settings, strict=True)):
         name = f"trial{k}.trc" if k % 2 else f"trial{k}.csv"  # TRC and Vicon Nexus CSV mixed
         if k % 2:
             save_trc(tmp_path / name, X, POINT_NAMES, data.rate)

@@ -79,7 +79,7 @@ def test_loader_gives_seven_planar_demos_per_shape(two_shapes):
 
 @needs_lasa
 def test_loader_parameter_is_the_first_frame(two_shapes):
-    parameters = np.asarray(two_shapes.parameters)
+    parameters = np.asarray(two_shapes.settings)
     assert parameters.shape == (14, 2)
     for parameter, sequence in zip(parameters, two_shapes.sequences, strict=True):
         np.testing.assert_array_equal(parameter, np.asarray(sequence)[0])
@@ -313,7 +313,7 @@ def test_phmm_at_a_training_start_reproduces_that_demo(two_shapes):
     for shape in SHAPES:
         indices = np.flatnonzero(labels == shape)
         sequences = [two_shapes.sequences[i] for i in indices]
-        starts = two_shapes.parameters[indices]
+        starts = two_shapes.settings[indices]
         for k in (0, 3):
             synthesis = bench.phmm(sequences, starts, starts[k], 1000, 0.01)
             assert synthesis.shape == (1000, 2)
@@ -329,7 +329,7 @@ def test_phmm_synthesizes_a_fold_whose_training_starts_are_collinear():
     heee = load_lasa("heee")
     train = [0, 1, 2, 4, 5, 6]  # three of these starts share one y, three one x
     sequences = [heee.sequences[i] for i in train]
-    synthesis = bench.phmm(sequences, heee.parameters[train], heee.parameters[3], 1000, 0.01)
+    synthesis = bench.phmm(sequences, heee.settings[train], heee.settings[3], 1000, 0.01)
     assert np.all(np.isfinite(synthesis))
     assert bench.trajectory_rmse(synthesis, heee.sequences[3]) < 10.0
 
@@ -396,7 +396,7 @@ def test_phmm_linear_blends_all_demos_and_beats_the_nearest_demo_on_held_out_sta
         for k in range(len(indices)):
             train = [i for i in indices if i != indices[k]]
             sequences = [two_shapes.sequences[i] for i in train]
-            starts, start = two_shapes.parameters[train], two_shapes.parameters[indices[k]]
+            starts, start = two_shapes.settings[train], two_shapes.settings[indices[k]]
             truth = two_shapes.sequences[indices[k]]
             synthesis = bench.phmm_linear(sequences, starts, start, 1000, 0.01)
             assert synthesis.shape == (1000, 2) and np.all(np.isfinite(synthesis))

@@ -70,7 +70,7 @@ def test_c3d_round_trip_is_exact_to_a_micrometre(tmp_path, movement):
     assert loaded.point_names == list(POINT_NAMES)
     assert loaded.rate == 60.0
     assert loaded.labels == ["grasp"] and loaded.subjects == ["S1"]
-    np.testing.assert_array_equal(loaded.parameters, [[0.15, 0.3]])
+    np.testing.assert_array_equal(loaded.settings, [[0.15, 0.3]])
     np.testing.assert_allclose(loaded[0], movement, atol=1e-6, rtol=0)
 
 
@@ -204,7 +204,7 @@ def test_numpy_files_load_as_sequences(tmp_path, movement):
     reps = load_numpy(tmp_path / "reps.npz", rate=60.0, parameter=(0.15, 0.3))
     assert reps.lengths.tolist() == [len(movement), len(movement[::2])]
     assert reps.point_names == [f"p{k}" for k in range(7)]
-    np.testing.assert_array_equal(reps.parameters, [[0.15, 0.3]] * 2)
+    np.testing.assert_array_equal(reps.settings, [[0.15, 0.3]] * 2)
     saved = simulate_table_top("point", [[0.0, 0.2]], seed=1).save(tmp_path / "set.npz")
     assert load_numpy(saved).labels == ["point"]
 
@@ -356,7 +356,7 @@ def test_a_settings_table_loads_a_folder_of_c3d_trials_with_labels_splits_and_se
     trials += simulate_table_top("grasp", [[0.1, 0.25]], seed=5)
     rows = ["file,label,split,x,y"]
     for k, (X, label, p) in enumerate(
-        zip(trials.sequences, trials.labels, trials.parameters, strict=True)
+        zip(trials.sequences, trials.labels, trials.settings, strict=True)
     ):
         write_c3d(tmp_path / f"trial{k}.c3d", X, C3D_LABELS)
         rows.append(f"trial{k}.c3d,{label},{'train' if k < 2 else 'test'},{p[0]},{p[1]}")
@@ -364,7 +364,7 @@ def test_a_settings_table_loads_a_folder_of_c3d_trials_with_labels_splits_and_se
     data = ph.datasets.load_table(tmp_path / "settings.csv", point_names=MAPPING)
     assert set(data) == {"train", "test"}
     assert data["train"].labels == ["point", "point"] and data["test"].labels == ["grasp"]
-    np.testing.assert_allclose(data["train"].parameters, trials.parameters[:2])
+    np.testing.assert_allclose(data["train"].settings, trials.settings[:2])
     np.testing.assert_allclose(data["test"].sequences[0], trials.sequences[2], atol=1e-6)
 
 

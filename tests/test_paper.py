@@ -214,7 +214,7 @@ def test_corner_subset_keeps_the_four_outer_corners_of_each_type():
     subset = paper.corner_subset(_movements(settings, 2))
     corners = {(x, y) for x in (-0.25, 0.55) for y in (0.10, 0.40)}
     for kind in ("point", "grasp"):
-        chosen = subset.select(label=kind).parameters
+        chosen = subset.select(label=kind).settings
         assert len(chosen) == 8
         assert {tuple(np.round(p, 6)) for p in chosen} == corners
 
@@ -226,7 +226,7 @@ def test_load_data_reads_a_train_and_test_folder(tmp_path):
     test.save(tmp_path / "test.npz")
     data = paper.load_data(tmp_path)
     assert len(data["train"]) == len(train) and len(data["test"]) == len(test)
-    np.testing.assert_array_equal(data["test"].parameters, test.parameters)
+    np.testing.assert_array_equal(data["test"].settings, test.settings)
 
 
 def test_load_data_names_the_missing_file(tmp_path):

@@ -39,8 +39,8 @@ def _same_recognitions(a, b):
         assert x.label == y.label
         assert x.log_likelihoods == y.log_likelihoods
         assert x.probabilities == y.probabilities
-        for label in x.parameters:
-            np.testing.assert_array_equal(x.parameters[label], y.parameters[label])
+        for label in x.settings:
+            np.testing.assert_array_equal(x.settings[label], y.settings[label])
 
 
 @pytest.fixture(scope="module")

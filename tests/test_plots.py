@@ -160,7 +160,7 @@ def test_state_gaussians_draw_the_hand_paths_underneath(model, movements):
     np.testing.assert_array_equal(axes.lines[0].get_xydata(), movements[0][:, 3:5])
     (axes,) = plots.plot_state_gaussians(model, movements, point="tip", setting=(0.3, 0.1)).axes
     assert len(axes.lines) == REPETITIONS + 2
-    recorded = movements.select(parameter=(0.3, 0.1))
+    recorded = movements.select(setting=(0.3, 0.1))
     for line, X in zip(axes.lines[:REPETITIONS], recorded, strict=True):
         np.testing.assert_array_equal(line.get_xydata(), X[:, 3:5])
 
@@ -169,7 +169,7 @@ def test_synthesis_is_drawn_beside_the_movements_recorded_nearest_to_its_setting
     figure = plots.plot_synthesis(model, (0.32, 0.35), movements, point="wrist")
     plane, height = figure.axes
     assert len(plane.lines) == len(height.lines) == REPETITIONS + 1
-    recorded = movements.select(parameter=(0.3, 0.4))
+    recorded = movements.select(setting=(0.3, 0.4))
     for k, X in enumerate(recorded):
         np.testing.assert_array_equal(plane.lines[k].get_xydata(), X[:, 0:2])
         t, z = height.lines[k].get_xydata().T

@@ -160,7 +160,7 @@ def test_features_fit_the_mean_eye_and_the_nearest_target_distance():
     rng = np.random.default_rng(4)
     movements = synthetic_people([1.55, 1.75], rng, repetitions=1)
     features = PointingFeatures(NAMES, eye="head", finger="finger").fit(
-        movements.sequences, movements.parameters
+        movements.sequences, movements.settings
     )
     eyes = np.concatenate([X[:, 3:6] for X in movements])
     np.testing.assert_allclose(features.reference_eye_, eyes.mean(axis=0))
@@ -174,7 +174,7 @@ def test_limb_directions_ignore_where_the_person_stands_and_their_size():
     movements = synthetic_people([1.6], rng, repetitions=1)
     features = PointingFeatures(
         NAMES, eye="head", finger="finger", directions=[("shoulder", "finger")]
-    ).fit(movements.sequences, movements.parameters)
+    ).fit(movements.sequences, movements.settings)
     X = movements.sequences[3]
     moved = (1.3 * X.reshape(len(X), 3, 3) + [0.4, -0.1, 0.7]).reshape(len(X), 9)
     got, reference = features.transform(moved), features.transform(X)
@@ -204,7 +204,7 @@ def test_recognizer_finds_the_targets_of_a_person_of_unseen_height():
         eye="head", finger="finger", directions=[("shoulder", "finger")]
     ).fit(train)
     predictions = np.array([recognizer.predict(X) for X in test])
-    truth = np.asarray(test.parameters)
+    truth = np.asarray(test.settings)
     found = nearest_target(predictions, recognizer.targets_)
     np.testing.assert_allclose(recognizer.targets_[found], truth, atol=1e-9)
     assert np.linalg.norm(predictions - truth, axis=1).mean() < 0.1
@@ -217,7 +217,7 @@ def test_recognizer_names_targets_before_the_movement_ends():
     train = synthetic_people([1.55, 1.70, 1.85], rng, repetitions=2)
     test = synthetic_people([1.66], rng, repetitions=1)
     recognizer = PointingRecognizer(eye="head", finger="finger").fit(train)
-    truth = nearest_target(np.asarray(test.parameters), recognizer.targets_)
+    truth = nearest_target(np.asarray(test.settings), recognizer.targets_)
     early = [recognizer.predict_target(X[: int(0.85 * len(X))], complete=False) for X in test]
     np.testing.assert_array_equal(early, truth)
     start = [recognizer.predict_target(X[:5], complete=False) for X in test]
@@ -230,7 +230,7 @@ def test_plain_likelihood_search_without_the_target_prior():
     test = synthetic_people([1.66], rng, repetitions=1)
     recognizer = PointingRecognizer(eye="head", finger="finger", target_spread=None).fit(train)
     predictions = np.array([recognizer.predict(X) for X in test])
-    lateral = np.abs(predictions - np.asarray(test.parameters))[:, :2]
+    lateral = np.abs(predictions - np.asarray(test.settings))[:, :2]
     assert np.median(lateral) < 0.1
 
 
@@ -320,11 +320,11 @@ def test_a_calibrated_new_person_with_a_strong_habit_is_recognised():
     recognizer = PointingRecognizer(eye="head", finger="finger").fit(train)
     habit = [Rotation.from_rotvec([0.06, 0.08, 0.0]).as_matrix()]
     new = synthetic_people([1.68], rng, repetitions=1, biases=habit)
-    truth = nearest_target(np.asarray(new.parameters), recognizer.targets_)
+    truth = nearest_target(np.asarray(new.settings), recognizer.targets_)
     plain = [recognizer.predict_target(X) for X in new]
     recognizer.calibration = "rotation"  # for a few trials
     few = [0, 8, 18, 26]  # four corners of the grid
-    recognizer.calibrate("new", [new.sequences[i] for i in few], new.parameters[few])
+    recognizer.calibrate("new", [new.sequences[i] for i in few], new.settings[few])
     calibrated = [recognizer.predict_target(X, subject="new") for X in new]
     assert np.mean(np.array(plain) == truth) < 0.8
     assert np.mean(np.array(calibrated) == truth) > 0.95
@@ -334,7 +334,7 @@ def test_without_a_calibrated_subject_predictions_are_unchanged():
     rng = np.random.default_rng(14)
     train = synthetic_people([1.6, 1.8], rng, repetitions=1, biases=BIASES[:2])
     anonymous = ph.MovementSet(
-        train.sequences, train.labels, train.parameters, rate=50.0, point_names=NAMES
+        train.sequences, train.labels, train.settings, rate=50.0, point_names=NAMES
     )
     named = PointingRecognizer(eye="head", finger="finger").fit(train)
     plain = PointingRecognizer(eye="head", finger="finger").fit(anonymous)
@@ -354,11 +354,11 @@ def test_calibration_errors():
     recognizer = PointingRecognizer(eye="head", finger="finger").fit(train)
     trials = train.sequences[:3]
     with pytest.raises(ValueError, match=r"targets must have shape \(3, 3\)"):
-        recognizer.calibrate("a", trials, train.parameters[:2])
+        recognizer.calibrate("a", trials, train.settings[:2])
     with pytest.raises(TypeError, match="non-empty string"):
-        recognizer.calibrate(7, trials, train.parameters[:3])
+        recognizer.calibrate(7, trials, train.settings[:3])
     with pytest.raises(ValueError, match="at least three pointing trials"):
-        recognizer.calibrate("a", trials[:2], train.parameters[:2])
+        recognizer.calibrate("a", trials[:2], train.settings[:2])
     with pytest.raises(ValueError, match="calibration must be one of"):
         PointingRecognizer(eye="head", finger="finger", calibration="affine").fit(train)
 
@@ -379,7 +379,7 @@ def test_real_people_held_out_beat_the_headset_fingertip_ray():
         test = ph.datasets.load_vr_pointing(REAL, participants=[7, 8])
     recognizer = PointingRecognizer().fit(train)
     targets = ph.datasets.vr_pointing_targets()
-    truth = nearest_target(np.asarray(test.parameters), targets)
+    truth = nearest_target(np.asarray(test.settings), targets)
     chosen = test.sequences[::2]
     ours = nearest_target(np.array([recognizer.predict(X) for X in chosen]), targets)
     eye, finger = test.point_columns("headset"), test.point_columns("index_finger")

@@ -57,7 +57,7 @@ def test_thesis_folds_are_stratified_disjoint_and_cover_every_trial(data):
     for fold in folds:
         assert np.intersect1d(fold.train, fold.test).size == 0
         # 6 trials per target, 2 folds: 3 of every target in every test fold
-        classes = nearest_target(data.movements.parameters[fold.test], data.targets)
+        classes = nearest_target(data.movements.settings[fold.test], data.targets)
         assert np.all(np.bincount(classes, minlength=27) == 3)
     with pytest.raises(ValueError, match="n_folds must be an integer >= 2"):
         thesis_folds(data, n_folds=1)
@@ -114,7 +114,7 @@ def test_the_ray_names_every_target_when_the_finger_is_on_the_ray(tmp_path):
     data = PointingData.load(tmp_path)
     fold = leave_one_participant_out(data)[0]
     result = run_fold(MethodSpec("ray", "head_finger_ray"), fold.train, fold.test, data)
-    truth = data.movements.parameters[fold.test]
+    truth = data.movements.settings[fold.test]
     np.testing.assert_array_equal(result.predictions, truth)
     assert set(result.early) == {0.25, 0.5, 0.75, 1.0}
     # early on, the arm is still down: far fewer targets are named
@@ -134,7 +134,7 @@ def test_promp_weights_are_those_of_movement_primitives(data):
         reference.weights(
             phases.copy(), np.hstack([resample(X, 30), np.tile(t, (30, 1))]), lmbda=1e-6
         )
-        for X, t in zip(data.movements[:12], data.movements.parameters[:12], strict=True)
+        for X, t in zip(data.movements[:12], data.movements.settings[:12], strict=True)
     ]
     np.testing.assert_allclose(method.promp_.weight_mean, np.mean(weights, axis=0), atol=1e-8)
 
@@ -209,7 +209,7 @@ def test_final_posture_methods_on_repeated_identical_postures(tmp_path):
     write_capture(tmp_path, participants=(1,), repetitions=4, seed=5, finger_noise=0.0)
     data = PointingData.load(tmp_path)
     fold = thesis_folds(data, n_folds=2)[0]
-    truth = data.movements.parameters[fold.test]
+    truth = data.movements.settings[fold.test]
     nearest = run_fold(MethodSpec("nn", "nearest_posture"), fold.train, fold.test, data)
     np.testing.assert_array_equal(nearest.predictions, truth)
     svm = run_fold(MethodSpec("svm", "svm_final_frame"), fold.train, fold.test, data, fractions=())
@@ -262,7 +262,7 @@ def test_real_capture_ray_fold_names_trials_by_their_dataset_ids():
         )[1:]
     }
     truth = np.array([rows[int(data.trials[k])] for k in result.test])
-    np.testing.assert_allclose(truth, data.movements.parameters[result.test])
+    np.testing.assert_allclose(truth, data.movements.settings[result.test])
     accuracy = np.mean(
         nearest_target(result.predictions, data.targets) == nearest_target(truth, data.targets)
     )

@@ -59,7 +59,7 @@ def test_reach_windows_cube_edges_subjects_and_names(tmp_path):
     assert movements.units == "px" and movements.rate == 60.0
     assert movements.subjects[:6] == ["P1"] * 6
     assert movements.metadata["files"][:2] == ["P1_L_01.csv", "P1_L_02.csv"]
-    edges = dict(zip(movements.metadata["files"], movements.parameters[:, 0], strict=True))
+    edges = dict(zip(movements.metadata["files"], movements.settings[:, 0], strict=True))
     assert edges["P2_S_01.csv"] == REACH_TO_GRASP_EDGES["S"] == 0.025
     assert edges["P1_M_02.csv"] == 0.055 and edges["P1_L_01.csv"] == 0.075
     # the reach runs from time[5] to time[30]; x of joint 0 is 100 + 50 t

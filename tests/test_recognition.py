@@ -119,7 +119,7 @@ def test_box_search_with_a_minimum_gain_stops_before_a_step_predicted_to_gain_le
 def test_estimate_recovers_the_setting_of_sampled_movements(toy_point_model):
     p_true = np.array([0.27, 0.41])
     sequences = toy_point_model.model_at(p_true).sample(16, random_state=3)
-    estimates = np.array([toy_point_model.estimate(X).parameter for X in sequences])
+    estimates = np.array([toy_point_model.estimate(X).setting for X in sequences])
     single = np.linalg.norm(estimates - p_true, axis=1)
     # Frames sampled i.i.d. from the state Gaussians are far noisier than a
     # real movement (a state spans ~10 frames of motion): cm-level scatter.
@@ -142,7 +142,7 @@ def test_both_grid_searches_agree_with_a_dense_grid_search(toy_point_model, p_tr
     surface = toy_point_model.loglik_surface(X, fine)
     dense = fine[np.unravel_index(np.nanargmax(surface), surface.shape)]
     for estimate in estimates:
-        assert np.linalg.norm(estimate.parameter - dense) < 0.001
+        assert np.linalg.norm(estimate.setting - dense) < 0.001
         assert estimate.log_likelihood >= np.nanmax(surface) - 1e-6
         assert estimate.converged
 
@@ -152,8 +152,8 @@ def test_best_exemplar_and_started_searches_reach_the_same_optimum(toy_point_mod
     a = toy_point_model.estimate(X)
     b = toy_point_model.estimate(X, search="best-exemplar")
     c = toy_point_model.estimate(X, start=[0.1, 0.45])
-    np.testing.assert_allclose(a.parameter, b.parameter, atol=1e-4)
-    np.testing.assert_allclose(a.parameter, c.parameter, atol=1e-4)
+    np.testing.assert_allclose(a.setting, b.setting, atol=1e-4)
+    np.testing.assert_allclose(a.setting, c.setting, atol=1e-4)
 
 
 def test_recognizer_separates_two_known_models(toy_point_model, toy_grasp_model):
@@ -166,9 +166,9 @@ def test_recognizer_separates_two_known_models(toy_point_model, toy_grasp_model)
         X = recognizer.models[label].model_at(p).sample(1, random_state=k)[0]
         result = recognizer.recognize(X)
         correct += result.label == label
-        errors.append(np.linalg.norm(result.parameter - p))
+        errors.append(np.linalg.norm(result.setting - p))
         assert sum(result.probabilities.values()) == pytest.approx(1.0)
-        assert set(result.parameters) == {"point", "grasp"}
+        assert set(result.settings) == {"point", "grasp"}
     assert correct == 20
     assert np.median(errors) < 0.04
 
@@ -181,7 +181,7 @@ def test_recognizer_accepts_plain_hmms_as_an_ordinary_classifier(toy_point_model
     X = reach(GRID[4], kind="grasp", rng=np.random.default_rng(7))
     result = recognizer.recognize(X)
     assert result.label == "grasp"
-    assert result.parameter is None
+    assert result.setting is None
 
 
 def test_rejection_flags_movements_that_fit_no_model(toy_point_model, toy_grasp_model):
@@ -261,7 +261,7 @@ def test_both_grid_searches_find_the_dense_grid_maximum_on_the_simulator(paper_d
         for search in ("gauss-newton", "hierarchical"):
             estimate = model.estimate(X, search=search)
             assert estimate.log_likelihood >= best - 1e-6, (k, search)
-            assert np.linalg.norm(estimate.parameter - dense) < 0.001, (k, search, dense)
+            assert np.linalg.norm(estimate.setting - dense) < 0.001, (k, search, dense)
 
 
 def test_pruning_changes_no_label_setting_or_probability(paper_data, paper_models):
@@ -275,7 +275,7 @@ def test_pruning_changes_no_label_setting_or_probability(paper_data, paper_model
         pruned, full = pruning.recognize(X), searching.recognize(X)
         assert pruned.label == full.label == test.labels[k]
         assert pruned.probabilities == full.probabilities  # exactly: 0 stays 0
-        np.testing.assert_array_equal(pruned.parameter, full.parameter)
+        np.testing.assert_array_equal(pruned.setting, full.setting)
         assert pruned.log_likelihoods[pruned.label] == full.log_likelihoods[full.label]
         assert list(pruned.log_likelihoods) == list(paper_models)
         for label, value in pruned.log_likelihoods.items():
@@ -308,7 +308,7 @@ def test_streaming_reports_every_movement_once_matching_offline_recognition(pape
         assert abs(event.start_frame - truth.start_frame) < 15
         assert abs(event.end_frame - truth.end_frame) < 20
         assert event.label == truth.label
-        errors.append(np.linalg.norm(event.parameter - truth.parameter))
+        errors.append(np.linalg.norm(event.setting - truth.setting))
         segment = session.frames[event.start_frame : event.end_frame + 1]
         valid = np.all(np.isfinite(segment), axis=1)
         index = np.arange(len(segment))
@@ -317,7 +317,7 @@ def test_streaming_reports_every_movement_once_matching_offline_recognition(pape
         )
         offline = recognizer.recognize(filled)
         assert offline.label == event.label
-        np.testing.assert_allclose(offline.parameter, event.parameter, atol=1e-9)
+        np.testing.assert_allclose(offline.setting, event.setting, atol=1e-9)
     assert np.median(errors) < 0.04  # 3 cm of noise on every coordinate
 
 
@@ -335,7 +335,7 @@ def test_streaming_tolerates_jitter_in_the_frame_rate(paper_models):
     events = ph.StreamingRecognizer(recognizer, rate=session.rate).feed(frames)
     assert [e.label for e in events] == [m.label for m in session.movements]
     errors = [
-        np.linalg.norm(e.parameter - m.parameter)
+        np.linalg.norm(e.setting - m.setting)
         for e, m in zip(events, session.movements, strict=True)
     ]
     assert np.median(errors) < 0.04
@@ -369,7 +369,7 @@ def test_estimate_on_scattered_and_linear_layouts_recovers_the_setting(layout):
     p_true = settings[:3].mean(axis=0)
     estimate = model.estimate(reach(p_true, rng=rng))
     assert estimate.converged
-    assert np.linalg.norm(estimate.parameter - p_true) < 0.03
+    assert np.linalg.norm(estimate.setting - p_true) < 0.03
 
 
 def test_prefix_gradient_equals_central_finite_differences(toy_point_model):
@@ -408,7 +408,7 @@ def test_prefix_estimate_reaches_the_dense_raster_maximum_of_the_prefix_likeliho
     fine_values = [toy_point_model.model_at(p, clip=True).score_prefix(X) for p in fine]
     assert estimate.log_likelihood >= max(fine_values) - 1e-6
     if fraction >= 0.6:  # past the turning point the target is seen: the setting is known
-        assert np.linalg.norm(estimate.parameter - p_true) < 0.03
+        assert np.linalg.norm(estimate.setting - p_true) < 0.03
 
 
 def test_recognizer_classifies_an_unfinished_movement(toy_point_model, toy_grasp_model):
@@ -416,9 +416,9 @@ def test_recognizer_classifies_an_unfinished_movement(toy_point_model, toy_grasp
     X = reach([0.3, 0.4], kind="grasp", rng=np.random.default_rng(18))[:60]
     result = recognizer.recognize(X, complete=False)
     assert result.label == "grasp"
-    assert np.linalg.norm(result.parameter - [0.3, 0.4]) < 0.03
+    assert np.linalg.norm(result.setting - [0.3, 0.4]) < 0.03
     assert result.log_likelihoods["grasp"] == pytest.approx(
-        toy_grasp_model.model_at(result.parameter).score_prefix(X), rel=1e-9
+        toy_grasp_model.model_at(result.setting).score_prefix(X), rel=1e-9
     )
 
 
@@ -511,7 +511,7 @@ def test_recognize_resumable_returns_the_recognition_and_where_searches_go_on(to
     assert rest == {}  # converged
     plain = recognizer.recognize(X, complete=False)
     assert full.label == plain.label and full.log_likelihoods == plain.log_likelihoods
-    np.testing.assert_array_equal(full.parameter, plain.parameter)
+    np.testing.assert_array_equal(full.setting, plain.setting)
 
 
 def test_an_event_holds_its_recognition_and_reads_its_fields():
@@ -521,7 +521,7 @@ def test_an_event_holds_its_recognition_and_reads_its_fields():
     assert event.recognition is recognition
     assert (event.start_frame, event.end_frame) == (10, 20)
     assert event.label == recognition.label == "a"
-    assert event.parameter is recognition.parameter
+    assert event.setting is recognition.setting
     assert event.log_likelihoods is recognition.log_likelihoods
     assert event.probabilities is recognition.probabilities
     with pytest.raises(AttributeError):

@@ -249,9 +249,9 @@ def test_record_demonstrations_varies_between_repetitions(grasp_demos, kinematic
     assert grasp_demos.exemplar.tolist() == [e for e in range(9) for _ in range(3)]
     first, second = grasp_demos.sequences[:2]
     assert len(first) != len(second) or not np.allclose(first, second)
-    scatter = np.linalg.norm(grasp_demos.parameters - TRAIN_RASTER[grasp_demos.exemplar], axis=1)
+    scatter = np.linalg.norm(grasp_demos.settings - TRAIN_RASTER[grasp_demos.exemplar], axis=1)
     assert 0 < scatter.max() < 0.01
-    for sequence, target in zip(grasp_demos.sequences[:3], grasp_demos.parameters[:3], strict=True):
+    for sequence, target in zip(grasp_demos.sequences[:3], grasp_demos.settings[:3], strict=True):
         positions, axes = kinematics.forward_kinematics(sequence[:, :7])
         execution = R.Execution(positions, axes, lifted=False)
         assert R.reach_error("grasp", sequence, execution, target) < 1e-3
@@ -284,7 +284,7 @@ def test_blend_needs_a_full_raster(grasp_demos):
     partial = R.Demonstrations(
         "grasp",
         grasp_demos.sequences[:6],
-        grasp_demos.parameters[:6],
+        grasp_demos.settings[:6],
         np.array([0, 0, 0, 1, 1, 1]),
         TRAIN_RASTER[:2],
         grasp_demos.rate,
@@ -308,7 +308,7 @@ def test_synthesized_trajectories_stay_within_joint_limits(policies, kinematics,
 def test_synthesis_at_an_exemplar_reaches_within_2_cm_and_lifts_the_cube(
     policies, world, grasp_demos
 ):
-    target = grasp_demos.parameters[grasp_demos.exemplar == 1].mean(axis=0)
+    target = grasp_demos.settings[grasp_demos.exemplar == 1].mean(axis=0)
     trajectory = policies["phmm"].trajectory(target)
     world.remove_objects()
     cube = world.add_cube(target)

@@ -106,7 +106,7 @@ def test_a_maximum_on_a_cell_face_is_found_where_the_gradient_jumps():
         start=grid.to_setting(np.array([0.3, 1.0])),
     )
     assert estimate.converged
-    assert estimate.parameter[0] == pytest.approx(0.4, abs=1e-9)
+    assert estimate.setting[0] == pytest.approx(0.4, abs=1e-9)
 
 
 @pytest.mark.parametrize("seed", range(5))
@@ -211,7 +211,7 @@ def test_search_strategies_are_validated_and_agree(toy_point_model):
         for search in ("gauss-newton", "hierarchical", "best-exemplar")
     }
     for result in results.values():
-        np.testing.assert_allclose(result.parameter, results["gauss-newton"].parameter, atol=2e-4)
+        np.testing.assert_allclose(result.setting, results["gauss-newton"].setting, atol=2e-4)
     assert results["gauss-newton"].n_evaluations < results["hierarchical"].n_evaluations
     with pytest.raises(ValueError, match="search must be one of"):
         toy_point_model.estimate(X, search="grid")
@@ -225,7 +225,7 @@ def test_an_evaluation_budget_returns_the_best_setting_evaluated(toy_point_model
     start = np.array([0.2, 0.45])
     one = toy_point_model.estimate(X, start=start, max_evaluations=1)
     assert one.n_evaluations == 1 and not one.converged
-    np.testing.assert_allclose(one.parameter, start, atol=1e-12)
+    np.testing.assert_allclose(one.setting, start, atol=1e-12)
     assert one.log_likelihood == pytest.approx(
         toy_point_model.model_at(start).score(toy_point_model.time_normalise(X)), rel=1e-12
     )
@@ -239,7 +239,7 @@ def test_an_evaluation_budget_returns_the_best_setting_evaluated(toy_point_model
         calls += 1
     assert estimate.converged and estimate.next_setting is None
     assert estimate.log_likelihood >= full.log_likelihood - 1e-3
-    np.testing.assert_allclose(estimate.parameter, full.parameter, atol=1e-3)
+    np.testing.assert_allclose(estimate.setting, full.setting, atol=1e-3)
     assert full.next_setting is None
     for bad in (0, 1.5, -2, "2", True):
         with pytest.raises(ValueError, match="max_evaluations must be a positive integer"):
@@ -285,7 +285,7 @@ def test_provisional_estimates_track_the_prefix_at_a_fixed_cost(paper_models):
         for label, model in paper_models.items():
             # Within one pass per type the estimate is a point the model was evaluated at,
             assert provisional.log_likelihoods[label] == pytest.approx(
-                model.model_at(provisional.parameters[label], clip=True)
+                model.model_at(provisional.settings[label], clip=True)
                 .with_observation_noise(0.02)
                 .score_prefix(model.time_normalise(X, complete=False)),
                 rel=1e-9,

@@ -43,14 +43,14 @@ def test_paper_protocol_has_the_papers_design():
         assert movements.n_dims == 21
         for kind in KINDS:
             chosen = movements.select(label=kind)
-            settings, counts = np.unique(chosen.parameters, axis=0, return_counts=True)
+            settings, counts = np.unique(chosen.settings, axis=0, return_counts=True)
             assert len(settings) == n_positions and set(counts) == {repetitions}
-    test_settings = np.unique(test.parameters, axis=0)
+    test_settings = np.unique(test.settings, axis=0)
     assert len(np.unique(test_settings[:, 0])) == 7  # across the 80 cm width
     assert len(np.unique(test_settings[:, 1])) == 5  # across the 30 cm depth
     x_min, x_max, y_min, y_max = TABLE_REGION
     assert (x_max - x_min, y_max - y_min) == pytest.approx((0.80, 0.30))
-    for settings in (np.unique(train.parameters, axis=0), test_settings):
+    for settings in (np.unique(train.settings, axis=0), test_settings):
         np.testing.assert_allclose(settings.min(axis=0), [x_min, y_min])
         np.testing.assert_allclose(settings.max(axis=0), [x_max, y_max])
 
@@ -85,7 +85,7 @@ def test_movements_start_and_end_within_2_cm_of_the_rest_pose(exact):
 
 def test_grasp_brings_the_fingers_to_the_object(exact):
     grasps = exact.select(label="grasp")
-    for X, (x, y) in zip(grasps, grasps.parameters, strict=True):
+    for X, (x, y) in zip(grasps, grasps.settings, strict=True):
         between = (point(X, "index_tip") + point(X, "thumb_tip")) / 2
         target = np.array([x, y, OBJECT_HEIGHT / 2])
         assert np.linalg.norm(between - target, axis=1).min() < 0.02
@@ -96,7 +96,7 @@ def test_pointing_stops_at_least_10_cm_short_of_the_target(exact):
     pointing = exact.select(label="point")
     shortfall = [
         np.linalg.norm(point(X, "index_tip") - [x, y, 0.0], axis=1).min()
-        for X, (x, y) in zip(pointing, pointing.parameters, strict=True)
+        for X, (x, y) in zip(pointing, pointing.settings, strict=True)
     ]
     assert min(shortfall) >= 0.10
     assert 0.12 < np.mean(shortfall) < 0.20  # "some tens of cm", 15 cm on average
@@ -104,7 +104,7 @@ def test_pointing_stops_at_least_10_cm_short_of_the_target(exact):
 
 def test_pointing_leads_with_the_index_finger(exact):
     pointing = exact.select(label="point")
-    for X, (x, y) in zip(pointing, pointing.parameters, strict=True):
+    for X, (x, y) in zip(pointing, pointing.settings, strict=True):
         target = np.array([x, y, 0.0])
         hold = len(X) // 2
         distance = {

@@ -94,7 +94,7 @@ def test_bad_hyperparameters_fail_before_any_training(kwargs, message):
 
 def negative_position_error(model, sequences, parameters):
     """Scorer: minus the median distance of the estimated from the true settings."""
-    estimates = np.array([model.estimate(X).parameter for X in sequences])
+    estimates = np.array([model.estimate(X).setting for X in sequences])
     return -float(np.median(np.linalg.norm(estimates - parameters, axis=1)))
 
 

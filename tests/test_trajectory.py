@@ -251,7 +251,7 @@ def test_synthesized_movements_are_as_smooth_as_the_demonstrations(noise_free):
     model, _, test = noise_free
     tip = test.point_columns("index_tip")
     demonstrated = np.median([peak_jerk(X, tip) for X in test])
-    pairs = list(zip(test, test.parameters, strict=True))
+    pairs = list(zip(test, test.settings, strict=True))
     free = [peak_jerk(model.synthesize(p, n_frames=len(X)), tip) for X, p in pairs]
     conditioned = [
         peak_jerk(model.synthesize(p, n_frames=len(X), start=X[0], goal=X[-1]), tip)
@@ -265,7 +265,7 @@ def test_a_fingertip_start_moves_the_elbow_with_it(noise_free):
     model, _, test = noise_free
     tip, elbow = test.point_columns("index_tip"), test.point_columns("elbow")
     errors_free, errors_conditioned = [], []
-    for X, p in zip(test, test.parameters, strict=True):
+    for X, p in zip(test, test.settings, strict=True):
         start = np.full(model.n_dims, np.nan)
         start[tip] = X[0, tip]
         free = model.synthesize(p, n_frames=len(X))
@@ -281,7 +281,7 @@ def test_samples_spread_as_the_demonstrations_at_their_setting(noise_free):
     tip = train.point_columns("index_tip")
     ratios = []
     for setting in model.exemplar_settings_:
-        rows = np.flatnonzero(np.all(np.abs(train.parameters - setting) < 1e-3, axis=1))
+        rows = np.flatnonzero(np.all(np.abs(train.settings - setting) < 1e-3, axis=1))
         demonstrations = np.stack([ph.resample(train[k], 100) for k in rows])
         draws = model.sample_trajectories(setting, 200, n_frames=100, random_state=0)
         spread = np.sqrt(np.mean(draws[:, :, tip].var(axis=0)))
@@ -295,7 +295,7 @@ def test_samples_pass_through_the_constraints_and_are_reproducible(noise_free):
     model, train, _ = noise_free
     X = train[0]
     draws = model.sample_trajectories(
-        train.parameters[0],
+        train.settings[0],
         5,
         start=X[0],
         via=[(0.5, X[len(X) // 2])],
@@ -306,7 +306,7 @@ def test_samples_pass_through_the_constraints_and_are_reproducible(noise_free):
     np.testing.assert_allclose(draws[:, 0], np.broadcast_to(X[0], (5, model.n_dims)), atol=1e-9)
     np.testing.assert_allclose(draws[:, 40], np.broadcast_to(X[len(X) // 2], (5, 21)), atol=1e-9)
     again = model.sample_trajectories(
-        train.parameters[0],
+        train.settings[0],
         5,
         start=X[0],
         via=[(0.5, X[len(X) // 2])],
@@ -315,14 +315,14 @@ def test_samples_pass_through_the_constraints_and_are_reproducible(noise_free):
     )
     np.testing.assert_array_equal(draws, again)
     with pytest.raises(ValueError, match="n_samples must be a positive integer"):
-        model.sample_trajectories(train.parameters[0], 0)
+        model.sample_trajectories(train.settings[0], 0)
 
 
 def test_synthesis_error_of_the_paper_protocol_is_no_worse_than_the_spline(
     paper_data, paper_models
 ):
     test = paper_data["test"]
-    raster = paper.raster_of(test.parameters)
+    raster = paper.raster_of(test.settings)
     labels = np.array(test.labels)
     cells = [(1, 1), (2, 3), (3, 5)]  # inner positions: left, centre, right
     for kind, model in paper_models.items():
@@ -330,7 +330,7 @@ def test_synthesis_error_of_the_paper_protocol_is_no_worse_than_the_spline(
         for cell in cells:
             rows = np.flatnonzero((labels == kind) & np.all(raster.cells == cell, axis=1))
             reference = paper.reference_movements([[test[k] for k in rows]])[0]
-            p = test.parameters[rows].mean(axis=0)
+            p = test.settings[rows].mean(axis=0)
             ours.append(
                 synthesis_error(
                     model.synthesize(p, n_frames=len(reference)), reference, trim=0.1

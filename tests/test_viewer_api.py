@@ -125,7 +125,7 @@ def test_recognition_gives_the_recognizers_answer_and_its_likelihood_surface(
         assert status == 200
         expected = recognizer.recognize(X)
         assert payload["label"] == expected.label == label
-        np.testing.assert_allclose(payload["setting"], expected.parameter, rtol=0, atol=1e-12)
+        np.testing.assert_allclose(payload["setting"], expected.setting, rtol=0, atol=1e-12)
         for kind in models:
             assert payload["probabilities"][kind] == pytest.approx(expected.probabilities[kind])
         assert payload["n_frames"] == len(X)
@@ -142,7 +142,7 @@ def test_recognition_gives_the_recognizers_answer_and_its_likelihood_surface(
         # The estimate maximises the likelihood: no raster point lies above it.
         assert np.nanmax(values) <= expected.log_likelihoods[label] + 1e-6
         best = np.unravel_index(np.nanargmax(values), values.shape)
-        assert np.abs(mesh[best] - expected.parameter).max() < 2 * (xs[1] - xs[0])
+        assert np.abs(mesh[best] - expected.setting).max() < 2 * (xs[1] - xs[0])
 
 
 def test_recordings_are_listed_and_served_frame_for_frame(server, recordings):
@@ -431,7 +431,7 @@ def test_the_viewer_refuses_plain_hmms_and_recordings_of_other_points(models, re
     with pytest.raises(TypeError, match="the viewer needs a ParametricHMM"):
         ViewerService({"point": models["point"].model_at([0.1, 0.2])})
     narrow = ph.MovementSet(
-        [X[:, :18] for X in recordings], recordings.labels, recordings.parameters, rate=60.0
+        [X[:, :18] for X in recordings], recordings.labels, recordings.settings, rate=60.0
     )
     with pytest.raises(
         ValueError, match="the recordings have 18 columns per frame but the models 21"
@@ -492,7 +492,7 @@ def test_a_model_of_three_setting_coordinates_is_synthesized_and_recognized_in_s
         X = model.synthesize([0.3, 0.25, 0.15])
         status, result, _ = request(server3, "/api/recognize", {"frames": X.tolist()})
         assert status == 200 and result["label"] == "reach" and result["duration"] is None
-        estimate = ph.MovementRecognizer({"reach": model}).recognize(X).parameter
+        estimate = ph.MovementRecognizer({"reach": model}).recognize(X).setting
         np.testing.assert_allclose(result["setting"], estimate, rtol=0, atol=1e-12)
         surface = result["surface"]
         np.testing.assert_allclose(surface["fixed"], estimate[2:], rtol=0, atol=1e-12)

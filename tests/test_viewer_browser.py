@@ -216,7 +216,7 @@ def test_a_recording_is_recognized_with_probabilities_and_its_likelihood_surface
     expected = ph.MovementRecognizer(models).recognize(recordings.sequences[1])
     assert label == expected.label == "grasp"
     setting_text = page.find_element(By.CSS_SELECTOR, '[data-testid="recognized-setting"]').text
-    assert setting_text == "(" + ", ".join(f"{v:.3f}" for v in expected.parameter) + ")"
+    assert setting_text == "(" + ", ".join(f"{v:.3f}" for v in expected.setting) + ")"
     rows = page.find_elements(By.CSS_SELECTOR, '[data-testid="probabilities"] tr')
     shown = {row.text.split()[0]: float(row.text.split()[1]) for row in rows}
     assert shown == {k: pytest.approx(v, abs=5e-4) for k, v in expected.probabilities.items()}

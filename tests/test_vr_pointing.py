@@ -47,7 +47,7 @@ def test_loads_every_trial_with_target_subject_and_names(capture):
     meta = movements.metadata
     assert "modelling-human-pointing" in meta["source"] and meta["dropped"] == []
     # every sequence's target is the one its trial id has in collections.csv
-    for (pid, trial), target in zip(meta["trials"], movements.parameters, strict=True):
+    for (pid, trial), target in zip(meta["trials"], movements.settings, strict=True):
         rows = {int(r[0]): r[1:] for r in read_rows(capture / pid / "collections.csv")[1:]}
         np.testing.assert_allclose(target, np.array(rows[trial], dtype=float))
 
@@ -287,7 +287,7 @@ def test_real_capture_development_split():
     assert len(movements) + len(dropped) == 1080
     assert len(dropped) <= 20  # SOURCE.md: "a few are broken"
     assert sorted(set(movements.subjects), key=int) == [str(k) for k in range(1, 9)]
-    assert {tuple(t) for t in movements.parameters} == {
+    assert {tuple(t) for t in movements.settings} == {
         tuple(t) for t in ph.datasets.vr_pointing_targets()
     }
     assert 0.5 <= movements.durations.min() and movements.durations.max() <= 10.0

@@ -20,7 +20,7 @@ from .datasets import MovementSet
 from .exceptions import ConvergenceWarning, OutOfRangeError
 from .hmm import LeftRightHMM
 from .io import load, save
-from .parametric import ParameterEstimate, ParametricHMM
+from .parametric import ParametricHMM, SettingEstimate
 from .preprocessing import resample
 from .recognition import Event, MovementRecognizer, Recognition, StreamingRecognizer
 
@@ -33,9 +33,9 @@ __all__ = [
     "MovementRecognizer",
     "MovementSet",
     "OutOfRangeError",
-    "ParameterEstimate",
     "ParametricHMM",
     "Recognition",
+    "SettingEstimate",
     "StreamingRecognizer",
     "__version__",
     "datasets",
@@ -48,5 +48,8 @@ __all__ = [
 
 
 def __getattr__(name: str):
-    """Old module paths (``parametric_hmm.grid``, ...) as deprecated aliases."""
+    """Old module paths (``parametric_hmm.grid``, ...) and names as deprecated aliases."""
+    if name == "ParameterEstimate":
+        _aliases.deprecated_name("ParameterEstimate", "SettingEstimate")
+        return SettingEstimate
     return _aliases.old_attribute(name)

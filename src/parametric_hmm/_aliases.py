@@ -16,7 +16,7 @@ import sys
 import types
 import warnings
 
-__all__ = ["ALIASES", "install"]
+__all__ = ["ALIASES", "deprecated_name", "install", "renamed"]
 
 ALIASES = {
     "arrays": ("_validation", "preprocessing.settings"),
@@ -103,3 +103,21 @@ def old_attribute(name: str):
     if name in ALIASES:
         return importlib.import_module(f"{_PACKAGE}.{name}")
     raise AttributeError(f"module {_PACKAGE!r} has no attribute {name!r}")
+
+
+def deprecated_name(old: str, new: str, stacklevel: int = 3) -> None:
+    """Warn that an attribute or keyword ``old`` is now called ``new`` (see the changelog)."""
+    warnings.warn(
+        f"{old} is deprecated: use {new} (a setting is the value of the movement's "
+        "continuous variable; parameters are the model's means and covariances).",
+        DeprecationWarning,
+        stacklevel=stacklevel,
+    )
+
+
+def renamed(value, old_value, old: str, new: str):
+    """``value``, or the value given under the deprecated keyword ``old`` (with a warning)."""
+    if old_value is None:
+        return value
+    deprecated_name(old, new, stacklevel=4)
+    return old_value if value is None else value

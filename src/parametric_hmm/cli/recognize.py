@@ -71,7 +71,7 @@ def _run_recognize(args) -> int:
             "index": k,
             "true_label": true_label,
             "label": result.label,
-            "parameter": None if result.parameter is None else result.parameter.tolist(),
+            "setting": None if result.setting is None else result.setting.tolist(),
             "probabilities": {key: float(v) for key, v in result.probabilities.items()},
         }
         for (path, k, true_label), result in zip(sources, results, strict=True)
@@ -87,7 +87,7 @@ def _run_recognize(args) -> int:
     for row in rows:
         print(
             f"{Path(row['file']).name:<20} {row['index']:>4}  {row['true_label']:<8} "
-            f"{row['label'] or 'rejected':<10} {options.format_setting(row['parameter']):<22} "
+            f"{row['label'] or 'rejected':<10} {options.format_setting(row['setting']):<22} "
             + " ".join(f"{row['probabilities'][k]:.3f}" for k in labels)
         )
     return 0
@@ -160,7 +160,7 @@ def _run_stream(args) -> int:
         for event in online.update(frame):
             line = (
                 f"t={index / rate:7.2f} s  {event.label or 'rejected':<8} at "
-                f"({options.format_setting(event.parameter)})  "
+                f"({options.format_setting(event.setting)})  "
                 f"frames {event.start_frame}-{event.end_frame}"
             )
             overlapping = [
@@ -170,7 +170,7 @@ def _run_stream(args) -> int:
             ]
             if overlapping:
                 actual = overlapping[0]
-                line += f"   [true: {actual.label} at ({options.format_setting(actual.parameter)})]"
+                line += f"   [true: {actual.label} at ({options.format_setting(actual.setting)})]"
             print(line, flush=True)
             count += 1
     print(f"{count} movements reported" + (f" of {len(truth)}" if truth is not None else ""))

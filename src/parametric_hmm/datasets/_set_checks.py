@@ -14,10 +14,11 @@ import numpy as np
 
 __all__ = [
     "check_columns",
+    "check_joinable",
     "check_metadata",
-    "check_parameters",
     "check_rates",
     "check_sequences",
+    "check_settings",
     "check_strings",
 ]
 
@@ -73,17 +74,17 @@ def check_strings(values, n_sequences: int, name: str) -> tuple[str, ...]:
     return values
 
 
-def check_parameters(parameters, n_sequences: int) -> np.ndarray:
+def check_settings(parameters, n_sequences: int) -> np.ndarray:
     array = np.array(parameters, dtype=float)
     if array.ndim == 1:
         array = array.reshape(-1, 1)
     if array.ndim != 2 or array.shape[0] != n_sequences:
         raise ValueError(
-            f"parameters must have shape (n_sequences, d) = ({n_sequences}, d) "
+            f"settings must have shape (n_sequences, d) = ({n_sequences}, d) "
             f"(got {np.shape(parameters)})"
         )
     if not np.all(np.isfinite(array)):
-        raise ValueError("parameters must be finite")
+        raise ValueError("settings must be finite")
     array.setflags(write=False)
     return array
 
@@ -170,3 +171,36 @@ def check_metadata(metadata) -> dict:
 def _frame_list(frames: np.ndarray, limit: int = 8) -> str:
     shown = ", ".join(str(int(f)) for f in frames[:limit])
     return shown + (f", ... ({len(frames)} frames)" if len(frames) > limit else "")
+
+
+def _layout(movements) -> tuple:
+    return movements.point_names, movements.point_dim, movements.column_names, movements.units
+
+
+def _describe_layout(movements) -> str:
+    return (
+        f"points {movements.point_names} x {movements.point_dim} in {movements.units or '?'}, "
+        f"columns {movements.column_names}"
+    )
+
+
+def check_joinable(sets: list, kind: type) -> list:
+    """``sets`` if they can be concatenated: MovementSets of one column layout and d."""
+    if not sets:
+        raise ValueError("concat needs at least one MovementSet (got none)")
+    for item in sets:
+        if not isinstance(item, kind):
+            raise TypeError(f"concat joins MovementSets (got {type(item).__name__})")
+    first = sets[0]
+    for item in sets[1:]:
+        if _layout(item) != _layout(first):
+            raise ValueError(
+                "cannot concatenate sets with different columns: "
+                f"{_describe_layout(first)} vs {_describe_layout(item)}"
+            )
+        if item.settings.shape[1] != first.settings.shape[1]:
+            raise ValueError(
+                "cannot concatenate sets with settings of different dimension: "
+                f"d={first.settings.shape[1]} vs d={item.settings.shape[1]}"
+            )
+    return sets

@@ -38,7 +38,7 @@ def write_set(movements, path) -> Path:
             data=np.concatenate(movements.sequences),
             lengths=movements.lengths,
             labels=np.array(movements.labels, dtype=str),
-            parameters=movements.parameters,
+            parameters=movements.settings,  # the file format keeps its key
             rates=movements.rates,
             point_names=np.array(movements.point_names, dtype=str),
             point_dim=np.array(movements.point_dim),
@@ -87,7 +87,7 @@ def read_set(path) -> dict:
         return {
             "sequences": np.split(archive["data"], boundaries),
             "labels": [str(name) for name in archive["labels"]],
-            "parameters": archive["parameters"],
+            "settings": archive["parameters"],
             "rate": archive["rates"],
             "point_names": point_names,
             **layout,

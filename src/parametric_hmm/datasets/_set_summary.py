@@ -26,7 +26,7 @@ def summary_lines(movements) -> list[str]:
     ]
     for label, count in counts(movements.labels).items():
         mask = np.array([name == label for name in movements.labels])
-        settings = group_settings(movements.parameters[mask], tol=0.0).settings
+        settings = group_settings(movements.settings[mask], tol=0.0).settings
         line = f"label {label!r}: {plural(count, 'sequence')} at {plural(len(settings), 'setting')}"
         if settings.shape[1]:
             low, high = settings.min(axis=0), settings.max(axis=0)

@@ -8,7 +8,7 @@ keypoints, x, y in pixels), never guessed from D. Any further columns are
 derived features (apertures, angles, ...) named by ``column_names``. Each
 sequence carries a ``label`` (its
 movement type, e.g. ``"point"``), a ``parameter`` (its setting, a row of the
-(K, d) array ``parameters``, e.g. the table-top x, y in metres), a
+(K, d) array ``settings``, e.g. the table-top x, y in metres), a
 ``subject`` and a frame ``rate`` in Hz.
 
 The set is validated once, on construction (consistent D, finite values,
@@ -27,13 +27,15 @@ from pathlib import Path
 
 import numpy as np
 
+from .._aliases import deprecated_name, renamed
 from ..preprocessing.settings import group_settings
 from ._set_checks import (
     check_columns,
+    check_joinable,
     check_metadata,
-    check_parameters,
     check_rates,
     check_sequences,
+    check_settings,
     check_strings,
 )
 from ._set_file import read_set, write_set
@@ -53,7 +55,7 @@ class MovementSet:
         frame, finite values. Copied.
     labels : sequence of str, length K
         Movement type of each sequence.
-    parameters : array-like of shape (K, d) or (K,)
+    settings : array-like of shape (K, d) or (K,)
         Setting of each sequence (e.g. table-top x, y in metres); a 1-D
         array is read as d = 1. d = 0 (shape (K, 0)) means no setting.
     rate : float or array-like of shape (K,)
@@ -83,7 +85,7 @@ class MovementSet:
     sequences : list of ndarray of shape (T_k, D)
         A new list on every access; the arrays themselves are read-only.
     labels : list of str
-    parameters : ndarray of shape (K, d), read-only
+    settings : ndarray of shape (K, d), read-only
     rate : float or ndarray of shape (K,)
         A float when all sequences share one rate (the usual case), else the
         per-sequence rates (see also :attr:`rates`).
@@ -106,8 +108,8 @@ class MovementSet:
         self,
         sequences: Sequence,
         labels: Sequence[str],
-        parameters,
-        rate,
+        settings=None,
+        rate=None,
         *,
         point_names: Sequence[str] | None = None,
         point_dim: int = 3,
@@ -115,12 +117,16 @@ class MovementSet:
         units: str = "",
         subjects: Sequence[str] | None = None,
         metadata: Mapping | None = None,
+        parameters=None,
     ) -> None:
+        settings = renamed(settings, parameters, "MovementSet(parameters=...)", "settings")
+        if settings is None or rate is None:
+            raise TypeError("a MovementSet needs the settings and the rate of its sequences.")
         self._sequences = check_sequences(sequences)
         n_sequences = len(self._sequences)
         n_dims = self._sequences[0].shape[1]
         self._labels = check_strings(labels, n_sequences, "labels")
-        self._parameters = check_parameters(parameters, n_sequences)
+        self._settings = check_settings(settings, n_sequences)
         self._rates = check_rates(rate, n_sequences)
         self._point_names, self._point_dim, self._column_names, self._units = check_columns(
             point_names, point_dim, column_names, units, n_dims
@@ -143,9 +149,15 @@ class MovementSet:
         return list(self._labels)
 
     @property
-    def parameters(self) -> np.ndarray:
+    def settings(self) -> np.ndarray:
         """Setting of each sequence, read-only array of shape (K, d)."""
-        return self._parameters
+        return self._settings
+
+    @property
+    def parameters(self) -> np.ndarray:
+        """Deprecated name of :attr:`settings`."""
+        deprecated_name("parameters", "settings")
+        return self._settings
 
     @property
     def rate(self) -> float | np.ndarray:
@@ -278,7 +290,7 @@ class MovementSet:
         kinds = ", ".join(f"{k}: {n}" for k, n in counts(self._labels).items())
         return (
             f"MovementSet({len(self)} sequences [{kinds}], D={self.n_dims}, "
-            f"d={self._parameters.shape[1]}, rate={format_rate(self._rates)})"
+            f"d={self._settings.shape[1]}, rate={format_rate(self._rates)})"
         )
 
     # -------------------------------------------------------------- deriving
@@ -286,10 +298,11 @@ class MovementSet:
     def select(
         self,
         label: str | Iterable[str] | None = None,
-        parameter=None,
+        setting=None,
         *,
         atol: float = 1e-9,
         subject: str | None = None,
+        parameter=None,
     ) -> MovementSet:
         """The sequences of given type(s), setting and subject, as a new set.
 
@@ -297,13 +310,15 @@ class MovementSet:
         ----------
         label : str or iterable of str, optional
             Keep sequences with this label (or any of these labels).
-        parameter : array-like of shape (d,), optional
+        setting : array-like of shape (d,), optional
             Keep sequences whose setting equals this one within ``atol``
             (per component, in the units of the settings).
         atol : float, default 1e-9
-            Tolerance for ``parameter``.
+            Tolerance for ``setting``.
         subject : str, optional
             Keep sequences of this subject.
+        parameter : array-like of shape (d,), optional
+            Deprecated name of ``setting``.
 
         Returns
         -------
@@ -313,27 +328,28 @@ class MovementSet:
         ------
         ValueError
             If nothing matches (the message lists what there is), or
-            ``parameter`` has the wrong length.
+            ``setting`` has the wrong length.
         """
+        setting = renamed(setting, parameter, "select(parameter=...)", "select(setting=...)")
         keep = np.ones(len(self), dtype=bool)
         if label is not None:
             wanted = {label} if isinstance(label, str) else set(label)
             keep &= np.array([name in wanted for name in self._labels])
-        if parameter is not None:
-            target = np.asarray(parameter, dtype=float).reshape(-1)
-            if target.shape != (self._parameters.shape[1],):
+        if setting is not None:
+            target = np.asarray(setting, dtype=float).reshape(-1)
+            if target.shape != (self._settings.shape[1],):
                 raise ValueError(
-                    f"parameter must have {self._parameters.shape[1]} components like the "
-                    f"set's settings (got shape {np.shape(parameter)})"
+                    f"setting must have {self._settings.shape[1]} components like the "
+                    f"set's settings (got shape {np.shape(setting)})"
                 )
-            keep &= np.all(np.abs(self._parameters - target) <= atol, axis=1)
+            keep &= np.all(np.abs(self._settings - target) <= atol, axis=1)
         if subject is not None:
             keep &= np.array([name == subject for name in self._subjects])
         if not keep.any():
             raise ValueError(
-                f"no sequence matches label={label!r}, parameter={parameter!r}, "
+                f"no sequence matches label={label!r}, setting={setting!r}, "
                 f"subject={subject!r}; labels are {sorted(set(self._labels))}, "
-                f"{len(group_settings(self._parameters, tol=0.0).settings)} distinct settings"
+                f"{len(group_settings(self._settings, tol=0.0).settings)} distinct settings"
             )
         return self._subset(np.flatnonzero(keep))
 
@@ -370,7 +386,7 @@ class MovementSet:
         return MovementSet(
             [function(X) for X in self._sequences],
             self._labels,
-            self._parameters,
+            self._settings,
             self._rates if rate is None else rate,
             point_names=self._point_names if point_names is None else point_names,
             point_dim=self._point_dim if point_dim is None else point_dim,
@@ -392,24 +408,8 @@ class MovementSet:
             If there are no sets, or their points, point_dim, named columns,
             units or d differ.
         """
-        sets = list(sets)
-        if not sets:
-            raise ValueError("concat needs at least one MovementSet (got none)")
-        for item in sets:
-            if not isinstance(item, MovementSet):
-                raise TypeError(f"concat joins MovementSets (got {type(item).__name__})")
+        sets = check_joinable(list(sets), MovementSet)
         first = sets[0]
-        for item in sets[1:]:
-            if item._layout() != first._layout():
-                raise ValueError(
-                    "cannot concatenate sets with different columns: "
-                    f"{first._describe_layout()} vs {item._describe_layout()}"
-                )
-            if item._parameters.shape[1] != first._parameters.shape[1]:
-                raise ValueError(
-                    "cannot concatenate sets with settings of different dimension: "
-                    f"d={first._parameters.shape[1]} vs d={item._parameters.shape[1]}"
-                )
         metadata = {
             key: value
             for key, value in first._metadata.items()
@@ -418,7 +418,7 @@ class MovementSet:
         return cls(
             [X for item in sets for X in item._sequences],
             [name for item in sets for name in item._labels],
-            np.concatenate([item._parameters for item in sets]),
+            np.concatenate([item._settings for item in sets]),
             np.concatenate([item._rates for item in sets]),
             point_names=first._point_names,
             point_dim=first._point_dim,
@@ -435,7 +435,7 @@ class MovementSet:
         return MovementSet(
             [self._sequences[i] for i in indices],
             [self._labels[i] for i in indices],
-            self._parameters[indices],
+            self._settings[indices],
             self._rates[indices],
             point_names=self._point_names,
             point_dim=self._point_dim,
@@ -443,15 +443,6 @@ class MovementSet:
             units=self._units,
             subjects=[self._subjects[i] for i in indices],
             metadata=self._metadata,
-        )
-
-    def _layout(self) -> tuple:
-        return self._point_names, self._point_dim, self._column_names, self._units
-
-    def _describe_layout(self) -> str:
-        return (
-            f"points {list(self._point_names)} x {self._point_dim} in {self._units or '?'}, "
-            f"columns {list(self._column_names)}"
         )
 
     # ---------------------------------------------------------------- summary

@@ -22,7 +22,7 @@ class SessionMovement(NamedTuple):
     """Ground truth of one movement in a session."""
 
     label: str
-    parameter: np.ndarray
+    setting: np.ndarray
     """(2,) table-top target, metres."""
     start_frame: int
     end_frame: int

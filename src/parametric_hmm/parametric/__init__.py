@@ -1,6 +1,6 @@
 """ParametricHMM: synchronized exemplar models blended over a continuous setting."""
 
-from ..search.setting_search import ParameterEstimate
+from ..search.setting_search import SettingEstimate
 from .model import ParametricHMM
 
-__all__ = ["ParameterEstimate", "ParametricHMM"]
+__all__ = ["ParametricHMM", "SettingEstimate"]

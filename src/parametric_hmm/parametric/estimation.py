@@ -23,7 +23,7 @@ from ..hmm.gradient import (
     weight_model_quadratic,
 )
 from ..layouts.grid import RectilinearGrid
-from ..search.setting_search import ParameterEstimate, WeightModel, estimate_setting
+from ..search.setting_search import SettingEstimate, WeightModel, estimate_setting
 from .likelihood_bound import bound_terms, log_likelihood_bound
 
 __all__ = ["estimate", "likelihood_bound", "weight_gradient"]
@@ -165,7 +165,7 @@ def estimate(
     observation_noise=0.0,
     complete=True,
     max_evaluations=None,
-) -> ParameterEstimate:
+) -> SettingEstimate:
     """The setting at which the time-normalised X is most likely (docs/design.md §1.5).
 
     Maximises :func:`weight_gradient`'s likelihood over the stack's layout

@@ -14,12 +14,12 @@ import numpy as np
 from .._core.blas import serial_blas
 from .._validation import check_count, check_frames
 from ..exceptions import OutOfRangeError
-from ..search.setting_search import ParameterEstimate
+from ..search.setting_search import SettingEstimate
 from ..trajectory import DEFAULT_PRIOR, marginal_std, sample
 from . import estimation, synthesis
 from .exemplar_model import ExemplarModel
 
-__all__ = ["ParameterEstimate", "ParametricHMM"]
+__all__ = ["ParametricHMM", "SettingEstimate"]
 
 
 class ParametricHMM(ExemplarModel):
@@ -115,7 +115,7 @@ class ParametricHMM(ExemplarModel):
         complete: bool = True,
         max_evaluations: int | None = None,
         time_normalised: bool = False,
-    ) -> ParameterEstimate:
+    ) -> SettingEstimate:
         """The setting at which X is most likely (docs/design.md §1.5).
 
         Maximises ``log P(X | model_at(p))`` with its exact gradient
@@ -149,7 +149,7 @@ class ParametricHMM(ExemplarModel):
 
         Returns
         -------
-        ParameterEstimate
+        SettingEstimate
         """
         X = self._normalised(X, complete, time_normalised)
         return estimation.estimate(

@@ -48,11 +48,11 @@ def training_data(sequences, settings, groups, rate, setting_tol) -> TrainingDat
     sequences whose settings agree within ``setting_tol`` form one exemplar.
     """
     point_names = None
-    if hasattr(sequences, "sequences") and hasattr(sequences, "parameters"):
+    if hasattr(sequences, "sequences") and hasattr(sequences, "settings"):
         if settings is not None:
             raise TypeError("pass either a MovementSet or sequences and settings, not both.")
         movement_set = sequences
-        sequences, settings = movement_set.sequences, movement_set.parameters
+        sequences, settings = movement_set.sequences, movement_set.settings
         rate = getattr(movement_set, "rates", movement_set.rate) if rate is None else rate
         point_names = list(getattr(movement_set, "point_names", None) or []) or None
     if settings is None:

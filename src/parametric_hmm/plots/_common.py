@@ -74,7 +74,7 @@ def _nearest_exemplar(phmm, setting):
 
 def _nearest_sequences(movement_set, setting):
     """Indices of the sequences recorded at the setting nearest to the given one."""
-    parameters = np.asarray(movement_set.parameters, dtype=float)
+    parameters = np.asarray(movement_set.settings, dtype=float)
     distances = np.sum((parameters - np.asarray(setting, dtype=float)) ** 2, axis=1)
     return np.flatnonzero(distances == distances.min())
 

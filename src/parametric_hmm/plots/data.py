@@ -74,7 +74,7 @@ def plot_movements(
                     alpha=0.7,
                     label=point if m == 0 else None,
                 )
-        if table and chosen.parameters.shape[1] == 2:
+        if table and chosen.settings.shape[1] == 2:
             x_min, x_max, y_min, y_max = (100.0 * v for v in TABLE_REGION)
             ax.plot(
                 [x_min, x_max, x_max, x_min, x_min],
@@ -84,7 +84,7 @@ def plot_movements(
                 linewidth=1.0,
                 label="table region",
             )
-            settings = 100.0 * np.unique(chosen.parameters, axis=0)
+            settings = 100.0 * np.unique(chosen.settings, axis=0)
             ax.scatter(
                 settings[:, 0],
                 settings[:, 1],

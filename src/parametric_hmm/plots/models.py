@@ -176,7 +176,7 @@ def plot_synthesis(
     title = f"synthesis at {np.array2string(np.atleast_1d(np.asarray(p, float)), precision=3)}"
     if movement_set is not None:
         rows = _nearest_sequences(movement_set, np.atleast_1d(np.asarray(p, dtype=float)))
-        nearest = np.asarray(movement_set.parameters)[rows[0]]
+        nearest = np.asarray(movement_set.settings)[rows[0]]
         rates = movement_set.rates
         for n, k in enumerate(rows):
             real = movement_set[k][:, columns]

@@ -184,9 +184,9 @@ class MovementRecognizer(ParamsMixin):
         self
         """
         self._check_configuration()
-        if hasattr(sequences, "sequences") and hasattr(sequences, "parameters"):
+        if hasattr(sequences, "sequences") and hasattr(sequences, "settings"):
             labels = sequences.labels if labels is None else labels
-            parameters = sequences.parameters if parameters is None else parameters
+            parameters = sequences.settings if parameters is None else parameters
             sequences = sequences.sequences
         sequences = check_sequences(sequences)
         labels = np.asarray(list(labels), dtype=object)
@@ -246,7 +246,7 @@ class MovementRecognizer(ParamsMixin):
                 max_evaluations=max_evaluations,
                 time_normalised=model.n_samples is not None,
             )
-            return estimate.log_likelihood, estimate.parameter, len(X), estimate.next_setting
+            return estimate.log_likelihood, estimate.setting, len(X), estimate.next_setting
         noisy = model.with_observation_noise(noise)
         value = noisy.score(X) if complete else noisy.score_prefix(X)
         return value, None, len(X), None
@@ -295,7 +295,7 @@ class MovementRecognizer(ParamsMixin):
 
         For a movement under way (``complete=False``) recognized again as
         frames arrive: pass the next call ``starts`` = the settings evaluated
-        now (``Recognition.parameters``) updated with the settings returned
+        now (``Recognition.settings``) updated with the settings returned
         here, so each search resumes where this one stopped
         (:class:`~parametric_hmm.recognition.streaming.StreamingRecognizer`).
 

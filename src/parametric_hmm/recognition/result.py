@@ -6,6 +6,8 @@ from typing import NamedTuple
 
 import numpy as np
 
+from .._aliases import deprecated_name
+
 __all__ = ["Recognition", "is_fitted", "posterior_probabilities"]
 
 
@@ -14,14 +16,26 @@ class Recognition(NamedTuple):
 
     label: str | None
     """The most likely movement type; ``None`` if rejected."""
-    parameter: np.ndarray | None
+    setting: np.ndarray | None
     """(d,) estimated setting of that type (``None`` for plain HMMs or rejection)."""
     log_likelihoods: dict
     """label -> maximised log-likelihood."""
-    parameters: dict
+    settings: dict
     """label -> estimated setting (``None`` for plain HMMs)."""
     probabilities: dict
     """label -> posterior probability (Bayes with the priors)."""
+
+    @property
+    def parameter(self) -> np.ndarray | None:
+        """Deprecated name of :attr:`setting`."""
+        deprecated_name("parameter", "setting")
+        return self.setting
+
+    @property
+    def parameters(self) -> dict:
+        """Deprecated name of :attr:`settings`."""
+        deprecated_name("parameters", "settings")
+        return self.settings
 
 
 def posterior_probabilities(log_likelihoods, log_priors):

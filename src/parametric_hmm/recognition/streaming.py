@@ -14,6 +14,7 @@ from typing import NamedTuple
 
 import numpy as np
 
+from .._aliases import deprecated_name
 from .._validation import check_count
 from ..preprocessing.gaps import fill_frames
 from .result import Recognition
@@ -41,9 +42,15 @@ class Event(NamedTuple):
         return self.recognition.label
 
     @property
-    def parameter(self) -> np.ndarray | None:
+    def setting(self) -> np.ndarray | None:
         """(d,) estimated setting of that type (``None`` for plain HMMs or rejection)."""
-        return self.recognition.parameter
+        return self.recognition.setting
+
+    @property
+    def parameter(self) -> np.ndarray | None:
+        """Deprecated name of :attr:`setting`."""
+        deprecated_name("parameter", "setting")
+        return self.recognition.setting
 
     @property
     def log_likelihoods(self) -> dict:
@@ -283,7 +290,7 @@ class StreamingRecognizer:
         result, next_settings = self.recognizer.recognize_resumable(
             filled, complete=False, starts=self._starts, max_evaluations=budget
         )
-        evaluated = {k: p for k, p in result.parameters.items() if p is not None}
+        evaluated = {k: p for k, p in result.settings.items() if p is not None}
         self._starts = evaluated | next_settings
         return result
 

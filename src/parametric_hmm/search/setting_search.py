@@ -40,6 +40,7 @@ from typing import NamedTuple
 
 import numpy as np
 
+from .._aliases import deprecated_name
 from .._validation import check_count
 from ..layouts.grid import RectilinearGrid
 from .box import estimate_in_boxes, estimate_scattered
@@ -48,7 +49,7 @@ from .gauss_newton import gauss_newton_on_grid, raster_maximum
 __all__ = [
     "SEARCHES",
     "Objective",
-    "ParameterEstimate",
+    "SettingEstimate",
     "WeightModel",
     "estimate_setting",
 ]
@@ -71,19 +72,25 @@ Objective = Callable[..., tuple]
 ``objective(interp, with_model=True)`` adds the :class:`WeightModel` of that evaluation."""
 
 
-class ParameterEstimate(NamedTuple):
+class SettingEstimate(NamedTuple):
     """Result of :func:`estimate_setting` and :meth:`ParametricHMM.estimate`."""
 
-    parameter: np.ndarray
+    setting: np.ndarray
     """(d,) the estimated setting."""
     log_likelihood: float
-    """The maximised log-likelihood, ``log P(X | model_at(parameter))``."""
+    """The maximised log-likelihood, ``log P(X | model_at(setting))``."""
     n_evaluations: int
     """Objective evaluations (forward-backward passes) spent."""
     converged: bool
     next_setting: np.ndarray | None = None
     """(d,) where the search would have evaluated next when its budget ran out,
     else ``None``: the ``start`` of a call that continues it."""
+
+    @property
+    def parameter(self) -> np.ndarray:
+        """Deprecated name of :attr:`setting`."""
+        deprecated_name("parameter", "setting")
+        return self.setting
 
 
 class _BudgetSpent(Exception):
@@ -129,7 +136,7 @@ def estimate_setting(
     start=None,
     initial_model: WeightModel | None = None,
     max_evaluations: int | None = None,
-) -> ParameterEstimate:
+) -> SettingEstimate:
     """The setting maximising ``objective`` over ``layout``.
 
     Parameters
@@ -156,7 +163,7 @@ def estimate_setting(
 
     Returns
     -------
-    ParameterEstimate
+    SettingEstimate
     """
     if search not in SEARCHES:
         raise ValueError(f"search must be one of {', '.join(SEARCHES)}, got {search!r}.")
@@ -171,7 +178,7 @@ def estimate_setting(
     except _BudgetSpent:
         log_likelihood, p = counted.best
         converged = False
-    return ParameterEstimate(p, log_likelihood, counted.n_evaluations, converged, counted.pending)
+    return SettingEstimate(p, log_likelihood, counted.n_evaluations, converged, counted.pending)
 
 
 def _search(counted, layout, search, coarse, start, initial_model):

@@ -305,7 +305,7 @@ class ViewerService:
                     zip(
                         self.recordings.sequences,
                         self.recordings.labels,
-                        self.recordings.parameters,
+                        self.recordings.settings,
                         rates,
                         strict=True,
                     )
@@ -341,12 +341,12 @@ class ViewerService:
             surface = self._surface(X, result)
         return {
             "label": result.label,
-            "setting": None if result.parameter is None else result.parameter.tolist(),
+            "setting": None if result.setting is None else result.setting.tolist(),
             "probabilities": result.probabilities,
             "log_likelihoods": {
                 k: v if math.isfinite(v) else None for k, v in result.log_likelihoods.items()
             },
-            "settings": {k: v.tolist() for k, v in result.parameters.items()},
+            "settings": {k: v.tolist() for k, v in result.settings.items()},
             "n_frames": len(X),
             "duration": None if rate is None else len(X) / rate,
             "surface": surface,
@@ -367,9 +367,7 @@ class ViewerService:
         counts = np.maximum(2, np.round(SURFACE_POINTS * extent / extent.max())).astype(int)
         axes = [np.linspace(lower[k], upper[k], counts[k]) for k in range(shown)]
         mesh = np.stack(np.meshgrid(*axes, indexing="ij"), axis=-1)
-        settings = np.broadcast_to(
-            result.parameter, (*mesh.shape[:-1], model.n_setting_dims)
-        ).copy()
+        settings = np.broadcast_to(result.setting, (*mesh.shape[:-1], model.n_setting_dims)).copy()
         settings[..., :shown] = mesh
         values = model.loglik_surface(
             X, settings, observation_noise=self.recognizer.observation_noise
@@ -377,6 +375,6 @@ class ViewerService:
         return {
             "model": result.label,
             "axes": [axis.tolist() for axis in axes],
-            "fixed": result.parameter[shown:].tolist(),
+            "fixed": result.setting[shown:].tolist(),
             "log_likelihood": np.where(np.isfinite(values), values, None).tolist(),
         }

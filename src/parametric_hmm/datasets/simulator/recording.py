@@ -215,7 +215,7 @@ def paper_protocol(
         protocol[split] = MovementSet(
             combined.sequences,
             combined.labels,
-            combined.parameters,
+            combined.settings,
             combined.rate,
             point_names=combined.point_names,
             units=combined.units,

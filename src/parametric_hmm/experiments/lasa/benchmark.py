@@ -81,7 +81,7 @@ def run_synthesis(
     folds = []
     for label, indices in _groups(movement_set).items():
         sequences = [np.asarray(movement_set.sequences[i], dtype=float) for i in indices]
-        starts = np.asarray(movement_set.parameters, dtype=float)[indices]
+        starts = np.asarray(movement_set.settings, dtype=float)[indices]
         periods = 1.0 / movement_set.rates[indices]
         for held_out, train in leave_one_out(len(indices)):
             kept = keep is not None and keep(label, held_out)
@@ -181,7 +181,7 @@ def run_classification(
     """
     groups = _groups(movement_set)
     sequences = [np.asarray(sequence, dtype=float) for sequence in movement_set.sequences]
-    starts = np.asarray(movement_set.parameters, dtype=float)
+    starts = np.asarray(movement_set.settings, dtype=float)
     where = dict(n_jobs=n_jobs, prefer="processes", client=client, progress=progress)
     shapes = [([sequences[i] for i in indices], starts[indices]) for indices in groups.values()]
     fitted = map_chunks(Each(_fit_shape), shapes, description="LASA models", **where)
@@ -223,7 +223,7 @@ def _classification_fold(shared, fold):
     recognition = MovementRecognizer(models, observation_noise=observation_noise).recognize(
         sequence
     )
-    error = float(np.linalg.norm(np.asarray(recognition.parameter, dtype=float) - start))
+    error = float(np.linalg.norm(np.asarray(recognition.setting, dtype=float) - start))
     return str(recognition.label), error
 
 

@@ -26,7 +26,7 @@ Protocol
   :class:`~parametric_hmm.MovementRecognizer` over all types, for the 3x3 and
   the 2x2 models: classification rate, confusion matrix and the *position
   error*, the distance between the **true** type's estimated setting
-  (``result.parameters[true_label]``) and the true position; the error of the
+  (``result.settings[true_label]``) and the true position; the error of the
   recognized type's estimate is reported too.
 * **Noise robustness** (3x3 models): i.i.d. Gaussian noise of standard
   deviation sigma on every coordinate of the test movements (one fixed draw

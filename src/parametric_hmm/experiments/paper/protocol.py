@@ -141,9 +141,9 @@ def load_data(path: str | Path | None = None, *, seed: int = 0) -> dict:
 
 def _check_data(train, test) -> None:
     for split, movements in (("train", train), ("test", test)):
-        if movements.parameters.shape[1] != 2:
+        if movements.settings.shape[1] != 2:
             raise ValueError(
-                f"the {split} set has {movements.parameters.shape[1]}-D settings; the paper's "
+                f"the {split} set has {movements.settings.shape[1]}-D settings; the paper's "
                 "protocol needs 2-D table-top positions (x, y)"
             )
     unknown = set(test.labels) - set(train.labels)
@@ -169,7 +169,7 @@ def subsample_repetitions(movements, n: int | None):
     """
     if n is None:
         return movements
-    setting_index = group_settings(movements.parameters, tol=0.0).index
+    setting_index = group_settings(movements.settings, tol=0.0).index
     seen: dict = {}
     keep = np.zeros(len(movements), dtype=bool)
     for k, key in enumerate(zip(movements.labels, setting_index, strict=True)):

@@ -110,7 +110,7 @@ def corner_subset(movements):
     labels = np.array(movements.labels)
     for kind in dict.fromkeys(movements.labels):
         rows = np.flatnonzero(labels == kind)
-        raster = raster_of(movements.parameters[rows])
+        raster = raster_of(movements.settings[rows])
         if min(raster.shape) < 2:
             raise ValueError(f"type {kind!r} has a {raster.shape} raster; corners need 2x2")
         last = np.array(raster.shape) - 1

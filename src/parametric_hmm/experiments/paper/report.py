@@ -335,7 +335,7 @@ def _movement_examples(models, test, raster: Raster, points) -> dict:
             rows = np.flatnonzero((labels == kind) & np.all(raster.cells == cell, axis=1))
             if not len(rows):
                 continue
-            p = test.parameters[rows].mean(axis=0)
+            p = test.settings[rows].mean(axis=0)
             synthesized.append(model.synthesize(p))
             recorded.append([test[k] for k in rows])
             titles.append(f"{kind} at ({100 * p[0]:.0f}, {100 * p[1]:.0f}) cm")

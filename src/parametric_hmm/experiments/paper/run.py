@@ -80,7 +80,7 @@ def run_reproduction(
     train = subsample_repetitions(data_sets["train"], protocol.train_repetitions)
     test = subsample_repetitions(data_sets["test"], protocol.test_repetitions)
     kinds = list(dict.fromkeys(train.labels))
-    raster = raster_of(test.parameters)
+    raster = raster_of(test.settings)
     watch.lap("data")
 
     models, train_seconds = train_models(train, progress=progress, log=log)
@@ -172,9 +172,9 @@ def _recognition(models, test, raster, kinds, grids, progress):
 
 def _central_surface(models, test, protocol: Protocol, grid: str) -> dict:
     """The log-likelihood surface of the test movement nearest the centre, under its type."""
-    centre = np.argmin(np.sum((test.parameters - test.parameters.mean(axis=0)) ** 2, axis=1))
+    centre = np.argmin(np.sum((test.settings - test.settings.mean(axis=0)) ** 2, axis=1))
     kind = test.labels[centre]
-    surface = _surface(models[kind], test[centre], test.parameters[centre], protocol.surface_shape)
+    surface = _surface(models[kind], test[centre], test.settings[centre], protocol.surface_shape)
     surface["title"] = (
         f"{kind} at ({100 * surface['truth'][0]:.0f}, "
         f"{100 * surface['truth'][1]:.0f}) cm, {grid} PHMM"

@@ -154,7 +154,7 @@ def evaluate_synthesis(
             n_states=protocol.reference_states,
             log=log,
         )
-        positions = np.array([test.parameters[rows].mean(axis=0) for rows in members if len(rows)])
+        positions = np.array([test.settings[rows].mean(axis=0) for rows in members if len(rows)])
         for name, per_type in models.items():
             errors_cm = np.full(len(cells), np.nan)
             errors_cm[present] = 100.0 * synthesis_errors(
@@ -209,8 +209,8 @@ def recognize_all(recognizer, sequences, labels, *, progress=False, desc="recogn
         result = recognizer.recognize(X)
         seconds.append(time.perf_counter() - start)
         predicted.append(result.label)
-        true_type.append(result.parameters[label])
-        recognized.append(result.parameter if result.label is not None else [np.nan, np.nan])
+        true_type.append(result.settings[label])
+        recognized.append(result.setting if result.label is not None else [np.nan, np.nan])
     return RecognitionRun(predicted, np.array(true_type), np.array(recognized), np.array(seconds))
 
 
@@ -222,7 +222,7 @@ def summarize_recognition(run: RecognitionRun, test, raster: Raster, kinds) -> d
     and wrongly classified movements alike).
     """
     labels = test.labels
-    truth = test.parameters
+    truth = test.settings
     error_cm = 100.0 * position_error(run.true_type_estimates, truth)
     recognized = np.isfinite(run.recognized_estimates).all(axis=1)
     recognized_cm = np.full(len(labels), np.nan)
@@ -324,7 +324,7 @@ def noise_robustness(models, test, levels, *, seed, clean: RecognitionRun, progr
     """
     labels = test.labels
     clean_correct = np.array(clean.predicted, dtype=object) == np.array(labels, dtype=object)
-    clean_error = position_error(clean.true_type_estimates, test.parameters)
+    clean_error = position_error(clean.true_type_estimates, test.settings)
     rows = []
     for sigma in levels:
         if sigma == 0.0:
@@ -339,7 +339,7 @@ def noise_robustness(models, test, levels, *, seed, clean: RecognitionRun, progr
                 desc=f"noise {100 * sigma:g} cm",
             )
         correct = np.array(run.predicted, dtype=object) == np.array(labels, dtype=object)
-        error = position_error(run.true_type_estimates, test.parameters)
+        error = position_error(run.true_type_estimates, test.settings)
         rows.append(
             {
                 "sigma_cm": 100.0 * sigma,
@@ -364,6 +364,6 @@ def _surface(model: ParametricHMM, X, truth, shape, extension=0.1):
         "xs": xs,
         "ys": ys,
         "loglik": model.loglik_surface(X, settings),
-        "estimate": model.estimate(X).parameter,
+        "estimate": model.estimate(X).setting,
         "truth": np.asarray(truth, dtype=float),
     }

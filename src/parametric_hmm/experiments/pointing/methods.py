@@ -125,7 +125,7 @@ class HeadFingerRay(PointingMethod):
     predicts_early = True
 
     def fit(self, train, people):
-        self.targets_ = distinct_targets(train.parameters)
+        self.targets_ = distinct_targets(train.settings)
         self.head_ = train.point_columns("headset")
         self.finger_ = train.point_columns("index_finger")
         return self
@@ -144,7 +144,7 @@ class NearestPosture(PointingMethod):
 
     def fit(self, train, people):
         self.postures_ = np.array([X[-1] for X in train])
-        self.targets_ = np.array(train.parameters)
+        self.targets_ = np.array(train.settings)
         return self
 
     def predict(self, X, person, *, complete=True):
@@ -181,8 +181,8 @@ class FinalFrameSVM(PointingMethod):
             raise ImportError(
                 'the SVM baseline needs scikit-learn: pip install "parametric-hmm[bench]"'
             ) from None
-        self.targets_ = distinct_targets(train.parameters)
-        classes = nearest_target(train.parameters, self.targets_)
+        self.targets_ = distinct_targets(train.settings)
+        classes = nearest_target(train.settings, self.targets_)
         features = np.array([X[-1] for X in train])
         self.classifier_ = make_pipeline(StandardScaler(), SVC(C=self.C, gamma=self.gamma))
         self.classifier_.fit(features, classes)
@@ -213,7 +213,7 @@ class DefaultPHMM(PointingMethod):
 
     def predict(self, X, person, *, complete=True):
         estimate = self.model_.estimate(X, complete=complete)
-        return np.asarray(estimate.parameter, dtype=float)
+        return np.asarray(estimate.setting, dtype=float)
 
 
 class PointingPipeline(PointingMethod):

@@ -189,12 +189,12 @@ class PointingRecognizer:
             raise ValueError(
                 f"calibration must be one of {sorted(_CALIBRATIONS)}, got {self.calibration!r}."
             )
-        if not (hasattr(movements, "point_names") and hasattr(movements, "parameters")):
+        if not (hasattr(movements, "point_names") and hasattr(movements, "settings")):
             raise TypeError(
                 "fit needs a MovementSet with point_names and the targets as parameters, "
                 f"got {type(movements).__name__}."
             )
-        targets = np.asarray(movements.parameters, dtype=float)
+        targets = np.asarray(movements.settings, dtype=float)
         if targets.ndim != 2 or targets.shape[1] != 3:
             raise ValueError(
                 f"the parameters must be 3-D target positions, shape (K, 3), got {targets.shape}."
@@ -318,7 +318,7 @@ class PointingRecognizer:
         self._check_fitted()
         features = self.features_.transform(X, self.corrections_.get(subject))
         if self.target_spread is None:
-            return self.model_.estimate(features, complete=complete).parameter
+            return self.model_.estimate(features, complete=complete).setting
         return self._estimate_with_targets(features, complete)
 
     def _estimate_with_targets(self, features, complete):

@@ -119,7 +119,7 @@ class ProMPTarget(PointingMethod):
         channels = np.stack(
             [
                 np.hstack([resample(X, self.n_steps), np.tile(target, (self.n_steps, 1))])
-                for X, target in zip(train, train.parameters, strict=True)
+                for X, target in zip(train, train.settings, strict=True)
             ]
         )  # (K, n_steps, n_channels)
         weights = cho_solve(factor, basis.T @ channels.transpose(1, 0, 2).reshape(self.n_steps, -1))

@@ -98,7 +98,7 @@ class PointingData:
     @property
     def targets(self) -> np.ndarray:
         """The distinct targets, array of shape (n_targets, 3), metres, sorted by z, y, x."""
-        unique = np.unique(self.movements.parameters, axis=0)
+        unique = np.unique(self.movements.settings, axis=0)
         return unique[np.lexsort(unique.T)]
 
 
@@ -176,7 +176,7 @@ def thesis_folds(data: PointingData, n_folds: int = 5, seed: int = 0) -> list[Fo
     """
     check_count(n_folds, "n_folds", minimum=2)
     rng = np.random.default_rng(seed)
-    parameters = data.movements.parameters
+    parameters = data.movements.settings
     fold_of = np.empty(len(parameters), dtype=np.int64)
     offset = 0
     for target in data.targets:

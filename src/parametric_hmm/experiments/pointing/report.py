@@ -101,7 +101,7 @@ def method_summary(results: Sequence[FoldResult], data: PointingData) -> dict:
     """
     test = np.concatenate([r.test for r in results])
     predictions = np.concatenate([r.predictions for r in results])
-    truth = data.movements.parameters[test]
+    truth = data.movements.settings[test]
     targets = data.targets
     summary = score_predictions(predictions, truth, targets)
     subjects = data.subjects[test]

@@ -130,7 +130,7 @@ def run_synthesis_fold(
     models = {"3x3x3": (targets, targets), "2x2x2": (targets[corners], targets[~corners])}
     targets_scored, errors, examples = {}, {}, {}
     for name, (exemplars, scored) in models.items():
-        keep = np.isin(_target_index(body.parameters, targets), _target_index(exemplars, targets))
+        keep = np.isin(_target_index(body.settings, targets), _target_index(exemplars, targets))
         subset = body[keep]
         with warnings.catch_warnings():
             # EM of the defaults may stop at n_iter (counted in methods.*.not_converged for
@@ -170,7 +170,7 @@ def _in_body_frame(movements: MovementSet, data: PointingData) -> MovementSet:
     return MovementSet(
         [to_body(X, data.people[pid]) for X, pid in zip(movements, subjects, strict=True)],
         movements.labels,
-        movements.parameters,
+        movements.settings,
         movements.rates,
         point_names=movements.point_names,
         subjects=subjects,
@@ -184,7 +184,7 @@ def _target_index(positions: np.ndarray, targets: np.ndarray) -> np.ndarray:
 
 def _references(test: MovementSet, targets: np.ndarray, n_states: int) -> dict:
     """(participant, target index) -> average movement of their trials there (world frame)."""
-    index = _target_index(test.parameters, targets)
+    index = _target_index(test.settings, targets)
     subjects = np.array(test.subjects)
     references = {}
     for pid in sorted(set(subjects)):
@@ -201,7 +201,7 @@ def _references(test: MovementSet, targets: np.ndarray, n_states: int) -> dict:
 
 def _exemplar_means(movements: MovementSet, exemplars: np.ndarray) -> list[tuple]:
     """(mean movement (MEAN_SAMPLES, D), mean length in frames) per exemplar."""
-    index = _target_index(movements.parameters, exemplars)
+    index = _target_index(movements.settings, exemplars)
     means = []
     for k in range(len(exemplars)):
         rows = np.flatnonzero(index == k)
@@ -232,7 +232,7 @@ def _example(test, scored, model, means, grid, data, pid) -> dict:
     person = data.people[pid]
     rows = [
         int(r)
-        for r in np.flatnonzero(np.all(np.isclose(test.parameters, p), axis=1))
+        for r in np.flatnonzero(np.all(np.isclose(test.settings, p), axis=1))
         if test.subjects[int(r)] == pid
     ]
     return {

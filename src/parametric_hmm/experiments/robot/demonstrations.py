@@ -28,7 +28,7 @@ class Demonstrations:
         Movement type, ``"grasp"`` or ``"point"``.
     sequences : list of ndarray of shape (n_frames_k, 8)
         Joint angles (radians) and finger opening (metres) per repetition.
-    parameters : ndarray of shape (n_sequences, 2)
+    settings : ndarray of shape (n_sequences, 2)
         The table position each repetition actually went to (nominal target
         plus the demonstrator's scatter), robot frame, metres.
     exemplar : ndarray of shape (n_sequences,), int
@@ -41,7 +41,7 @@ class Demonstrations:
 
     kind: str
     sequences: list
-    parameters: np.ndarray
+    settings: np.ndarray
     exemplar: np.ndarray
     raster: np.ndarray
     rate: float

@@ -244,7 +244,7 @@ def run_session(
         if not pointing:
             picks.append(PickReport(int(target), label, None, float("nan"), None, False, False))
             continue
-        recognized = np.asarray(pointing[0].parameter, dtype=float)
+        recognized = np.asarray(pointing[0].setting, dtype=float)
         remaining = [i for i in range(len(objects)) if i not in cleared]
         positions = np.array([world.object_position(cubes[i])[:2] for i in remaining])
         distances = np.linalg.norm(positions - transform.to_robot(recognized), axis=1)

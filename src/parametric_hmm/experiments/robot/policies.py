@@ -76,7 +76,7 @@ class PHMMPolicy:
             ]
         self.model_ = ParametricHMM(**options).fit(
             sequences,
-            demonstrations.parameters,
+            demonstrations.settings,
             groups=demonstrations.exemplar,
             rate=demonstrations.rate,
             progress=progress,
