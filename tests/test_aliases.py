@@ -105,3 +105,17 @@ def test_a_movement_set_takes_and_gives_its_settings_under_the_old_name_too():
         assert len(new.select(parameter=[0.2])) == 1
     with pytest.raises(TypeError, match="needs the settings and the rate"):
         ph.MovementSet(sequences, ["a", "b"], settings)
+
+
+def test_a_loader_takes_the_old_keyword_for_the_setting(tmp_path):
+    import numpy as np
+
+    from parametric_hmm.datasets import load_numpy
+
+    np.save(tmp_path / "one.npy", np.zeros((5, 3)))
+    with pytest.warns(DeprecationWarning, match=r"load_numpy\(parameter=...\) is deprecated"):
+        old = load_numpy(tmp_path / "one.npy", rate=60.0, parameter=[0.3])
+    new = load_numpy(tmp_path / "one.npy", rate=60.0, setting=[0.3])
+    np.testing.assert_array_equal(old.settings, new.settings)
+    with pytest.raises(TypeError, match="got both setting= and its old name parameter="):
+        load_numpy(tmp_path / "one.npy", rate=60.0, setting=[0.3], parameter=[0.3])

@@ -37,7 +37,7 @@ def test_a_2d_hand_array_with_visibility_fills_the_unseen_landmarks():
     visibility[3, 4] = 0.1
     array[3, 4] = 99.0
     movements = from_mediapipe(
-        array, landmarks="hand", rate=30.0, visibility=visibility, units="px", parameter=[0.05]
+        array, landmarks="hand", rate=30.0, visibility=visibility, units="px", setting=[0.05]
     )
     assert (movements.point_dim, movements.n_points, movements.units) == (2, 21, "px")
     np.testing.assert_allclose(movements[0][3, movements.point_columns("thumb_tip")], [3, 6])

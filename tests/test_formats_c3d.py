@@ -55,7 +55,7 @@ def test_start_end_events_cut_a_session_into_trials(tmp_path, session, first_fra
         point_names=MAPPING,
         events=("Start", "End"),
         label=["point", "grasp", "point"],
-        parameter=[[0.1, 0.2], [0.3, 0.2], [0.1, 0.3]],
+        setting=[[0.1, 0.2], [0.3, 0.2], [0.1, 0.3]],
     )
     assert len(trials) == 3 and trials.point_names == list(POINT_NAMES)
     assert trials.labels == ["point", "grasp", "point"]

@@ -41,7 +41,7 @@ def edit_line(path, line, change):
 
 def test_vicon_csv_trajectories_load_after_a_devices_section_in_metres(tmp_path, X):
     path = write_vicon_csv(tmp_path / "trial.csv", X, LABELS, rate=100)
-    loaded = load_vicon_csv(path, point_names=MAPPING, label="grasp", parameter=(0.15, 0.3))
+    loaded = load_vicon_csv(path, point_names=MAPPING, label="grasp", setting=(0.15, 0.3))
     assert loaded.point_names == list(POINT_NAMES) and loaded.rate == 100.0
     assert loaded.labels == ["grasp"] and loaded.metadata["format"] == "Vicon Nexus CSV"
     np.testing.assert_allclose(loaded[0], X, atol=1e-9, rtol=0)  # mm printed to 1e-6

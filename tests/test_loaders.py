@@ -65,7 +65,7 @@ def write_csv(path, X, names, *, rate=None, fmt="%.9f"):
 
 def test_c3d_round_trip_is_exact_to_a_micrometre(tmp_path, movement):
     path = write_c3d(tmp_path / "trial.c3d", movement, C3D_LABELS)
-    loaded = load_c3d(path, point_names=MAPPING, label="grasp", parameter=(0.15, 0.3), subject="S1")
+    loaded = load_c3d(path, point_names=MAPPING, label="grasp", setting=(0.15, 0.3), subject="S1")
     assert isinstance(loaded, MovementSet) and len(loaded) == 1
     assert loaded.point_names == list(POINT_NAMES)
     assert loaded.rate == 60.0
@@ -131,7 +131,7 @@ def test_c3d_bad_input_is_refused(tmp_path, movement):
 
 def test_csv_round_trip_is_exact_to_a_micrometre(tmp_path, movement):
     path = write_csv(tmp_path / "trial.csv", movement, POINT_NAMES)
-    loaded = load_csv(path, rate=60.0, label="grasp", parameter=(0.15, 0.3))
+    loaded = load_csv(path, rate=60.0, label="grasp", setting=(0.15, 0.3))
     assert loaded.point_names == list(POINT_NAMES) and loaded.rate == 60.0
     np.testing.assert_allclose(loaded[0], movement, atol=1e-6, rtol=0)
 
@@ -201,7 +201,7 @@ def test_numpy_files_load_as_sequences(tmp_path, movement):
     one = load_numpy(tmp_path / "one.npy", rate=60.0, point_names=POINT_NAMES, label="grasp")
     np.testing.assert_array_equal(one[0], movement)
     np.savez(tmp_path / "reps.npz", first=movement, second=movement[::2])
-    reps = load_numpy(tmp_path / "reps.npz", rate=60.0, parameter=(0.15, 0.3))
+    reps = load_numpy(tmp_path / "reps.npz", rate=60.0, setting=(0.15, 0.3))
     assert reps.lengths.tolist() == [len(movement), len(movement[::2])]
     assert reps.point_names == [f"p{k}" for k in range(7)]
     np.testing.assert_array_equal(reps.settings, [[0.15, 0.3]] * 2)

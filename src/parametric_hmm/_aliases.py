@@ -9,6 +9,7 @@ changes nothing in the new module. The changelog lists every alias.
 
 from __future__ import annotations
 
+import functools
 import importlib
 import importlib.abc
 import importlib.machinery
@@ -16,7 +17,7 @@ import sys
 import types
 import warnings
 
-__all__ = ["ALIASES", "deprecated_name", "install", "renamed"]
+__all__ = ["ALIASES", "deprecated_name", "install", "renamed", "renamed_keyword"]
 
 ALIASES = {
     "arrays": ("_validation", "preprocessing.settings"),
@@ -121,3 +122,21 @@ def renamed(value, old_value, old: str, new: str):
         return value
     deprecated_name(old, new, stacklevel=4)
     return old_value if value is None else value
+
+
+def renamed_keyword(old: str, new: str):
+    """Decorator: accept the deprecated keyword ``old`` of a function as ``new`` (warning)."""
+
+    def decorate(function):
+        @functools.wraps(function)
+        def wrapper(*args, **kwargs):
+            if old in kwargs:
+                if new in kwargs:
+                    raise TypeError(f"{function.__name__} got both {new}= and its old name {old}=")
+                deprecated_name(f"{function.__name__}({old}=...)", f"{new}=")
+                kwargs[new] = kwargs.pop(old)
+            return function(*args, **kwargs)
+
+        return wrapper
+
+    return decorate

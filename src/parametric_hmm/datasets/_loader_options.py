@@ -28,8 +28,9 @@ OPTION_DOCS: dict[str, str] = {
     Default: every marker, under its label.""",
     "label": """label : str or sequence of str, default {default}
     Movement type of every trial, or one per trial.""",
-    "parameter": """parameter : array-like of shape (d,) or (n_trials, d), optional
-    Setting of every trial, or one row per trial. Default: none (d = 0).""",
+    "setting": """setting : array-like of shape (d,) or (n_trials, d), optional
+    Setting of every trial, or one row per trial. Default: none (d = 0).
+    (``parameter=`` is its deprecated name.)""",
     "units": """units : {{"m", "cm", "mm"}}, default {default}
     Units of the file's coordinates; they are converted to metres.""",
     "max_gap": """max_gap : float, default {default}
@@ -104,7 +105,7 @@ class TrialOptions:
     ----------
     label : str or sequence of str, default "unlabelled"
         Movement type of every trial, or one per trial.
-    parameter : array-like of shape (d,) or (n_trials, d), optional
+    setting : array-like of shape (d,) or (n_trials, d), optional
         Setting of every trial, or one row per trial (checked against the
         number of trials when the set is built).
     max_gap : float, default 0.2
@@ -123,7 +124,7 @@ class TrialOptions:
     """
 
     label: str | Sequence[str] = "unlabelled"
-    parameter: object = None
+    setting: object = None
     max_gap: float = 0.2
     zero_is_gap: bool = True
     subject: str = ""

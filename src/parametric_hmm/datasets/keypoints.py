@@ -12,6 +12,7 @@ import numbers
 
 import numpy as np
 
+from .._aliases import renamed_keyword
 from ..preprocessing.gaps import fill_gaps
 from .movement_set import MovementSet
 
@@ -59,6 +60,7 @@ MEDIAPIPE_LANDMARKS: dict[str, tuple[str, ...]] = {"pose": MEDIAPIPE_POSE_33, "h
 """The landmark sets :func:`from_mediapipe` knows, by name."""
 
 
+@renamed_keyword("parameter", "setting")
 def from_mediapipe(
     array,
     *,
@@ -69,7 +71,7 @@ def from_mediapipe(
     max_gap: float = 0.2,
     units: str = "normalised",
     label: str = "unlabelled",
-    parameter=None,
+    setting=None,
     subject: str = "",
 ) -> MovementSet:
     """One MediaPipe recording, landmarks per frame, as a one-sequence :class:`MovementSet`.
@@ -98,7 +100,7 @@ def from_mediapipe(
         after scaling them, or ``"m"`` for world landmarks.
     label : str, default "unlabelled"
         Movement type of the sequence.
-    parameter : array-like of shape (d,), optional
+    setting : array-like of shape (d,), optional
         Setting of the sequence. Default: none (d = 0).
     subject : str, default ""
         Who performed it.
@@ -147,7 +149,7 @@ def from_mediapipe(
     return MovementSet(
         [X],
         [label],
-        np.zeros((1, 0)) if parameter is None else np.reshape(parameter, (1, -1)),
+        np.zeros((1, 0)) if setting is None else np.reshape(setting, (1, -1)),
         rate,
         point_names=names,
         point_dim=point_dim,

@@ -146,7 +146,7 @@ def load_reach_to_grasp(
         metadata={
             "source": _SOURCE,
             "path": str(dataset),
-            "parameter": "cube edge length, m",
+            "setting": "cube edge length, m",
             "participants": ids,
             "window": window,
             "files": files,

@@ -239,7 +239,7 @@ def load_vr_pointing(
             "source": _SOURCE,
             "path": str(raw),
             "frame": "capture world frame: y up, person near x=0, z=-0.25 facing +z",
-            "parameter": "target position (x, y, z), m",
+            "setting": "target position (x, y, z), m",
             "participants": ids,
             "trials": trials,
             "dropped": log.dropped,

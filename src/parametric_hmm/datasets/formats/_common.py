@@ -259,20 +259,20 @@ def check_rate(rate) -> float:
     return float(rate)
 
 
-def parameter_rows(parameter, n_trials: int) -> np.ndarray:
+def setting_rows(setting, n_trials: int) -> np.ndarray:
     """Settings as (n_trials, d): one row for every trial, or one row per trial."""
-    if parameter is None:
+    if setting is None:
         return np.zeros((n_trials, 0))
-    rows = np.asarray(parameter, dtype=float)
+    rows = np.asarray(setting, dtype=float)
     if rows.ndim <= 1:
         rows = np.repeat(rows.reshape(1, -1), n_trials, axis=0)
     elif rows.shape[0] != n_trials:
         raise ValueError(
-            f"parameter has {rows.shape[0]} rows for {n_trials} trials; give one setting for "
+            f"setting has {rows.shape[0]} rows for {n_trials} trials; give one setting for "
             "all or one row per trial"
         )
     if not np.all(np.isfinite(rows)):
-        raise ValueError(f"parameter must be finite (got {parameter!r})")
+        raise ValueError(f"setting must be finite (got {setting!r})")
     return rows
 
 
@@ -344,7 +344,7 @@ def trial_set(
     return MovementSet(
         sequences,
         trial_labels(options.label, len(sequences)),
-        parameter_rows(options.parameter, len(sequences)),
+        setting_rows(options.setting, len(sequences)),
         float(rate),
         point_names=names,
         point_dim=point_dim,

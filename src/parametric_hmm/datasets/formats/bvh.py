@@ -44,6 +44,7 @@ from pathlib import Path
 
 import numpy as np
 
+from ..._aliases import renamed_keyword
 from .._loader_options import TrialOptions, shared_options
 from ..movement_set import MovementSet
 from ._common import (
@@ -90,7 +91,8 @@ class Joint:
     end_site: bool = False
 
 
-@shared_options("label", "parameter", "subject")
+@renamed_keyword("parameter", "setting")
+@shared_options("label", "setting", "subject")
 def load_bvh(
     path,
     *,
@@ -98,7 +100,7 @@ def load_bvh(
     angles: bool = False,
     end_sites: bool = True,
     label: str = "unlabelled",
-    parameter=None,
+    setting=None,
     units: str = "cm",
     subject: str = "",
 ) -> MovementSet:
@@ -137,7 +139,7 @@ def load_bvh(
     ValueError
         For a missing joint or implausible units.
     """
-    options = TrialOptions(label, parameter, max_gap=0.0, zero_is_gap=False, subject=subject)
+    options = TrialOptions(label, setting, max_gap=0.0, zero_is_gap=False, subject=subject)
     path = Path(path)
     joints, frames, frame_time = parse_bvh(path)
     rate = 1.0 / frame_time

@@ -22,6 +22,7 @@ from pathlib import Path
 
 import numpy as np
 
+from ..._aliases import renamed_keyword
 from .._loader_options import TrialOptions, shared_options
 from ..movement_set import MovementSet
 from ._common import (
@@ -51,7 +52,8 @@ def _ezc3d():
 # ----------------------------------------------------------------------- read
 
 
-@shared_options("point_names", "label", "parameter", "max_gap", "zero_is_gap", "subject")
+@renamed_keyword("parameter", "setting")
+@shared_options("point_names", "label", "setting", "max_gap", "zero_is_gap", "subject")
 def load_c3d(
     path,
     *,
@@ -59,7 +61,7 @@ def load_c3d(
     events: str | Sequence[str] | None = None,
     context: str | None = None,
     label: str | Sequence[str] = "unlabelled",
-    parameter=None,
+    setting=None,
     units: str | None = None,
     max_gap: float = 0.2,
     zero_is_gap: bool = True,
@@ -100,7 +102,7 @@ def load_c3d(
         units, no matching events, events that do not pair, or an event
         outside the recorded frames.
     """
-    options = TrialOptions(label, parameter, max_gap, zero_is_gap, subject)
+    options = TrialOptions(label, setting, max_gap, zero_is_gap, subject)
     ezc3d = _ezc3d()
     path = Path(path)
     if not path.is_file():

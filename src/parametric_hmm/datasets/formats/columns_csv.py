@@ -12,6 +12,7 @@ from pathlib import Path
 
 import numpy as np
 
+from ..._aliases import renamed_keyword
 from .._loader_options import TrialOptions, shared_options
 from ..movement_set import MovementSet
 from ._common import (
@@ -25,14 +26,15 @@ from ._common import (
 __all__ = ["load_csv"]
 
 
-@shared_options("label", "parameter", "units", "max_gap", "zero_is_gap", "subject")
+@renamed_keyword("parameter", "setting")
+@shared_options("label", "setting", "units", "max_gap", "zero_is_gap", "subject")
 def load_csv(
     path,
     *,
     rate: float | None = None,
     point_names: Sequence[str] | None = None,
     label: str = "unlabelled",
-    parameter=None,
+    setting=None,
     units: str = "m",
     max_gap: float = 0.2,
     zero_is_gap: bool = True,
@@ -96,7 +98,7 @@ def load_csv(
         names=names,
         units=units,
         path=path,
-        options=TrialOptions(label, parameter, max_gap, zero_is_gap, subject),
+        options=TrialOptions(label, setting, max_gap, zero_is_gap, subject),
         file_format="CSV",
         point_dim=point_dim,
     )

@@ -7,6 +7,7 @@ from pathlib import Path
 
 import numpy as np
 
+from ..._aliases import renamed_keyword
 from .._loader_options import TrialOptions, shared_options
 from .._set_file import FORMAT
 from ..movement_set import MovementSet
@@ -15,7 +16,8 @@ from ._common import check_rate, finish_trial, trial_set
 __all__ = ["load_numpy"]
 
 
-@shared_options("label", "parameter", "units", "max_gap", "zero_is_gap", "subject")
+@renamed_keyword("parameter", "setting")
+@shared_options("label", "setting", "units", "max_gap", "zero_is_gap", "subject")
 def load_numpy(
     path,
     *,
@@ -23,7 +25,7 @@ def load_numpy(
     point_names: Sequence[str] | None = None,
     point_dim: int = 3,
     label: str = "unlabelled",
-    parameter=None,
+    setting=None,
     units: str = "m",
     max_gap: float = 0.2,
     zero_is_gap: bool = False,
@@ -65,7 +67,7 @@ def load_numpy(
     if rate is None:
         raise ValueError(f"{path} holds plain arrays without a frame rate; pass rate= (Hz)")
     rate = check_rate(rate)
-    options = TrialOptions(label, parameter, max_gap, zero_is_gap, subject)
+    options = TrialOptions(label, setting, max_gap, zero_is_gap, subject)
     if isinstance(point_names, str):
         raise TypeError("point_names must be a list of point names (got one str)")
     sequences = []

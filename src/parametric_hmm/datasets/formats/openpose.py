@@ -27,6 +27,7 @@ from pathlib import Path
 
 import numpy as np
 
+from ..._aliases import renamed_keyword
 from ...preprocessing.gaps import fill_gaps
 from .._archive import DamagedTrial, TrialLog
 from .._loader_options import TrialOptions, shared_options
@@ -47,7 +48,8 @@ _FILE = re.compile(r"^(?P<video>.*)_(?P<frame>\d{12})_keypoints\.json$")
 _MIN_FRAMES = 2
 
 
-@shared_options("label", "parameter", "max_gap", "subject", "min_confidence", "errors")
+@renamed_keyword("parameter", "setting")
+@shared_options("label", "setting", "max_gap", "subject", "min_confidence", "errors")
 def load_openpose(
     directory,
     *,
@@ -57,7 +59,7 @@ def load_openpose(
     min_confidence: float = 0.1,
     max_gap: float = 0.2,
     label: str = "unlabelled",
-    parameter=None,
+    setting=None,
     subject: str = "",
     errors: str = "drop",
 ) -> MovementSet:
@@ -103,7 +105,7 @@ def load_openpose(
         Once, counting the dropped videos, when any were dropped.
     """
     rate = check_rate(rate)
-    options = TrialOptions(label, parameter, max_gap, zero_is_gap=False, subject=subject)
+    options = TrialOptions(label, setting, max_gap, zero_is_gap=False, subject=subject)
     chosen = _parts(parts)
     if isinstance(min_confidence, bool) or not 0 <= min_confidence <= 1:
         raise ValueError(f"min_confidence must lie in [0, 1] (got {min_confidence!r})")

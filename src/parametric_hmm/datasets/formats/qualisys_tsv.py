@@ -26,6 +26,7 @@ from __future__ import annotations
 
 from pathlib import Path
 
+from ..._aliases import renamed_keyword
 from .._loader_options import TrialOptions, shared_options
 from ..movement_set import MovementSet
 from ._common import (
@@ -44,13 +45,14 @@ from ._common import (
 __all__ = ["is_qualisys_tsv", "load_qualisys_tsv"]
 
 
-@shared_options("point_names", "label", "parameter", "max_gap", "zero_is_gap", "subject")
+@renamed_keyword("parameter", "setting")
+@shared_options("point_names", "label", "setting", "max_gap", "zero_is_gap", "subject")
 def load_qualisys_tsv(
     path,
     *,
     point_names: PointChoice = None,
     label: str = "unlabelled",
-    parameter=None,
+    setting=None,
     units: str = "mm",
     max_gap: float = 0.2,
     zero_is_gap: bool = True,
@@ -110,7 +112,7 @@ def load_qualisys_tsv(
         names=names,
         units=units,
         path=path,
-        options=TrialOptions(label, parameter, max_gap, zero_is_gap, subject),
+        options=TrialOptions(label, setting, max_gap, zero_is_gap, subject),
         file_format="Qualisys TSV",
         events=events,
     )

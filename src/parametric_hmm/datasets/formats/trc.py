@@ -21,6 +21,7 @@ from pathlib import Path
 
 import numpy as np
 
+from ..._aliases import renamed_keyword
 from .._loader_options import TrialOptions, shared_options
 from ..movement_set import MovementSet
 from ._common import (
@@ -53,13 +54,14 @@ _WRITTEN_KEYS = (
 )
 
 
-@shared_options("point_names", "label", "parameter", "max_gap", "subject")
+@renamed_keyword("parameter", "setting")
+@shared_options("point_names", "label", "setting", "max_gap", "subject")
 def load_trc(
     path,
     *,
     point_names: PointChoice = None,
     label: str = "unlabelled",
-    parameter=None,
+    setting=None,
     units: str | None = None,
     max_gap: float = 0.2,
     zero_is_gap: bool = False,
@@ -131,7 +133,7 @@ def load_trc(
         names=names,
         units=units,
         path=path,
-        options=TrialOptions(label, parameter, max_gap, zero_is_gap, subject),
+        options=TrialOptions(label, setting, max_gap, zero_is_gap, subject),
         file_format="TRC",
     )
 

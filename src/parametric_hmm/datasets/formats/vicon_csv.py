@@ -20,6 +20,7 @@ from __future__ import annotations
 import csv
 from pathlib import Path
 
+from ..._aliases import renamed_keyword
 from .._loader_options import TrialOptions, shared_options
 from ..movement_set import MovementSet
 from ._common import (
@@ -38,13 +39,14 @@ __all__ = ["is_vicon_csv", "load_vicon_csv"]
 SECTION = "Trajectories"
 
 
-@shared_options("point_names", "label", "parameter", "max_gap", "zero_is_gap", "subject")
+@renamed_keyword("parameter", "setting")
+@shared_options("point_names", "label", "setting", "max_gap", "zero_is_gap", "subject")
 def load_vicon_csv(
     path,
     *,
     point_names: PointChoice = None,
     label: str = "unlabelled",
-    parameter=None,
+    setting=None,
     units: str | None = None,
     max_gap: float = 0.2,
     zero_is_gap: bool = True,
@@ -103,7 +105,7 @@ def load_vicon_csv(
         names=names,
         units=units,
         path=path,
-        options=TrialOptions(label, parameter, max_gap, zero_is_gap, subject),
+        options=TrialOptions(label, setting, max_gap, zero_is_gap, subject),
         file_format="Vicon Nexus CSV",
     )
 
