@@ -150,3 +150,42 @@ def write_arm_bvh(path, n_frames=40, seed=0):
     text += "".join(" ".join(f"{v:.6f}" for v in row) + "\n" for row in frames)
     path.write_text(text, encoding="utf-8")
     return frames
+
+
+DAMAGE_KINDS = [
+    "empty file",
+    "truncated line",
+    "not a number",
+    "missing file",
+    "time not increasing",
+    "too few frames",
+]
+"""The kinds of damage an archive loader must survive, one trial file at a time."""
+
+
+def damage_csv(path, kind, *, row, column, keep):
+    """Rewrite one comma-separated trial file with one kind of damage.
+
+    ``row`` is the line of a data row (0-based; its time is in the first
+    cell), ``column`` the cell that becomes text, and ``keep`` how many lines
+    remain for "too few frames".
+    """
+    lines = path.read_text().splitlines()
+    if kind == "empty file":
+        path.write_text("")
+    elif kind == "truncated line":
+        path.write_text("\n".join([*lines[:-1], lines[-1][: len(lines[-1]) // 2]]))
+    elif kind == "not a number":
+        cells = lines[row].split(",")
+        cells[column] = "n/a?"
+        path.write_text("\n".join([*lines[:row], ",".join(cells), *lines[row + 1 :]]) + "\n")
+    elif kind == "missing file":
+        path.unlink()
+    elif kind == "time not increasing":
+        cells = lines[row + 1].split(",")
+        cells[0] = lines[row - 1].split(",")[0]
+        path.write_text("\n".join([*lines[: row + 1], ",".join(cells), *lines[row + 2 :]]) + "\n")
+    elif kind == "too few frames":
+        path.write_text("\n".join(lines[:keep]) + "\n")
+    else:
+        raise ValueError(f"no damage kind {kind!r}; the kinds are {DAMAGE_KINDS}")

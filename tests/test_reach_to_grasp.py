@@ -3,6 +3,7 @@
 import numpy as np
 import pytest
 
+from _formats import DAMAGE_KINDS, damage_csv
 from parametric_hmm.datasets import (
     REACH_TO_GRASP_EDGES,
     DroppedTrialsWarning,
@@ -89,33 +90,10 @@ def test_low_confidence_joints_are_filled_gaps(tmp_path):
 
 
 def damage(path, kind):
-    lines = path.read_text().splitlines()
-    if kind == "empty file":
-        path.write_text("")
-    elif kind == "truncated line":
-        path.write_text("\n".join([*lines[:-1], lines[-1][:40]]))
-    elif kind == "not a number":
-        cells = lines[8].split(",")
-        cells[4] = "x?"
-        path.write_text("\n".join([*lines[:8], ",".join(cells), *lines[9:]]) + "\n")
-    elif kind == "missing file":
-        path.unlink()
-    elif kind == "time not increasing":
-        cells = lines[9].split(",")
-        cells[0] = lines[7].split(",")[0]
-        path.write_text("\n".join([*lines[:9], ",".join(cells), *lines[10:]]) + "\n")
-    elif kind == "too few frames":
-        path.write_text("\n".join(lines[:3]) + "\n")
+    damage_csv(path, kind, row=8, column=4, keep=3)
 
 
-KINDS = [
-    "empty file",
-    "truncated line",
-    "not a number",
-    "missing file",
-    "time not increasing",
-    "too few frames",
-]
+KINDS = DAMAGE_KINDS
 
 
 def test_each_kind_of_damaged_file_is_dropped_with_one_warning(tmp_path):

@@ -8,6 +8,7 @@ import numpy as np
 import pytest
 
 import parametric_hmm as ph
+from _formats import DAMAGE_KINDS, damage_csv
 from _vr_pointing_fixture import TARGETS, write_capture, write_trial
 from parametric_hmm.datasets import DroppedTrialsWarning
 
@@ -203,34 +204,10 @@ def test_malformed_cell_names_file_line_and_column(tmp_path):
 
 
 def damage(path, kind):
-    """Rewrite one trial file with one kind of damage."""
-    lines = path.read_text().splitlines()
-    if kind == "empty file":
-        path.write_text("")
-    elif kind == "truncated line":
-        path.write_text("\n".join([*lines[:-1], lines[-1][: len(lines[-1]) // 2]]))
-    elif kind == "not a number":
-        cells = lines[3].split(",")
-        cells[2] = "n/a?"
-        path.write_text("\n".join([*lines[:3], ",".join(cells), *lines[4:]]) + "\n")
-    elif kind == "missing file":
-        path.unlink()
-    elif kind == "time not increasing":
-        cells = lines[4].split(",")
-        cells[0] = lines[2].split(",")[0]
-        path.write_text("\n".join([*lines[:4], ",".join(cells), *lines[5:]]) + "\n")
-    elif kind == "too few frames":
-        path.write_text("\n".join(lines[:4]) + "\n")
+    damage_csv(path, kind, row=3, column=2, keep=4)
 
 
-KINDS = [
-    "empty file",
-    "truncated line",
-    "not a number",
-    "missing file",
-    "time not increasing",
-    "too few frames",
-]
+KINDS = DAMAGE_KINDS
 
 
 def test_each_kind_of_damaged_trial_file_is_dropped_and_counted_once(tmp_path):
