@@ -7,9 +7,9 @@ EXTRAS := test,c3d,lasa,bench,robot,viewer,dask
 STAMP  := $(VENV)/.installed
 # Extra pytest options for the test targets, e.g. `make test PYTEST_ARGS=--durations=15`.
 PYTEST_ARGS ?=
-LINTED := src tests benchmarks docs
+LINTED := src tests benchmarks docs examples
 
-.PHONY: demo test test-fast test-numpy lint bench clean
+.PHONY: demo test test-fast test-numpy lint bench docs docs-test results clean
 
 $(STAMP): pyproject.toml Makefile
 	$(PYTHON) -m venv $(VENV)
@@ -37,8 +37,42 @@ lint: $(STAMP)
 	$(BIN)/ruff check $(LINTED)
 	$(BIN)/ruff format --check $(LINTED)
 
+# The manual, from nothing: the same .venv plus the docs extra; warnings are errors.
+DOCS_STAMP := $(VENV)/.installed-docs
+$(DOCS_STAMP): $(STAMP)
+	$(BIN)/python -m pip install --quiet -e ".[$(EXTRAS),docs]"
+	touch $@
+
+docs: $(DOCS_STAMP)
+	$(BIN)/python -m sphinx -b html -W --keep-going -q docs docs/_build/html
+
+# The built pages in headless Chromium (after `make docs`), and the docs' own checks.
+docs-test: $(STAMP)
+	$(BIN)/python -m pytest -q $(PYTEST_ARGS) tests/test_docs.py tests/test_docs_browser.py
+
+# Run the benchmarks again and refresh the JSON under docs/results/ and the tables made
+# from it. The pointing capture is not bundled: POINTING_DATA names its folder.
+POINTING_DATA ?= ../shared/data/vr-pointing
+RESULTS_TMP   := results/docs
+results: $(STAMP)
+	$(BIN)/phmm reproduce --out $(RESULTS_TMP)/reproduce --no-progress
+	$(BIN)/python docs/results_tables.py record reproduce $(RESULTS_TMP)/reproduce/results.json \
+		--command "phmm reproduce"
+	$(BIN)/phmm benchmark lasa --out $(RESULTS_TMP)/lasa --no-progress
+	$(BIN)/python docs/results_tables.py record lasa $(RESULTS_TMP)/lasa/results.json \
+		--command "phmm benchmark lasa"
+	$(BIN)/phmm benchmark pointing --data $(POINTING_DATA) --out $(RESULTS_TMP)/pointing --no-progress
+	$(BIN)/python docs/results_tables.py record pointing $(RESULTS_TMP)/pointing/results.json \
+		--command "phmm benchmark pointing --data $(POINTING_DATA)"
+	$(BIN)/phmm benchmark pointing --data $(POINTING_DATA) --protocol thesis \
+		--out $(RESULTS_TMP)/pointing-thesis --no-progress
+	$(BIN)/python docs/results_tables.py record pointing-thesis \
+		$(RESULTS_TMP)/pointing-thesis/results.json \
+		--command "phmm benchmark pointing --data $(POINTING_DATA) --protocol thesis"
+	$(BIN)/python docs/results_tables.py write
+
 bench: $(STAMP)
 	$(BIN)/python benchmarks/bench_hmm.py
 
 clean:
-	rm -rf $(VENV) results .pytest_cache .ruff_cache .hypothesis
+	rm -rf $(VENV) results .pytest_cache .ruff_cache .hypothesis docs/_build docs/api docs/auto_examples
