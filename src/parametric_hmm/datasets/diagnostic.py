@@ -24,7 +24,7 @@ __all__ = ["DiagnosticBaseline", "diagnostic_baseline", "diagnostic_feature"]
 class DiagnosticBaseline(NamedTuple):
     """Result of :func:`diagnostic_baseline`.
 
-    Attributes
+    Parameters
     ----------
     accuracy : float
         Fraction of test sequences labelled correctly, in [0, 1].

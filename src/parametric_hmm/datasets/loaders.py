@@ -62,6 +62,11 @@ _C3D_PROCESSORS = (84, 85, 86)  # Intel, DEC, MIPS: byte 4 of a C3D parameter se
 def detect_format(path) -> str:
     """The format of a file, from its content (and, for plain CSV and C3D, its suffix).
 
+    Parameters
+    ----------
+    path : str or path-like
+        The file.
+
     Returns
     -------
     str
@@ -115,10 +120,20 @@ def _is_c3d(stream, head: bytes) -> bool:
 def load_movements(path, *, rate: float | None = None, **options) -> MovementSet:
     """Load a file with the loader its format (:func:`detect_format`) calls for.
 
-    ``rate`` (Hz) is for the formats that may lack one (CSV without a time
-    column, plain arrays); a file that states its own rate must agree with
-    it. ``options`` are passed on to the loader (``point_names``, ``label``,
-    ``parameter``, ``units``, ``events``, ...).
+    Parameters
+    ----------
+    path : str or path-like
+        The file, in any format of :data:`FORMATS` but a settings table.
+    rate : float, optional
+        Frame rate (Hz) for the formats that may lack one (CSV without a time
+        column, plain arrays); a file that states its own rate must agree with it.
+    **options
+        Passed on to the loader (``point_names``, ``label``, ``setting``,
+        ``units``, ``events``, ...).
+
+    Returns
+    -------
+    MovementSet
     """
     path = Path(path)
     name = detect_format(path)
@@ -145,8 +160,16 @@ def load_table(path, *, rate: float | None = None, **options):
     ``split`` column (e.g. ``train`` / ``test``), optionally a ``trial``
     column (which trial of the file, from 1, when files are cut into trials
     by ``events=``, see :func:`load_c3d`), and one column per setting
-    coordinate (e.g. ``x,y`` in metres), in order. ``rate`` and ``options``
-    are passed on to :func:`load_movements`; each file is read once.
+    coordinate (e.g. ``x,y`` in metres), in order. Each file is read once.
+
+    Parameters
+    ----------
+    path : str or path-like
+        The settings table.
+    rate : float, optional
+        Passed on to :func:`load_movements`.
+    **options
+        Passed on to :func:`load_movements`.
 
     Returns
     -------

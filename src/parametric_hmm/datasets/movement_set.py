@@ -79,6 +79,8 @@ class MovementSet:
     metadata : mapping, optional
         Facts about the whole set (source, seed, units, ...), JSON
         serialisable. Copied.
+    parameters : array-like, optional
+        Deprecated name of ``settings`` (warns).
 
     Attributes
     ----------
@@ -229,6 +231,15 @@ class MovementSet:
     def point_columns(self, name: str) -> slice:
         """Columns of one point, e.g. ``X[:, movements.point_columns("wrist")]``.
 
+        Parameters
+        ----------
+        name : str
+            The point's name, one of ``point_names``.
+
+        Returns
+        -------
+        slice
+
         Raises
         ------
         ValueError
@@ -243,6 +254,15 @@ class MovementSet:
 
     def column(self, name: str) -> int:
         """Index of a named extra column, e.g. ``X[:, movements.column("aperture")]``.
+
+        Parameters
+        ----------
+        name : str
+            The column's name, one of ``column_names``.
+
+        Returns
+        -------
+        int
 
         Raises
         ------
@@ -402,6 +422,15 @@ class MovementSet:
 
         The result keeps the metadata entries on which all sets agree.
 
+        Parameters
+        ----------
+        sets : iterable of MovementSet
+            The sets, at least one.
+
+        Returns
+        -------
+        MovementSet
+
         Raises
         ------
         ValueError
@@ -471,6 +500,15 @@ class MovementSet:
     @classmethod
     def load(cls, path) -> MovementSet:
         """Read a set written by :meth:`save`.
+
+        Parameters
+        ----------
+        path : str or path-like
+            The ``.npz`` file.
+
+        Returns
+        -------
+        MovementSet
 
         Raises
         ------

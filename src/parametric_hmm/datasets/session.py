@@ -19,7 +19,17 @@ __all__ = ["SessionMovement", "SessionRecording", "simulate_session"]
 
 
 class SessionMovement(NamedTuple):
-    """Ground truth of one movement in a session."""
+    """Ground truth of one movement in a session.
+
+    Parameters
+    ----------
+    label : str
+        The movement type.
+    setting : ndarray of shape (2,)
+        The table-top target, metres.
+    start_frame, end_frame : int
+        First and last frame of the movement (inclusive).
+    """
 
     label: str
     setting: np.ndarray
@@ -30,7 +40,17 @@ class SessionMovement(NamedTuple):
 
 
 class SessionRecording(NamedTuple):
-    """A simulated tracker stream and the ground truth of the movements in it."""
+    """A simulated tracker stream and the ground truth of the movements in it.
+
+    Parameters
+    ----------
+    frames : ndarray of shape (n_frames, 21)
+        The stream, metres; NaN rows are dropped frames.
+    movements : list of SessionMovement
+        The movements, in order.
+    rate : float
+        Frame rate, Hz.
+    """
 
     frames: np.ndarray
     """(n_frames, 21) the stream, metres; NaN rows are dropped frames."""

@@ -111,7 +111,7 @@ _SOURCE = (
 class VRPointingParticipant:
     """What a deployed system would know of a person before any labelled trial.
 
-    Attributes
+    Parameters
     ----------
     id : str
         The participant id (the folder name).

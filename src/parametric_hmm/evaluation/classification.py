@@ -15,7 +15,7 @@ __all__ = ["ConfusionMatrix", "classification_rate", "confusion_matrix", "positi
 class ConfusionMatrix(NamedTuple):
     """Result of :func:`confusion_matrix`.
 
-    Attributes
+    Parameters
     ----------
     matrix : ndarray of int64, shape (n_labels, n_labels)
         ``matrix[i, j]`` counts the items whose true label is ``labels[i]``

@@ -26,7 +26,7 @@ __all__ = ["SynthesisError", "average_movement", "synthesis_error"]
 class SynthesisError(NamedTuple):
     """Result of :func:`synthesis_error`.
 
-    Attributes
+    Parameters
     ----------
     rms : float
         The synthesis error of eq. 3: root of the mean over points of the

@@ -22,7 +22,7 @@ __all__ = ["DTWResult", "dtw"]
 class DTWResult(NamedTuple):
     """Result of :func:`dtw`.
 
-    Attributes
+    Parameters
     ----------
     cost : float
         Square root of the smallest sum of squared Euclidean frame distances

@@ -174,8 +174,17 @@ class LeftRightHMM(ParamsMixin):
 
         ``sigma**2`` (``sigma``: standard deviation, data units) is added to
         every state variance, which makes the likelihood the exact one of
-        noisy observations. Returns a new model sharing the means and
-        durations; ``self`` when ``sigma`` is 0.
+        noisy observations.
+
+        Parameters
+        ----------
+        sigma : float
+            Standard deviation of the noise, data units (>= 0).
+
+        Returns
+        -------
+        LeftRightHMM
+            A new model sharing the means and durations; ``self`` when ``sigma`` is 0.
         """
         if not sigma >= 0:
             raise ValueError(f"observation noise must be >= 0, got {sigma!r}.")
@@ -219,7 +228,17 @@ class LeftRightHMM(ParamsMixin):
         return self._cache[1], self._cache[2]
 
     def log_emissions(self, X) -> np.ndarray:
-        """``log N(x_t | state i)`` of every frame, array of shape (n_frames, n_states)."""
+        """``log N(x_t | state i)`` of every frame and state.
+
+        Parameters
+        ----------
+        X : array of shape (n_frames, n_dims)
+            The frames.
+
+        Returns
+        -------
+        array of shape (n_frames, n_states)
+        """
         factors, _ = self._inference_args()
         return gaussian.log_densities(check_frames(X, n_dims=self.n_dims), factors)
 
@@ -243,6 +262,15 @@ class LeftRightHMM(ParamsMixin):
 
         Use it for movements still under way (online recognition). ``-inf``
         once X is longer than the longest complete movement.
+
+        Parameters
+        ----------
+        X : array of shape (n_frames, n_dims)
+            The frames observed so far.
+
+        Returns
+        -------
+        float
         """
         factors, log_durations = self._inference_args()
         X = check_frames(X, n_dims=self.n_dims)
@@ -304,7 +332,16 @@ class LeftRightHMM(ParamsMixin):
         return kernels.score_batch(log_b, offsets, log_durations)
 
     def posteriors(self, X) -> np.ndarray:
-        """State posteriors ``P(state at frame t = i | X)``, array of shape (n_frames, n_states).
+        """State posteriors ``P(state at frame t = i | X)``.
+
+        Parameters
+        ----------
+        X : array of shape (n_frames, n_dims)
+            A complete movement.
+
+        Returns
+        -------
+        array of shape (n_frames, n_states)
 
         Raises
         ------
@@ -320,6 +357,11 @@ class LeftRightHMM(ParamsMixin):
 
     def decode(self, X) -> tuple[float, np.ndarray]:
         """Most probable state sequence (Viterbi).
+
+        Parameters
+        ----------
+        X : array of shape (n_frames, n_dims)
+            A complete movement.
 
         Returns
         -------
@@ -366,6 +408,13 @@ class LeftRightHMM(ParamsMixin):
     def sample(self, n_sequences: int = 1, random_state=None) -> list:
         """Draw complete movements from the model.
 
+        Parameters
+        ----------
+        n_sequences : int, default 1
+            How many movements to draw.
+        random_state : int or numpy.random.Generator, optional
+            Seed of the draws; default: the model's ``random_state``.
+
         Returns
         -------
         list of arrays of shape (n_frames_k, n_dims)
@@ -375,7 +424,20 @@ class LeftRightHMM(ParamsMixin):
         return sequences
 
     def sample_with_states(self, n_sequences=1, random_state=None):
-        """Like :meth:`sample`, also returning each sequence's state labels."""
+        """Like :meth:`sample`, also returning each sequence's state labels.
+
+        Parameters
+        ----------
+        n_sequences : int, default 1
+            How many movements to draw.
+        random_state : int or numpy.random.Generator, optional
+            Seed of the draws; default: the model's ``random_state``.
+
+        Returns
+        -------
+        sequences : list of arrays of shape (n_frames_k, n_dims)
+        states : list of int arrays of shape (n_frames_k,)
+        """
         self._check_fitted()
         rng = np.random.default_rng(self.random_state if random_state is None else random_state)
         return synthesis.sample_with_states(self, n_sequences, rng)

@@ -155,6 +155,13 @@ def trim_rest(X, threshold=0.02):
     ``threshold`` (data units) of the first (last) frame; one rest frame is
     kept at each end so the movement still starts and ends at rest.
 
+    Parameters
+    ----------
+    X : array of shape (n_frames, n_dims)
+        The movement.
+    threshold : float, default 0.02
+        Largest deviation from the end frame that still counts as rest, data units.
+
     Returns
     -------
     array of shape (n_kept, n_dims)

@@ -178,6 +178,8 @@ class MovementRecognizer(ParamsMixin):
         labels : sequence of str, length K
         parameters : array of shape (K, d), optional
             Settings; needed when a model is a ParametricHMM.
+        progress : bool, default False
+            A progress bar over the types' fits.
 
         Returns
         -------
@@ -299,7 +301,16 @@ class MovementRecognizer(ParamsMixin):
         here, so each search resumes where this one stopped
         (:class:`~parametric_hmm.recognition.streaming.StreamingRecognizer`).
 
-        Parameters are those of :meth:`recognize`.
+        Parameters
+        ----------
+        X : array of shape (n_frames, n_dims)
+            The movement, or its beginning.
+        complete : bool, default True
+            Whether X is a whole movement (else a prefix).
+        starts : dict of str to array of shape (d,), optional
+            label -> the setting each type's search starts from.
+        max_evaluations : int, optional
+            Budget of objective evaluations per type's search.
 
         Returns
         -------
@@ -401,7 +412,10 @@ class MovementRecognizer(ParamsMixin):
         progress : bool
             A progress bar over recognized movements.
 
-        The results are identical whichever way they are computed.
+        Returns
+        -------
+        list of Recognition
+            In input order, identical whichever way they are computed.
         """
         sequences = list(sequences)
         if load is None and any(is_path(x) for x in sequences):
@@ -417,7 +431,17 @@ class MovementRecognizer(ParamsMixin):
         )  # fmt: skip
 
     def predict(self, sequences) -> list:
-        """The label of every movement (``None`` where rejected), in ``n_jobs`` processes."""
+        """The label of every movement (``None`` where rejected), in ``n_jobs`` processes.
+
+        Parameters
+        ----------
+        sequences : iterable of arrays of shape (n_frames, n_dims)
+            The movements.
+
+        Returns
+        -------
+        list of str or None
+        """
         return [result.label for result in self.recognize_many(sequences)]
 
     def predict_proba(self, sequences) -> np.ndarray:
@@ -428,6 +452,15 @@ class MovementRecognizer(ParamsMixin):
         the priors themselves if no type can produce it), also for a
         rejected movement. :meth:`predict` gives the label of the largest
         probability unless the movement is rejected.
+
+        Parameters
+        ----------
+        sequences : iterable of arrays of shape (n_frames, n_dims)
+            The movements.
+
+        Returns
+        -------
+        ndarray of shape (n_sequences, n_classes)
         """
         classes = self.classes_
         return np.array(
@@ -436,7 +469,19 @@ class MovementRecognizer(ParamsMixin):
         ).reshape(-1, len(classes))
 
     def score(self, sequences, labels) -> float:
-        """Fraction of movements whose recognized label equals ``labels`` (accuracy)."""
+        """Fraction of movements whose recognized label equals ``labels`` (accuracy).
+
+        Parameters
+        ----------
+        sequences : iterable of arrays of shape (n_frames, n_dims)
+            The movements.
+        labels : sequence of str
+            Their true types.
+
+        Returns
+        -------
+        float
+        """
         labels = list(labels)
         predicted = self.predict(sequences)
         if len(labels) != len(predicted):
@@ -458,6 +503,17 @@ class MovementRecognizer(ParamsMixin):
         paper protocol (21-D) the worst test movement lies 13 nats per frame
         below the training 1 % quantile, a random walk or a motionless arm
         thousands. Better still, calibrate on held-out movements.
+
+        Parameters
+        ----------
+        sequences : iterable of arrays of shape (n_frames, n_dims)
+            Movements of known types.
+        labels : sequence of str
+            Their types, each a key of ``models``.
+        quantile : float, default 0.01
+            Quantile of the per-frame log-likelihoods that sets the threshold.
+        margin : float, optional
+            Nats per frame below that quantile; default ``n_dims``.
 
         Returns
         -------

@@ -12,7 +12,21 @@ __all__ = ["Recognition", "is_fitted", "posterior_probabilities"]
 
 
 class Recognition(NamedTuple):
-    """Result of :meth:`MovementRecognizer.recognize`."""
+    """Result of :meth:`MovementRecognizer.recognize`.
+
+    Parameters
+    ----------
+    label : str or None
+        The most likely movement type; ``None`` if rejected.
+    setting : ndarray of shape (d,) or None
+        Estimated setting of that type (``None`` for plain HMMs or rejection).
+    log_likelihoods : dict of str to float
+        label -> maximised log-likelihood.
+    settings : dict of str to ndarray or None
+        label -> estimated setting (``None`` for plain HMMs).
+    probabilities : dict of str to float
+        label -> posterior probability (Bayes with the priors).
+    """
 
     label: str | None
     """The most likely movement type; ``None`` if rejected."""

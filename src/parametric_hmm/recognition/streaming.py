@@ -25,8 +25,17 @@ __all__ = ["Event", "StreamingRecognizer"]
 class Event(NamedTuple):
     """One movement detected in a stream: its recognition and where it lies in the stream.
 
-    ``label``, ``parameter``, ``log_likelihoods`` and ``probabilities`` read
+    ``label``, ``setting``, ``log_likelihoods`` and ``probabilities`` read
     the recognition's fields of the same names.
+
+    Parameters
+    ----------
+    recognition : Recognition
+        The offline recognition of the detected segment.
+    start_frame : int
+        First frame of the movement (with its padding), counted from the stream's start.
+    end_frame : int
+        Last frame of the movement (inclusive).
     """
 
     recognition: Recognition
@@ -295,7 +304,18 @@ class StreamingRecognizer:
         return result
 
     def feed(self, frames):
-        """:meth:`update` over many frames, list of every event completed."""
+        """:meth:`update` over many frames.
+
+        Parameters
+        ----------
+        frames : iterable of arrays of shape (n_dims,)
+            The frames, in order; NaN rows for dropped frames.
+
+        Returns
+        -------
+        list of Event
+            Every event completed by these frames.
+        """
         events = []
         for frame in frames:
             events.extend(self.update(frame))

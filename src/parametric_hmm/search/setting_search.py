@@ -73,7 +73,22 @@ Objective = Callable[..., tuple]
 
 
 class SettingEstimate(NamedTuple):
-    """Result of :func:`estimate_setting` and :meth:`ParametricHMM.estimate`."""
+    """Result of :func:`estimate_setting` and :meth:`ParametricHMM.estimate`.
+
+    Parameters
+    ----------
+    setting : ndarray of shape (d,)
+        The estimated setting.
+    log_likelihood : float
+        The maximised log-likelihood, ``log P(X | model_at(setting))``.
+    n_evaluations : int
+        Objective evaluations (forward-backward passes) spent.
+    converged : bool
+        Whether the search converged within its budget.
+    next_setting : ndarray of shape (d,) or None
+        Where the search would have evaluated next when its budget ran out, else
+        ``None``: the ``start`` of a call that continues it.
+    """
 
     setting: np.ndarray
     """(d,) the estimated setting."""
@@ -82,6 +97,7 @@ class SettingEstimate(NamedTuple):
     n_evaluations: int
     """Objective evaluations (forward-backward passes) spent."""
     converged: bool
+    """Whether the search converged within its budget."""
     next_setting: np.ndarray | None = None
     """(d,) where the search would have evaluated next when its budget ran out,
     else ``None``: the ``start`` of a call that continues it."""

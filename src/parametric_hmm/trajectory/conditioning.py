@@ -29,7 +29,19 @@ __all__ = ["ConditionedTrajectory", "condition", "constraints", "marginal_std", 
 
 
 class ConditionedTrajectory(NamedTuple):
-    """A :class:`TrajectoryGaussian` conditioned on some coordinates of some frames."""
+    """A :class:`TrajectoryGaussian` conditioned on some coordinates of some frames.
+
+    Parameters
+    ----------
+    mean : ndarray of shape (n_frames, n_dims)
+        Conditional mean; constrained entries hold their values exactly.
+    frames : ndarray of shape (n_constraints,)
+        Frame of each constrained coordinate.
+    dims : ndarray of shape (n_constraints,)
+        Coordinate of each.
+    factor : tuple or None
+        ``cho_factor`` of ``C_cc``, or None without constraints.
+    """
 
     mean: np.ndarray
     """(n_frames, n_dims) conditional mean; constrained entries hold their values exactly."""
@@ -114,7 +126,19 @@ def _cross_covariance(gaussian, frames, dims):
 
 @serial_blas
 def marginal_std(gaussian, conditioned):
-    """Conditional marginal standard deviations, shape (n_frames, n_dims); 0 where fixed."""
+    """Conditional marginal standard deviations; 0 where fixed.
+
+    Parameters
+    ----------
+    gaussian : TrajectoryGaussian
+        The unconditioned distribution.
+    conditioned : ConditionedTrajectory
+        Its conditioning, from :func:`condition`.
+
+    Returns
+    -------
+    ndarray of shape (n_frames, n_dims)
+    """
     variance = np.einsum("tij,tij->ti", gaussian.scales, gaussian.scales)  # diag(S_t S_t)
     if conditioned.factor is not None:
         cross = _cross_covariance(gaussian, conditioned.frames, conditioned.dims)
@@ -128,11 +152,26 @@ def marginal_std(gaussian, conditioned):
 
 @serial_blas
 def sample(gaussian, conditioned, n_samples, rng):
-    """Draws of the conditioned Gaussian, shape (n_samples, n_frames, n_dims).
+    """Draws of the conditioned Gaussian.
 
     Unconditioned draws ``m + S z``, ``z = diag(s) Q^T (sqrt(g) eps)`` per whitened
     coordinate, corrected by Matheron's rule
     ``c + C_{:,c} C_cc^{-1} (x - c_c)``.
+
+    Parameters
+    ----------
+    gaussian : TrajectoryGaussian
+        The unconditioned distribution.
+    conditioned : ConditionedTrajectory
+        Its conditioning, from :func:`condition`.
+    n_samples : int
+        How many trajectories to draw.
+    rng : numpy.random.Generator
+        The source of randomness.
+
+    Returns
+    -------
+    ndarray of shape (n_samples, n_frames, n_dims)
     """
     n_frames, n_dims = gaussian.mean.shape
     noise = rng.standard_normal((n_frames, n_dims * n_samples))

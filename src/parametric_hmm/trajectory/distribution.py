@@ -76,7 +76,18 @@ __all__ = [
 
 
 class TrajectoryPrior(NamedTuple):
-    """Smoothness of the trajectory distribution, in fractions of the movement's duration."""
+    """Smoothness of the trajectory distribution, in fractions of the movement's duration.
+
+    Parameters
+    ----------
+    smoothing : float, default 0.006
+        Time constant ``tau`` of the minimum-jerk tracking of the state means.
+    correlation : float, default 0.1
+        Correlation time ``ell`` of the deviations from the mean (Matérn 5/2).
+    stationary : bool, default False
+        Colour the deviations by the root of the *average* state covariance at every
+        frame instead of each state's own.
+    """
 
     smoothing: float = 0.006
     """Time constant ``tau`` of the minimum-jerk tracking of the state means."""
@@ -90,11 +101,23 @@ class TrajectoryPrior(NamedTuple):
 
 
 DEFAULT_PRIOR = TrajectoryPrior()
-"""Smoothing 0.006 and correlation 0.1 of the duration; README "Synthesis" has the measurements."""
+"""Smoothing 0.006 and correlation 0.1 of the duration, the prior of ``synthesize``."""
 
 
 class TrajectoryGaussian(NamedTuple):
-    """The Gaussian ``N(mean, C)``, ``C[t, :, s, :] = correlation[t, s] scales[t] @ scales[s]``."""
+    """The Gaussian ``N(mean, C)``, ``C[t, :, s, :] = correlation[t, s] scales[t] @ scales[s]``.
+
+    Parameters
+    ----------
+    mean : ndarray of shape (n_frames, n_dims)
+        The minimum-jerk tracking of the state means.
+    scales : ndarray of shape (n_frames, n_dims, n_dims)
+        Symmetric ``S_t``; ``S_t @ S_t`` is frame t's covariance.
+    spectrum : ndarray of shape (n_frames,)
+        ``g``: ``A^{-1} = Q^T diag(g) Q`` in the orthonormal DCT-II basis Q.
+    temporal_scale : ndarray of shape (n_frames,)
+        ``s = 1 / sqrt(diag(A^{-1}))``: ``R = diag(s) A^{-1} diag(s)``, unit diagonal.
+    """
 
     mean: np.ndarray
     """(n_frames, n_dims) the minimum-jerk tracking of the state means."""
@@ -188,9 +211,20 @@ def _temporal_process(n_frames, correlation):
 
 
 def temporal_correlation(gaussian, frames):
-    """Columns ``R[:, frames]`` of the temporal correlation, shape (n_frames, len(frames)).
+    """Columns ``R[:, frames]`` of the temporal correlation.
 
     ``R = diag(s) A^{-1} diag(s)``: unit diagonal, ``R e_f = s * Q^T (g * Q (s_f e_f))``.
+
+    Parameters
+    ----------
+    gaussian : TrajectoryGaussian
+        The distribution.
+    frames : array of int
+        The frames whose columns to return.
+
+    Returns
+    -------
+    ndarray of shape (n_frames, len(frames))
     """
     spectrum, scale = gaussian.spectrum, gaussian.temporal_scale
     unit = np.zeros((len(scale), len(frames)))

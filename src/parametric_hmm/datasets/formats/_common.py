@@ -37,6 +37,17 @@ class FormatError(ValueError):
     The message starts with the file and, where known, the line (1-based)
     and the column (a 1-based field number or a column name), then says what
     was expected. ``path``, ``line`` and ``column`` hold the same facts.
+
+    Parameters
+    ----------
+    path : str or path-like
+        The file.
+    message : str
+        What is wrong, and what was expected.
+    line : int, optional
+        The line (1-based), where known.
+    column : int or str, optional
+        The column: a 1-based field number or a column name, where known.
     """
 
     def __init__(self, path, message: str, *, line: int | None = None, column=None) -> None:

@@ -95,7 +95,7 @@ class HumanVariability:
     The defaults are typical of repeated, unhurried reaching by one adult;
     ``HumanVariability.none()`` turns every one off (nominal movements).
 
-    Attributes
+    Parameters
     ----------
     duration : float, default 0.08
         Coefficient of variation of reach and return times (log-normal):

@@ -53,6 +53,15 @@ def rest_pose(height: float = 1.75) -> np.ndarray:
 
     Points in the order of ``POINT_NAMES``, 3 columns each. Simulated
     movements start and end near this pose (see ``HumanVariability.rest_pose``).
+
+    Parameters
+    ----------
+    height : float, default 1.75
+        Body height of the subject, metres.
+
+    Returns
+    -------
+    ndarray of shape (21,)
     """
     body = _body(_check_height(height))
     return _state_points(body, _rest_state(body, None, HumanVariability.none()))
