@@ -69,6 +69,9 @@ results: $(STAMP)
 	$(BIN)/python docs/results_tables.py record pointing-thesis \
 		$(RESULTS_TMP)/pointing-thesis/results.json \
 		--command "phmm benchmark pointing --data $(POINTING_DATA) --protocol thesis"
+	$(BIN)/phmm robot-demo --out $(RESULTS_TMP)/robot
+	$(BIN)/python docs/results_tables.py record robot $(RESULTS_TMP)/robot/results.json \
+		--command "phmm robot-demo"
 	$(BIN)/python docs/results_tables.py write
 
 bench: $(STAMP)

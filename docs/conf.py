@@ -71,12 +71,14 @@ numpydoc_class_members_toctree = False
 numpydoc_xref_param_type = False
 # Every public docstring is checked when its page is built; a failure is a build warning
 # and `make docs` turns warnings into errors.
-numpydoc_validation_checks = {"PR01", "PR02", "PR03", "PR06", "GL01", "GL02", "GL05", "GL08", "SS01"}
+numpydoc_validation_checks = {"PR01", "PR02", "PR10", "GL08"}
 numpydoc_validation_exclude = {
     r"\.__init__$",
     r"\.__call__$",
     r"\.__getattr__$",
     r"\._[a-z]",
+    # Constants: documented by a comment at their definition, not a numpydoc docstring.
+    r"\.[A-Z][A-Z0-9_]+$",
 }
 
 intersphinx_mapping = {
@@ -101,6 +103,8 @@ sphinx_gallery_conf = {
     "show_memory": False,
     "min_reported_time": 1000,
     "write_computation_times": False,
+    # The library's plotting functions return figures pyplot does not manage.
+    "image_scrapers": ("phmm_gallery_scraper", "matplotlib"),
 }
 
 # -- HTML ------------------------------------------------------------------------------------

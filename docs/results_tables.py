@@ -38,6 +38,7 @@ HEAVY = {
     "pointing": ["dropped_trials"],
     "pointing-thesis": ["dropped_trials"],
     "reproduce": ["loglik_surface"],
+    "robot": ["trials"],
 }
 PACKAGES = ["parametric-hmm", "numpy", "scipy", "numba", "scikit-learn", "movement_primitives"]
 
@@ -159,7 +160,7 @@ def _lasa_recognition() -> str:
         "| classifier | accuracy | start error mean (mm) | start error median (mm) |",
         "|---|---:|---:|---:|",
     ]
-    for key, entry in classification.items():
+    for entry in classification.values():
         if not isinstance(entry, dict) or "observation_noise" not in entry:
             continue
         lines.append(
@@ -198,7 +199,7 @@ def _reproduce_summary() -> str:
 def _reproduce_noise() -> str:
     results = load("reproduce")
     lines = [
-        "| tracker noise σ (cm) | classification, 3x3 | position error (cm) | McNemar p | "
+        "| tracker noise sigma (cm) | classification, 3x3 | position error (cm) | McNemar p | "
         "Wilcoxon p |",
         "|---:|---:|---:|---:|---:|",
     ]
@@ -241,7 +242,9 @@ def _readme_headline() -> str:
         f"({peer}) |"
     )
     classification = lasa["classification"]
-    recognizers = [e for e in classification.values() if isinstance(e, dict) and "start_error_mean" in e]
+    recognizers = [
+        e for e in classification.values() if isinstance(e, dict) and "start_error_mean" in e
+    ]
     best = max(e["accuracy"] for e in recognizers)
     rows.append(
         f"| [LASA handwriting](docs/benchmarks/lasa.md), {classification['n_classes']} shapes | "
@@ -261,6 +264,46 @@ def _readme_headline() -> str:
     return "\n".join(header + rows)
 
 
+def _robot_methods() -> str:
+    results = load("robot")
+    lines = [
+        "| movement | method | reach error, mean / max (cm) | grasp success "
+        "| within joint limits | peak jerk, median (rad/s³) |",
+        "|---|---|---|---|---|---|",
+    ]
+    for kind, methods in results["summary"].items():
+        for name, entry in methods.items():
+            success = f"{entry['grasp_success']:.0%}" if "grasp_success" in entry else "-"
+            lines.append(
+                f"| {kind} | {results['methods'][name]} | "
+                f"{entry['reach_error_cm_mean']:.2f} / {entry['reach_error_cm_max']:.2f} | "
+                f"{success} | {entry['within_limits']:.0%} | {entry['peak_jerk_median']:.0f} |"
+            )
+    return "\n".join([*lines, "", _provenance_line("robot")])
+
+
+def _robot_session() -> str:
+    session = load("robot")["session"]
+    lines = [
+        "| object | recognized as | position error (cm) | lifted | in box |",
+        "|---|---|---:|---|---|",
+    ]
+    for pick in session["picks"]:
+        error = pick["position_error"]
+        shown = "-" if error is None or error != error else f"{100 * error:.1f}"
+        lines.append(
+            f"| {pick['target']} | {pick['label']} | {shown} | "
+            f"{'yes' if pick['lifted'] else 'no'} | {'yes' if pick['in_box'] else 'no'} |"
+        )
+    boxed = sum(bool(pick["in_box"]) for pick in session["picks"])
+    lines += [
+        "",
+        f"{boxed} of {len(session['picks'])} objects in the box; tracker noise "
+        f"{100 * session['noise']:.0f} cm per coordinate.",
+    ]
+    return "\n".join(lines)
+
+
 TABLES: dict[str, Callable[[], str]] = {
     "readme-headline": _readme_headline,
     "pointing-lopo": lambda: _pointing_recognition("pointing"),
@@ -272,6 +315,8 @@ TABLES: dict[str, Callable[[], str]] = {
     "lasa-recognition": _lasa_recognition,
     "reproduce-summary": _reproduce_summary,
     "reproduce-noise": _reproduce_noise,
+    "robot-methods": _robot_methods,
+    "robot-session": _robot_session,
 }
 
 

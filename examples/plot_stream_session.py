@@ -35,17 +35,25 @@ tip = session.frames[:, 4 * 3 + 1]  # the fingertip (fifth point), y coordinate
 time = np.arange(len(tip)) / session.rate
 ax.plot(time, tip, color="0.6", lw=0.8, label="fingertip y (tracker)")
 for truth in session.movements:
-    ax.axvspan(truth.start_frame / session.rate, truth.end_frame / session.rate,
-               color="tab:blue" if truth.label == "point" else "tab:orange", alpha=0.15)
+    ax.axvspan(
+        truth.start_frame / session.rate,
+        truth.end_frame / session.rate,
+        color="tab:blue" if truth.label == "point" else "tab:orange",
+        alpha=0.15,
+    )
 for event in events:
     middle = 0.5 * (event.start_frame + event.end_frame) / session.rate
     ax.annotate(event.label, (middle, np.nanmax(tip)), ha="center", fontsize=8)
 ax.set_xlabel("time (s)")
 ax.set_ylabel("m")
-ax.set_title(f"{len(events)} events for {len(session.movements)} movements "
-             "(shaded: truth, blue point, orange grasp)")
+ax.set_title(
+    f"{len(events)} events for {len(session.movements)} movements "
+    "(shaded: truth, blue point, orange grasp)"
+)
 fig.tight_layout()
 for event, truth in zip(events, session.movements, strict=False):
-    print(f"{event.label:6s} {np.round(event.setting, 2)}   truth {truth.label:6s} "
-          f"{np.round(truth.setting, 2)}")
+    print(
+        f"{event.label:6s} {np.round(event.setting, 2)}   truth {truth.label:6s} "
+        f"{np.round(truth.setting, 2)}"
+    )
 plt.show()

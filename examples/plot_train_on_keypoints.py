@@ -38,8 +38,13 @@ def recording(angle, label="raise"):
     # Keep the arm's landmarks: the others do not move in this recording.
     columns = np.concatenate([np.arange(66)[movement.point_columns(name)] for name in ARM])
     return ph.MovementSet(
-        [movement.sequences[0][:, columns]], [label], [[angle]], movement.rate,
-        point_names=ARM, point_dim=2, units=movement.units,
+        [movement.sequences[0][:, columns]],
+        [label],
+        [[angle]],
+        movement.rate,
+        point_names=ARM,
+        point_dim=2,
+        units=movement.units,
     )
 
 
