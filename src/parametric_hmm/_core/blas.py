@@ -2,11 +2,9 @@
 
 The trajectory Gaussian factorises twenty 21 x 21 covariances and multiplies
 matrices of a few hundred entries. OpenBLAS splits even such calls over its
-threads, and waking them costs more than the work: measured on this
-project's 2-core machine with one other process running, ``synthesize`` for
-the paper model took 16 ms with two BLAS threads and 2.4 ms with one (80 ms
-against 15 ms at a load of 10). :func:`serial_blas` runs a function with the
-BLAS pool limited to one thread and restores it afterwards (about 10 µs);
+threads, and waking them costs more than the work, most of all when the
+other cores are busy (``benchmarks/bench_hmm.py --blas-threads N`` shows it). :func:`serial_blas` runs a function with the BLAS
+pool limited to one thread and restores it afterwards (a few microseconds);
 calls nested inside such a function (``synthesize`` calling
 ``trajectory_gaussian`` and ``condition``) skip that step.
 """

@@ -149,7 +149,7 @@ def _whitening_loops(covars):
     Cholesky and forward substitution, but the loops run across the states
     (one SIMD lane each) instead of state after state through short
     dependent loops; the setting search factorises a blend of 20 states of
-    21 x 21 at every pass (0.09 -> 0.07 ms).
+    21 x 21 at every pass.
     """
     n_states, n_dims, _ = covars.shape
     stacked = np.empty((n_dims, n_dims, n_states))  # (row, column, state)
@@ -468,9 +468,9 @@ MOMENT_IMPLEMENTATIONS = {"loops": _full_moments_loops, "numpy": _full_moments_n
 def weighted_means(X, weights):
     """Posterior-weighted means ``sum_t w_ti x_t / sum_t w_ti``, array of shape (n_states, n_dims).
 
-    Compiled over the frames with non-negligible weight: a (20 x 9000) @
-    (9000 x 21) product through 2-thread OpenBLAS costs 0.4 ms on an idle
-    machine but 8-12 ms when the other core is busy (thread wake-up).
+    Compiled over the frames with non-negligible weight, instead of a (20 x 9000) @
+    (9000 x 21) product through a multi-threaded BLAS, whose thread wake-up costs
+    many times the work when the other cores are busy.
     """
     X = np.ascontiguousarray(X, dtype=float)
     weights = np.ascontiguousarray(weights)

@@ -7,7 +7,7 @@ The paper's point is that such diagnostic features fail on real movements
 (pointing at a far position ends where grasping a nearer one does), while
 the parametric HMM, which models the whole movement, succeeds; on the
 simulated data this baseline stays well below the PHMM's classification
-rate (see the README).
+rate (see the manual's data page).
 """
 
 from __future__ import annotations

@@ -59,7 +59,7 @@ def _not_a_knot_spline(Y, n):
     """The not-a-knot cubic spline through Y at evenly spaced knots, at n evenly spaced times.
 
     Written for uniform knots instead of calling scipy's general CubicSpline,
-    whose set-up cost ~0.35 ms per call: recognition time-normalises every
+    whose set-up cost per call is large against the work: recognition time-normalises every
     movement (and a stream its growing prefix at every provisional estimate).
     In Hermite form with knot slopes m (knot spacing h, secants d_i), second
     derivatives are continuous where ``m_{i-1} + 4 m_i + m_{i+1} = 3 (d_{i-1} + d_i)``

@@ -139,7 +139,7 @@ One exemplar per demonstration leaves the state covariances with only the
 spread *within* a demonstration, so a small start offset scaled by the
 states' own spread would be magnified mid-movement; the stationary scale
 carries it over at its size, decaying with a correlation time of a quarter
-of the movement (chosen on every third shape, see the README).
+of the movement (chosen on every third shape, see the manual's LASA page).
 """
 
 
@@ -157,7 +157,7 @@ AVERAGE_TIMING_PRIOR = START_PRIOR._replace(smoothing=0.02)
 
 A timing the start does not predict is hedged by a mean that cuts the
 demonstrations' turns a little more (time constant 0.02 of the duration
-instead of 0.006; chosen on every third shape, see the README).
+instead of 0.006; chosen on every third shape, see the manual's LASA page).
 """
 
 
@@ -185,7 +185,7 @@ def phmm_average_timing(train_sequences, train_starts, new_start, n_frames, dt):
     regression of the state means on it) but not how fast: blending the six
     demonstrations' state durations with the regression weights passes their
     timing scatter on, while their average timing is the same for every
-    start (chosen on every third shape, see the README).
+    start (chosen on every third shape, see the manual's LASA page).
     """
     return _average_timing(train_sequences, train_starts, new_start, n_frames)
 
@@ -203,7 +203,7 @@ def phmm_ridge(train_sequences, train_starts, new_start, n_frames, dt):
     candidates 0 and 1e-3..1e3): per fold and from the training
     demonstrations only, chosen in ``fit`` and kept by ``ph.save``. The start
     and the goal are then met exactly by the conditioning, as in
-    ``phmm_start_goal`` (chosen on every third shape, see the README).
+    ``phmm_start_goal`` (chosen on every third shape, see the manual's LASA page).
     """
     goal = _mean_goal(train_sequences)
     return _average_timing(

@@ -1,1 +1,1 @@
-"""Benchmark: recognising where real people point (the VR pointing capture, issue 17)."""
+"""Benchmark: recognising where real people point (the VR pointing capture)."""

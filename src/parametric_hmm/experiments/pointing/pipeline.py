@@ -77,10 +77,10 @@ class PointingRecognizer:
         :func:`parametric_hmm.datasets.load_vr_pointing`. By default the
         features are the sighting ray alone: adding the forearm direction
         helped when the test people were also in the training set but cost
-        accuracy on new people (the README's pointing section).
+        accuracy on new people (the manual's people-pointing page).
     n_states, n_samples, min_duration, max_duration, covariance_shrinkage
         As for :class:`~parametric_hmm.ParametricHMM`. The defaults were
-        chosen by leave-one-participant-out on a real capture (the README's
+        chosen by leave-one-participant-out on a real capture (the manual's
         pointing section): ten states over 50 time-normalised frames, and
         one covariance per state shared by every target
         (``covariance_shrinkage=1``), so that a held-out person's offsets
@@ -94,12 +94,12 @@ class PointingRecognizer:
         maximum-likelihood setting, anywhere on the grid. Across people
         the plain estimate slides along the line of sight, where the ray
         carries little information, and names the target about 8 points
-        less often (README).
+        less often (the manual's people-pointing page).
     calibration : {"linear", "rotation"}
         The form of a person's correction (below): a general linear map of
         the ray direction (:func:`ray_map`, nine unknowns; also corrects a
         person who over-rotates to the sides; 90.1 % against 85.0 % for a
-        rotation on the people-mixed protocol of the README) or a rotation
+        rotation on the people-mixed protocol of the manual's pointing page) or a rotation
         (:func:`ray_rotation`, three unknowns: for a few trials only).
 
     Personal calibration
@@ -248,7 +248,7 @@ class PointingRecognizer:
             at its target; at least two targets in different directions
             (a linear map needs three not in one plane, a rotation two;
             on the real capture one trial at each of the 8 corners of the
-            target grid calibrated a new person well, README).
+            target grid calibrated a new person well).
         targets : array of shape (len(trials), 3), metres
             The target of each trial.
 

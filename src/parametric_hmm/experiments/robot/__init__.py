@@ -1,4 +1,4 @@
-"""The robot demo: learned movements drive a simulated Franka Panda (issue 8).
+"""The robot demo: learned movements drive a simulated Franka Panda.
 
 Two demonstrations from the paper's last section (docs/design.md §1.6), brought to
 a physics simulator:

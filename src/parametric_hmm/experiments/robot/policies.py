@@ -16,9 +16,8 @@ from parametric_hmm.trajectory.distribution import TrajectoryPrior
 ROBOT_PRIOR = TrajectoryPrior(smoothing=0.01)
 """Smoothing of the robot's synthesized paths: 0.01 of the duration, not the
 library's 0.006. The robot's demonstrations are minimum-jerk IK paths, smoother
-than a person's; on pointing (3 repetitions per raster position) the median
-peak jerk of joint-space PHMM paths was 63 rad/s^3 at 0.006, 24 at 0.01 and 17
-at 0.015, against 16 for direct IK (README, Robot demo)."""
+than a person's, and the smoother mean brings the joint-space paths' peak jerk
+near that of direct IK (the robot demo's table)."""
 
 
 class PHMMPolicy:
