@@ -406,13 +406,16 @@ def record(name: str, source: Path, command: str) -> Path:
         results.pop(key, None)
     seconds = results.get("seconds", results.get("runtime_seconds"))
     if seconds is None:
-        seconds = sum(results.get("timings", {}).get("stages_s", {}).values())
+        timings = results.get("timings", {})
+        stages = timings.get("stages_s", timings)
+        seconds = sum(v for v in stages.values() if isinstance(v, int | float))
     stamp = datetime.datetime.fromtimestamp(Path(source).stat().st_mtime, datetime.UTC)
     results["provenance"] = {
         "command": command,
         "date": stamp.isoformat(timespec="seconds"),
         "hardware": _hardware(),
-        "versions": _versions(),
+        # The versions the benchmark itself recorded win over those seen now.
+        "versions": {**_versions(), **results.get("versions", {})},
         "seconds": float(seconds),
         "quick": bool(results.get("quick") or results.get("mode") == "quick"),
     }

@@ -48,10 +48,16 @@ def test_every_results_block_has_a_table_and_every_table_is_known():
 def test_result_tables_are_generated_not_typed(page):
     text = (ROOT / page).read_text()
     outside = results_tables.BLOCK.sub("", text)
-    typed = [line for line in outside.splitlines() if line.startswith("|")]
+    tables, current = [], []
+    for line in [*outside.splitlines(), ""]:
+        if line.startswith("|"):
+            current.append(line)
+        elif current:
+            tables.append(current)
+            current = []
     # The README's installation table lists extras, not results.
-    typed = [line for line in typed if "`" not in line.split("|")[1]]
-    assert typed == [], f"{page} has a table typed by hand: {typed[:2]}"
+    typed = [table[0] for table in tables if table[0] != "| extra | adds | for |"]
+    assert typed == [], f"{page} has a table typed by hand: {typed}"
 
 
 def test_recorded_results_say_how_they_were_made():

@@ -3,10 +3,11 @@
 The trajectory Gaussian factorises twenty 21 x 21 covariances and multiplies
 matrices of a few hundred entries. OpenBLAS splits even such calls over its
 threads, and waking them costs more than the work, most of all when the
-other cores are busy (``benchmarks/bench_hmm.py --blas-threads N`` shows it). :func:`serial_blas` runs a function with the BLAS
-pool limited to one thread and restores it afterwards (a few microseconds);
-calls nested inside such a function (``synthesize`` calling
-``trajectory_gaussian`` and ``condition``) skip that step.
+other cores are busy (``benchmarks/bench_hmm.py --blas-threads N`` shows it).
+:func:`serial_blas` runs a function with the BLAS pool limited to one thread
+and restores it afterwards (a few microseconds); calls nested inside such a
+function (``synthesize`` calling ``trajectory_gaussian`` and ``condition``)
+skip that step.
 """
 
 from __future__ import annotations
