@@ -37,10 +37,13 @@ lint: $(STAMP)
 	$(BIN)/ruff check $(LINTED)
 	$(BIN)/ruff format --check $(LINTED)
 
-# The manual, from nothing: the same .venv plus the docs extra; warnings are errors.
+# The manual, from nothing: the same .venv with the docs extra (the other extras are not
+# needed to build it); warnings are errors.
 DOCS_STAMP := $(VENV)/.installed-docs
-$(DOCS_STAMP): $(STAMP)
-	$(BIN)/python -m pip install --quiet -e ".[$(EXTRAS),docs]"
+$(DOCS_STAMP): pyproject.toml Makefile
+	test -x $(BIN)/python || $(PYTHON) -m venv $(VENV)
+	$(BIN)/python -m pip install --quiet --upgrade pip
+	$(BIN)/python -m pip install --quiet -e ".[docs]"
 	touch $@
 
 docs: $(DOCS_STAMP)
