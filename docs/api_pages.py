@@ -105,7 +105,7 @@ def _page(module_name: str, title: str, intro: str) -> str:
             "",
             ".. autosummary::",
             "   :toctree: generated/",
-            f"   :template: {kind}.rst" if kind == "class" else "   :nosignatures:",
+            "   :nosignatures:",
             "",
         ]
         lines += [f"   {name}" for name in sorted(groups[kind], key=str.lower)]

@@ -47,7 +47,7 @@ exclude_patterns = [
     "auto_examples/*.json",
     "sg_execution_times.rst",
 ]
-# The API pages that autosummary writes are regenerated on every build.
+# The API pages (docs/api) are written by api_pages.py on every build.
 templates_path = ["_templates"]
 
 # Pages the other parts of the project contribute; their toctree entries are added with them.
@@ -62,7 +62,10 @@ suppress_warnings = ["myst.header"]
 
 autosummary_generate = True
 autosummary_imported_members = True
-autodoc_default_options = {"members": True, "inherited-members": False, "show-inheritance": False}
+# The class pages (_templates/autosummary/class.rst) document the members inherited from
+# the library's own bases (e.g. ParametricHMM.fit), not those of Python's bases (tuple,
+# object, exceptions) or of the parameter mixin.
+autodoc_default_options = {"members": True}
 autodoc_typehints = "none"
 autoclass_content = "class"
 

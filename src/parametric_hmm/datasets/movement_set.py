@@ -234,11 +234,6 @@ class MovementSet:
         Parameters
         ----------
         name : str
-            The point's name, one of ``point_names``.
-
-        Returns
-        -------
-        slice
 
         Raises
         ------
@@ -258,11 +253,6 @@ class MovementSet:
         Parameters
         ----------
         name : str
-            The column's name, one of ``column_names``.
-
-        Returns
-        -------
-        int
 
         Raises
         ------
@@ -427,10 +417,6 @@ class MovementSet:
         sets : iterable of MovementSet
             The sets, at least one.
 
-        Returns
-        -------
-        MovementSet
-
         Raises
         ------
         ValueError
@@ -505,10 +491,6 @@ class MovementSet:
         ----------
         path : str or path-like
             The ``.npz`` file.
-
-        Returns
-        -------
-        MovementSet
 
         Raises
         ------

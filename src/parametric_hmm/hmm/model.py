@@ -24,7 +24,7 @@ from .gradient import ScoreGradient, gradients
 __all__ = ["LeftRightHMM", "ScoreGradient"]
 
 
-class LeftRightHMM(ParamsMixin):
+class LeftRightHMM(synthesis.SynthesisMixin, ParamsMixin):
     """Left-right Gaussian HMM whose states last a bounded number of frames.
 
     Parameters
@@ -174,17 +174,12 @@ class LeftRightHMM(ParamsMixin):
 
         ``sigma**2`` (``sigma``: standard deviation, data units) is added to
         every state variance, which makes the likelihood the exact one of
-        noisy observations.
+        noisy observations. Returns a new model sharing the means and
+        durations; ``self`` when ``sigma`` is 0.
 
         Parameters
         ----------
         sigma : float
-            Standard deviation of the noise, data units (>= 0).
-
-        Returns
-        -------
-        LeftRightHMM
-            A new model sharing the means and durations; ``self`` when ``sigma`` is 0.
         """
         if not sigma >= 0:
             raise ValueError(f"observation noise must be >= 0, got {sigma!r}.")
@@ -228,16 +223,11 @@ class LeftRightHMM(ParamsMixin):
         return self._cache[1], self._cache[2]
 
     def log_emissions(self, X) -> np.ndarray:
-        """``log N(x_t | state i)`` of every frame and state.
+        """``log N(x_t | state i)`` of every frame, array of shape (n_frames, n_states).
 
         Parameters
         ----------
         X : array of shape (n_frames, n_dims)
-            The frames.
-
-        Returns
-        -------
-        array of shape (n_frames, n_states)
         """
         factors, _ = self._inference_args()
         return gaussian.log_densities(check_frames(X, n_dims=self.n_dims), factors)
@@ -266,11 +256,6 @@ class LeftRightHMM(ParamsMixin):
         Parameters
         ----------
         X : array of shape (n_frames, n_dims)
-            The frames observed so far.
-
-        Returns
-        -------
-        float
         """
         factors, log_durations = self._inference_args()
         X = check_frames(X, n_dims=self.n_dims)
@@ -332,16 +317,11 @@ class LeftRightHMM(ParamsMixin):
         return kernels.score_batch(log_b, offsets, log_durations)
 
     def posteriors(self, X) -> np.ndarray:
-        """State posteriors ``P(state at frame t = i | X)``.
+        """State posteriors ``P(state at frame t = i | X)``, array of shape (n_frames, n_states).
 
         Parameters
         ----------
         X : array of shape (n_frames, n_dims)
-            A complete movement.
-
-        Returns
-        -------
-        array of shape (n_frames, n_states)
 
         Raises
         ------
@@ -361,7 +341,6 @@ class LeftRightHMM(ParamsMixin):
         Parameters
         ----------
         X : array of shape (n_frames, n_dims)
-            A complete movement.
 
         Returns
         -------
@@ -375,72 +354,6 @@ class LeftRightHMM(ParamsMixin):
         if result.log_probability == -np.inf:
             durations.raise_infeasible(self, X)
         return result.log_probability, result.states
-
-    # ------------------------------------------------------------ trajectory
-
-    def mean_trajectory(self, n_frames: int | None = None, *, return_std: bool = False):
-        """The curve through the state means placed at their expected-duration times.
-
-        State i starts at ``s_i = sum_{k<i} E[d_k]`` frames and its mean sits at
-        its centre ``s_i + (E[d_i] - 1) / 2``; the output frames span
-        ``[0, sum_k E[d_k] - 1]`` evenly and are joined by a monotone cubic
-        (PCHIP) interpolant, which never overshoots the means. Before the
-        first and after the last centre the curve holds the first and last
-        state means, so a movement starts and ends exactly at them.
-
-        Parameters
-        ----------
-        n_frames : int, optional
-            Output length; by default the expected length ``sum_k E[d_k]``.
-        return_std : bool
-            Also return per-frame standard deviations, the state standard
-            deviations interpolated linearly between the same times.
-
-        Returns
-        -------
-        trajectory : array of shape (n_frames, n_dims)
-        std : array of shape (n_frames, n_dims), only with ``return_std``
-        """
-        return synthesis.mean_trajectory(self, n_frames, return_std)
-
-    # -------------------------------------------------------------- sampling
-
-    def sample(self, n_sequences: int = 1, random_state=None) -> list:
-        """Draw complete movements from the model.
-
-        Parameters
-        ----------
-        n_sequences : int, default 1
-            How many movements to draw.
-        random_state : int or numpy.random.Generator, optional
-            Seed of the draws; default: the model's ``random_state``.
-
-        Returns
-        -------
-        list of arrays of shape (n_frames_k, n_dims)
-            Lengths vary with the sampled state durations.
-        """
-        sequences, _ = self.sample_with_states(n_sequences, random_state)
-        return sequences
-
-    def sample_with_states(self, n_sequences=1, random_state=None):
-        """Like :meth:`sample`, also returning each sequence's state labels.
-
-        Parameters
-        ----------
-        n_sequences : int, default 1
-            How many movements to draw.
-        random_state : int or numpy.random.Generator, optional
-            Seed of the draws; default: the model's ``random_state``.
-
-        Returns
-        -------
-        sequences : list of arrays of shape (n_frames_k, n_dims)
-        states : list of int arrays of shape (n_frames_k,)
-        """
-        self._check_fitted()
-        rng = np.random.default_rng(self.random_state if random_state is None else random_state)
-        return synthesis.sample_with_states(self, n_sequences, rng)
 
     # -------------------------------------------------------------- training
 

@@ -359,6 +359,15 @@ class ExemplarModel(ParamsMixin):
 
         The start is resampled by the same factor as a movement of the
         exemplars' mean original length (:meth:`time_normalise`).
+
+        Parameters
+        ----------
+        n_frames : int
+            Frames of the start as recorded.
+
+        Returns
+        -------
+        int
         """
         self._fitted_stack()
         if self.n_samples is None:
