@@ -56,7 +56,6 @@ exclude_patterns += [page for page in _OPTIONAL_PAGES if not (DOCS / page).exist
 
 myst_enable_extensions = ["dollarmath", "colon_fence", "deflist"]
 myst_heading_anchors = 3
-suppress_warnings = ["myst.header"]
 
 # -- API reference ---------------------------------------------------------------------------
 

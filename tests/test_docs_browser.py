@@ -8,6 +8,7 @@ and say so. ``.ci/run`` runs them after ``make docs``.
 
 import functools
 import http.server
+import importlib.util
 import threading
 import time
 import urllib.parse
@@ -17,9 +18,16 @@ import pytest
 
 pytest.importorskip("selenium", reason="selenium (the test extra) is not installed")
 
-from parametric_hmm.viewer.browser import chromium_paths, headless_chromium
+ROOT = Path(__file__).resolve().parents[1]
+HTML = ROOT / "docs" / "_build" / "html"
 
-HTML = Path(__file__).resolve().parents[1] / "docs" / "_build" / "html"
+# The viewer's Chromium helper, read as a file: the viewer package itself needs its extra.
+_spec = importlib.util.spec_from_file_location(
+    "_phmm_browser", ROOT / "src" / "parametric_hmm" / "viewer" / "browser.py"
+)
+_browser = importlib.util.module_from_spec(_spec)
+_spec.loader.exec_module(_browser)
+chromium_paths, headless_chromium = _browser.chromium_paths, _browser.headless_chromium
 PAGES = [
     "index.html",
     "api/generated/parametric_hmm.ParametricHMM.html",
