@@ -4,7 +4,8 @@ Synthesize a movement at a new setting
 
 Train a :class:`~parametric_hmm.ParametricHMM` on pointing movements recorded at the nine
 targets of a 3x3 raster on a table, then synthesize the movement for a target between
-them. The setting is the target's position on the table (depth, width, in metres).
+them. The setting is the target's position on the table (x, y, in metres); the figure
+compares the synthesis with recordings at that target, which the model never saw.
 """
 
 import matplotlib.pyplot as plt
@@ -22,6 +23,8 @@ setting = np.array([0.35, 0.18])
 movement = point.synthesize(setting)
 print(movement.shape, "frames x coordinates at", point.rate_, "Hz")
 
-fig = ph.plots.plot_synthesis(point, setting, train)
-fig.suptitle(f"Pointing synthesized at target {setting} m")
+# For comparison, five new simulated recordings at that target (never trained on).
+recorded = ph.datasets.simulate_table_top("point", [setting], repetitions=5, seed=1)
+fig = ph.plots.plot_synthesis(point, setting, recorded)
+fig.suptitle(f"Pointing synthesized at target {setting} m, against five recordings there")
 plt.show()
