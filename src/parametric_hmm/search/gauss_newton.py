@@ -31,8 +31,7 @@ _MIN_GAIN = 1e-4
 _TRUST = 0.75
 """A step realising less than this fraction of its predicted gain is misjudged (the
 trust-region convention for a very successful step; on the simulator's test movements
-0.75 took 6.2 passes for a poorly fitting type against 6.8 at 0.5, the own type
-unchanged)."""
+it saves passes for a poorly fitting type against 0.5, and none for the own type)."""
 
 
 class _Point(NamedTuple):

@@ -39,9 +39,8 @@ def _array_json(array: np.ndarray) -> str:
     """A 2-D float array as JSON with 12 significant digits.
 
     A relative error of at most 5e-13 (below 1e-11 m for anything within
-    20 m), written about ten times faster than the 17 digits of
-    ``json.dumps``: the JSON encoding, not the synthesis, dominated a
-    synthesis request.
+    20 m), written much faster than the 17 digits of ``json.dumps``, whose
+    encoding would otherwise dominate a synthesis request.
     """
     if not np.all(np.isfinite(array)):
         raise ValueError("a synthesized array holds NaN or infinite values.")
