@@ -246,9 +246,10 @@ def _readme_headline() -> str:
         e for e in classification.values() if isinstance(e, dict) and "start_error_mean" in e
     ]
     best = max(e["accuracy"] for e in recognizers)
+    shown = f"**{_pct(best)}**" if best > classification["nn_dtw"]["accuracy"] else _pct(best)
     rows.append(
         f"| [LASA handwriting](docs/benchmarks/lasa.md), {classification['n_classes']} shapes | "
-        f"recognition accuracy | **{_pct(best)}** | "
+        f"recognition accuracy | {shown} | "
         f"{_pct(classification['nn_dtw']['accuracy'])} (1-NN DTW) |"
     )
     full = paper["recognition"]["full"]
