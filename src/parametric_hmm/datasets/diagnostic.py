@@ -7,7 +7,7 @@ The paper's point is that such diagnostic features fail on real movements
 (pointing at a far position ends where grasping a nearer one does), while
 the parametric HMM, which models the whole movement, succeeds; on the
 simulated data this baseline stays well below the PHMM's classification
-rate (see the README).
+rate (see the manual's data page).
 """
 
 from __future__ import annotations
@@ -24,7 +24,7 @@ __all__ = ["DiagnosticBaseline", "diagnostic_baseline", "diagnostic_feature"]
 class DiagnosticBaseline(NamedTuple):
     """Result of :func:`diagnostic_baseline`.
 
-    Attributes
+    Parameters
     ----------
     accuracy : float
         Fraction of test sequences labelled correctly, in [0, 1].

@@ -79,6 +79,8 @@ class MovementSet:
     metadata : mapping, optional
         Facts about the whole set (source, seed, units, ...), JSON
         serialisable. Copied.
+    parameters : array-like, optional
+        Deprecated name of ``settings`` (warns).
 
     Attributes
     ----------
@@ -229,6 +231,10 @@ class MovementSet:
     def point_columns(self, name: str) -> slice:
         """Columns of one point, e.g. ``X[:, movements.point_columns("wrist")]``.
 
+        Parameters
+        ----------
+        name : str
+
         Raises
         ------
         ValueError
@@ -243,6 +249,10 @@ class MovementSet:
 
     def column(self, name: str) -> int:
         """Index of a named extra column, e.g. ``X[:, movements.column("aperture")]``.
+
+        Parameters
+        ----------
+        name : str
 
         Raises
         ------
@@ -402,6 +412,11 @@ class MovementSet:
 
         The result keeps the metadata entries on which all sets agree.
 
+        Parameters
+        ----------
+        sets : iterable of MovementSet
+            The sets, at least one.
+
         Raises
         ------
         ValueError
@@ -471,6 +486,11 @@ class MovementSet:
     @classmethod
     def load(cls, path) -> MovementSet:
         """Read a set written by :meth:`save`.
+
+        Parameters
+        ----------
+        path : str or path-like
+            The ``.npz`` file.
 
         Raises
         ------
