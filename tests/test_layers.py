@@ -23,6 +23,7 @@ LAYERS = [
     {"_version", "exceptions", "_validation", "base", "_aliases"},
     {"_core"},
     {"preprocessing"},
+    {"features"},
     {"execution"},
     {"hmm", "layouts"},
     {"search", "trajectory"},

@@ -60,6 +60,7 @@ def load_reach_to_grasp(
     participants: Iterable | None = None,
     window: str = "reach",
     rate: float = 60.0,
+    joints: Iterable[str] | None = None,
     min_confidence: float = 0.1,
     max_gap: float = 0.2,
     errors: str = "drop",
@@ -81,13 +82,17 @@ def load_reach_to_grasp(
         Frame rate of the result, Hz: each trial is interpolated linearly
         from its ``Time`` column onto frames ``1 / rate`` apart from its
         first frame.
+    joints : iterable of str, optional
+        Joints to keep (names as in the files, e.g. ``"RWrist"``), in file
+        order; a trial lacking one is damaged. Default: all 50. Gaps of the
+        joints left out do not drop a trial.
     {shared_options}
 
     Returns
     -------
     MovementSet
-        One sequence per kept trial, shape (T_k, 100): the 50 joints in
-        file order, x and y in pixels (``point_dim=2``, ``units="px"``).
+        One sequence per kept trial, shape (T_k, 2 * n_joints): the joints
+        (all 50 by default) in file order, x and y in pixels (``point_dim=2``, ``units="px"``).
         ``labels``: ``"grasp"``. ``parameters``: the cube's edge, metres,
         shape (K, 1). ``subjects``: ``"P1"``, ... ``metadata``: ``source``,
         ``path``, ``participants``, ``window``, ``files`` (the file of each
@@ -114,6 +119,9 @@ def load_reach_to_grasp(
         raise ValueError(f"rate must be a positive frame rate in Hz (got {rate!r})")
     if isinstance(min_confidence, bool) or not 0 <= min_confidence <= 1:
         raise ValueError(f"min_confidence must lie in [0, 1] (got {min_confidence!r})")
+    wanted = None if joints is None else [str(joint) for joint in joints]
+    if wanted is not None and not wanted:
+        raise ValueError("joints must name at least one joint (got none)")
     log = TrialLog(errors)
     dataset = _dataset(root)
     ids = _participants(dataset / "data", participants)
@@ -123,7 +131,7 @@ def load_reach_to_grasp(
     for pid in ids:
         for path in _trial_files(dataset / "data" / pid, spans):
             span = spans.get(path.name) if window == "reach" else None
-            read = (path, window, span, rate, min_confidence, max_gap, names)
+            read = (path, window, span, rate, min_confidence, max_gap, names, wanted)
             X = log.attempt({"participant": pid}, _read_trial, *read)
             if X is None:
                 continue
@@ -240,7 +248,9 @@ def _joints(path: Path) -> list[str]:
 # ---------------------------------------------------------------- the trials
 
 
-def _read_trial(path: Path, window, span, rate, min_confidence, max_gap, names) -> np.ndarray:
+def _read_trial(
+    path: Path, window, span, rate, min_confidence, max_gap, names, wanted=None
+) -> np.ndarray:
     """One trial file cut, gap-filled and resampled: (T, 2 * n_joints) pixels.
 
     ``names`` holds the joints of the trials read so far (empty before the
@@ -253,6 +263,11 @@ def _read_trial(path: Path, window, span, rate, min_confidence, max_gap, names) 
     joints = _joints(path)
     if not joints:
         raise DamagedTrial(path, "missing column", "no <joint>.x column", line=1)
+    if wanted is not None:
+        absent = [joint for joint in wanted if joint not in joints]
+        if absent:
+            raise DamagedTrial(path, "missing column", f"no joint {absent}", line=1)
+        joints = [joint for joint in joints if joint in wanted]
     if names and joints != names:
         raise DamagedTrial(path, "other joints", f"joints {joints} differ from {names}", line=1)
     columns = ["Time", *(f"{joint}.{c}" for joint in joints for c in ("x", "y", "prob"))]

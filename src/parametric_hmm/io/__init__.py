@@ -1,5 +1,5 @@
 """Model files: versioned, pickle-free archives of trained models."""
 
-from .model_files import FORMAT, FORMAT_VERSION, load, save
+from .model_files import FORMAT, FORMAT_VERSION, load, load_features, save
 
-__all__ = ["FORMAT", "FORMAT_VERSION", "load", "save"]
+__all__ = ["FORMAT", "FORMAT_VERSION", "load", "load_features", "save"]

@@ -6,7 +6,8 @@ plain numeric arrays plus ``header``, a 0-d string array holding JSON::
     {"format": "parametric-hmm/model", "format_version": 1,
      "library_version": "0.1.0", "kind": "ParametricHMM",
      "hyperparameters": {...every constructor argument...},
-     "fitted": {...kind-specific facts: rate, point names, layout, ridge...}}
+     "fitted": {...kind-specific facts: rate, point names, layout, ridge...},
+     "features": {...the feature pipeline the model scores, if saved with one...}}
 
 Arrays, by kind:
 
@@ -22,6 +23,11 @@ Arrays, by kind:
     Its fitted facts hold ``ridge``, the linear layout's slope penalty
     (``ridge_``, the value ``ridge="loo"`` chose); files written before it
     existed have none and load with ridge 0, the layout they were fitted with.
+
+A model trained on features of the raw recordings is saved with its
+:class:`~parametric_hmm.features.FeaturePipeline` (``save(model, path,
+features=pipeline)``; :func:`load_features` reads it back, ``None`` from a
+file without one, such as every file written before it existed).
 
 Floats are stored as float64 arrays (or JSON numbers, which round-trip
 exactly), so a loaded model scores and synthesizes bit for bit like the
@@ -43,11 +49,12 @@ import numpy as np
 from .._validation import check_nonnegative
 from .._version import __version__
 from ..exceptions import NotFittedError
+from ..features import FeaturePipeline
 from ..hmm.model import LeftRightHMM
 from ..parametric.hyperparameters import check_ridge
 from ..parametric.model import ParametricHMM
 
-__all__ = ["FORMAT", "FORMAT_VERSION", "load", "save"]
+__all__ = ["FORMAT", "FORMAT_VERSION", "load", "load_features", "save"]
 
 FORMAT = "parametric-hmm/model"
 """Marker in the header of every model file."""
@@ -282,7 +289,7 @@ _DECODERS = {"LeftRightHMM": _decode_hmm, "ParametricHMM": _decode_parametric}
 # --------------------------------------------------------------------------
 
 
-def save(model, path):
+def save(model, path, *, features: FeaturePipeline | None = None):
     """Write a fitted model to one file (a compressed ``.npz`` archive, no pickle).
 
     Parameters
@@ -293,6 +300,9 @@ def save(model, path):
         File to write, used exactly as given (no suffix is added; ``.phmm``
         is customary). The file is written to a temporary name first and
         renamed, so an interrupted save leaves no partial file behind.
+    features : FeaturePipeline, optional
+        The fitted pipeline whose features the model scores, stored as JSON
+        in the header (read it with :func:`load_features`).
 
     Returns
     -------
@@ -312,6 +322,8 @@ def save(model, path):
             f"save writes a LeftRightHMM or a ParametricHMM, got {type(model).__name__}."
         )
     fitted, arrays = _encode(model)
+    if features is not None and not isinstance(features, FeaturePipeline):
+        raise TypeError(f"features must be a FeaturePipeline, got {type(features).__name__}.")
     header = {
         "format": FORMAT,
         "format_version": FORMAT_VERSION,
@@ -320,6 +332,8 @@ def save(model, path):
         "hyperparameters": _hyperparameters(model),
         "fitted": fitted,
     }
+    if features is not None:
+        header["features"] = features.to_dict()
     path = Path(path)
     temporary = path.with_name(f".{path.name}.{os.getpid()}.tmp")
     try:
@@ -386,6 +400,28 @@ def load(path, kind=None):
             raise ValueError(
                 f"{path} is a damaged {header['kind']} file: {reason}; save the model again."
             ) from error
+
+
+def load_features(path) -> FeaturePipeline | None:
+    """The feature pipeline saved with a model (``save(..., features=)``), or ``None``.
+
+    Raises
+    ------
+    ValueError
+        If the file is not an intact model file, or its pipeline is damaged.
+    """
+    data = Path(path).read_bytes()
+    if not data.startswith(_ZIP_MAGIC):
+        raise ValueError(f"{path} is not a parametric-hmm model file; see ph.save.")
+    _check_archive(path, data)
+    with np.load(io.BytesIO(data), allow_pickle=False) as archive:
+        stored = _read_header(path, archive).get("features")
+    if stored is None:
+        return None
+    try:
+        return FeaturePipeline.from_dict(stored)
+    except (ValueError, TypeError) as error:
+        raise ValueError(f"{path} holds a damaged feature pipeline: {error}") from error
 
 
 def _check_archive(path, data):

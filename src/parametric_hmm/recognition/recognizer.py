@@ -10,17 +10,20 @@ per-frame log-likelihood falls below a rejection threshold.
 
 from __future__ import annotations
 
+import copy
 from collections.abc import Mapping
 
 import numpy as np
 
-from .._validation import check_frames, check_sequences
+from .._validation import check_sequences
 from ..base import ParamsMixin, fresh_copy
 from ..exceptions import NotFittedError
 from ..execution.local import Each, is_path, map_chunks
+from ..features import FeaturePipeline
 from ..hmm.model import LeftRightHMM
 from ..parametric.model import ParametricHMM
 from ..search.setting_search import SEARCHES
+from .adaptation import FeatureInput
 from .result import Recognition, is_fitted, posterior_probabilities
 
 __all__ = ["MovementRecognizer", "Recognition"]
@@ -31,7 +34,7 @@ PRUNE_MARGIN = 750.0
 ``exp(-745.2)`` is the smallest positive double, so its posterior is exactly 0."""
 
 
-class MovementRecognizer(ParamsMixin):
+class MovementRecognizer(FeatureInput, ParamsMixin):
     """Classify movements among several types and estimate their settings.
 
     Give it fitted models and call :meth:`recognize`, or give it unfitted
@@ -72,6 +75,11 @@ class MovementRecognizer(ParamsMixin):
     n_jobs : int, optional
         Worker processes for :meth:`recognize_many` and so :meth:`predict`,
         :meth:`predict_proba` and :meth:`score` (``-1``: every core; ``None``: one).
+    features : FeaturePipeline, optional
+        The models score these features of the raw frames that :meth:`fit`,
+        :meth:`recognize` and the streaming recognizer take. :meth:`fit` (on
+        a MovementSet) fits a copy, ``features_``, each training person's
+        states on their own movements; :meth:`adapt` fits a new person's.
 
     Attributes
     ----------
@@ -83,6 +91,8 @@ class MovementRecognizer(ParamsMixin):
         given fitted models uses ``models`` themselves).
     reject_below_ : float
         The threshold learned by :meth:`calibrate_rejection`; only after it.
+    features_ : FeaturePipeline
+        The fitted copy of ``features``; only after :meth:`fit` with features.
     """
 
     _estimator_type = "classifier"
@@ -97,6 +107,7 @@ class MovementRecognizer(ParamsMixin):
         search: str = "gauss-newton",
         prune: bool = True,
         n_jobs: int | None = None,
+        features: FeaturePipeline | None = None,
     ):
         self.models = models
         self.priors = priors
@@ -105,6 +116,7 @@ class MovementRecognizer(ParamsMixin):
         self.search = search
         self.prune = prune
         self.n_jobs = n_jobs
+        self.features = features
 
     # ---------------------------------------------------------------- set-up
 
@@ -128,6 +140,10 @@ class MovementRecognizer(ParamsMixin):
             raise ValueError(f"observation_noise must be >= 0, got {self.observation_noise!r}.")
         if not isinstance(self.prune, (bool, np.bool_)):
             raise TypeError(f"prune must be True or False, got {self.prune!r}.")
+        if self.features is not None and not isinstance(self.features, FeaturePipeline):
+            raise TypeError(
+                f"features must be a FeaturePipeline or None, got {type(self.features).__name__}."
+            )
         if self.search not in SEARCHES:
             raise ValueError(f"search must be one of {', '.join(SEARCHES)}, got {self.search!r}.")
         total = sum(priors.values())
@@ -158,16 +174,6 @@ class MovementRecognizer(ParamsMixin):
         """The labels in the models' order (the columns of :meth:`predict_proba`)."""
         return np.array(list(self._fitted_models()), dtype=object)
 
-    @property
-    def n_dims(self) -> int:
-        """Dimension of a frame."""
-        return next(iter(self._fitted_models().values())).n_dims
-
-    @property
-    def threshold(self) -> float | None:
-        """The rejection threshold in use: ``reject_below_`` if learned, else ``reject_below``."""
-        return vars(self).get("reject_below_", self.reject_below)
-
     def fit(self, sequences, labels, parameters=None, *, progress: bool = False):
         """Fit a copy of every type's model on the movements of that type.
 
@@ -184,10 +190,18 @@ class MovementRecognizer(ParamsMixin):
         self
         """
         self._check_configuration()
-        if hasattr(sequences, "sequences") and hasattr(sequences, "settings"):
+        is_set = hasattr(sequences, "sequences") and hasattr(sequences, "settings")
+        if self.features is not None:
+            if not is_set:
+                raise TypeError("a recognizer with features is fitted on a MovementSet")
+            features = copy.deepcopy(self.features)
+            transformed = features.fit_transform(sequences)
+        if is_set:
             labels = sequences.labels if labels is None else labels
             parameters = sequences.settings if parameters is None else parameters
             sequences = sequences.sequences
+        if self.features is not None:
+            sequences = transformed
         sequences = check_sequences(sequences)
         labels = np.asarray(list(labels), dtype=object)
         if len(labels) != len(sequences):
@@ -210,6 +224,8 @@ class MovementRecognizer(ParamsMixin):
                 model.fit(chosen)
             fitted[label] = model
         self.models_ = fitted
+        if self.features is not None:
+            self.features_ = features
         vars(self).pop("reject_below_", None)  # learned for the old models
         return self
 
@@ -311,7 +327,7 @@ class MovementRecognizer(ParamsMixin):
         """
         models = self._fitted_models()
         priors = self._check_configuration()
-        X = check_frames(X, n_dims=self.n_dims)
+        X = self._as_features(X)
         log_likelihoods, parameters, per_frame, next_settings = {}, {}, {}, {}
         starts = starts or {}
         normalised = {}
@@ -475,7 +491,7 @@ class MovementRecognizer(ParamsMixin):
             raise ValueError(f"labels {sorted(unknown)} have no model.")
         per_frame = []
         for X, label in zip(sequences, labels, strict=True):
-            X = self._model_input(models[label], check_frames(X, n_dims=self.n_dims), True, {})
+            X = self._model_input(models[label], self._as_features(X), True, {})
             value, _, n_frames, _ = self._fit_one(models[label], X, True)
             per_frame.append(value / n_frames)
         if margin is None:
