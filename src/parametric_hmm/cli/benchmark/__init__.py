@@ -9,7 +9,7 @@ from __future__ import annotations
 from parametric_hmm.cli.options import register_commands
 
 # Benchmark modules of this package, in the order of `phmm benchmark --help`.
-BENCHMARKS = ("lasa", "pointing")
+BENCHMARKS = ("grasp", "lasa", "pointing")
 
 
 def register(commands) -> None:

@@ -1,0 +1,152 @@
+"""One grasp benchmark run: load, fold, fit and predict every method, write the results.
+
+:func:`run_grasp_benchmark` is what ``phmm benchmark grasp`` calls. It
+writes ``results.json``, ``predictions.csv``, ``report.md`` and two figures
+into ``out`` and returns the results.
+"""
+
+from __future__ import annotations
+
+import time
+from pathlib import Path
+
+import numpy as np
+
+from parametric_hmm._core.blas import serial_blas
+from parametric_hmm.execution.local import Each, map_chunks
+
+from .data import (
+    FRACTIONS,
+    cut,
+    leave_one_participant_out,
+    load_grasp_data,
+    mixed_folds,
+    participant_split,
+)
+from .methods import DTWNearest, GraspPHMM, MiniRocketSize, PerFractionTrees, SizeHMMs
+from .report import summarize, write_outputs
+
+__all__ = ["ADAPT_TRIALS", "METHODS", "RECOMMENDED", "run_grasp_benchmark"]
+
+METHODS = {
+    "phmm": lambda: GraspPHMM(),
+    "phmm_no_wrist": lambda: GraspPHMM(wrist=False),
+    "phmm_no_person": lambda: GraspPHMM(person=False),
+    "size_hmms": lambda: SizeHMMs(),
+    "extra_trees_per_fraction": lambda: PerFractionTrees(wrist=False),
+    "extra_trees_wrist_per_fraction": lambda: PerFractionTrees(wrist=True),
+    "minirocket": lambda: MiniRocketSize(),
+    "dtw_1nn": lambda: DTWNearest(),
+}
+"""Method name -> factory, in the order of the report."""
+
+RECOMMENDED = "phmm"
+"""The method docs/grasping.md recommends."""
+
+ADAPT_TRIALS = 10
+"""Unlabelled trials of the ``adapted."10"`` level, drawn with seed 0 per person."""
+
+
+def _predict_all(method, data, rows, adapt_level):
+    """Rows of predictions of one (possibly adapted) method on trials ``rows``."""
+    out, seconds = [], []
+    for k in rows:
+        X = data.movements.sequences[k]
+        for fraction in FRACTIONS:
+            frames = cut(X, fraction)
+            start = time.perf_counter()
+            args = (frames, fraction) if method.told_fraction else (frames,)
+            edge = method.predict(*args)
+            seconds.append(time.perf_counter() - start)
+            out.append((int(k), fraction, adapt_level, float(edge)))
+    return out, seconds
+
+
+@serial_blas
+def _run_fold(shared, item):
+    """Every method on one fold: (fold name, method name, prediction rows, seconds, draws)."""
+    data, adapt = shared
+    fold, name = item
+    method = METHODS[name]().fit(data.movements[fold.train], data.sizes[fold.train])
+    rows, seconds = _predict_all(method, data, fold.test, "0")
+    draws = {}
+    if adapt and method.adapts:
+        for person in dict.fromkeys(data.participants[fold.test]):
+            mine = fold.test[data.participants[fold.test] == person]
+            everyone = method.adapt([data.movements.sequences[k] for k in mine])
+            rows += _predict_all(everyone, data, mine, "all")[0]
+            rng = np.random.default_rng(0)
+            chosen = np.sort(rng.choice(mine, size=min(ADAPT_TRIALS, len(mine) - 1),
+                                        replace=False))  # fmt: skip
+            draws[person] = [data.files[k] for k in chosen]
+            few = method.adapt([data.movements.sequences[k] for k in chosen])
+            rows += _predict_all(few, data, np.setdiff1d(mine, chosen), "10")[0]
+    return fold.name, name, rows, seconds, draws
+
+
+def run_grasp_benchmark(
+    data_dir,
+    *,
+    protocol: str = "lopo",
+    train=None,
+    test=None,
+    methods=None,
+    out=None,
+    quick: bool = False,
+    n_jobs: int | None = None,
+    participants=None,
+) -> dict:
+    """Run the grasp benchmark on the reach-to-grasp capture.
+
+    Parameters
+    ----------
+    data_dir : str or path-like
+        The folder holding ``dataset/`` (or ``dataset/`` itself).
+    protocol : {"lopo", "mixed"}
+        Leave-one-participant-out, or 5 folds stratified by size with people
+        mixed (seed 0). ``train`` and ``test`` (participant ids) give one
+        split instead.
+    methods : sequence of str, optional
+        Names in :data:`METHODS` (default all).
+    out : str or path-like, optional
+        Folder for the outputs (created).
+    quick : bool
+        A smoke run: the first two folds, the PHMM and Extra Trees only.
+    n_jobs : int, optional
+        Worker processes over (fold, method) tasks (``-1``: every core).
+    participants : iterable, optional
+        Participants to load (default every folder found).
+
+    Returns
+    -------
+    dict
+        The content of ``results.json``.
+    """
+    started = time.time()
+    if protocol not in ("lopo", "mixed"):
+        raise ValueError(f'protocol must be "lopo" or "mixed" (got {protocol!r})')
+    names = list(methods or (["phmm", "extra_trees_per_fraction"] if quick else METHODS))
+    unknown = [name for name in names if name not in METHODS]
+    if unknown:
+        raise ValueError(f"unknown methods {unknown}; known: {', '.join(METHODS)}")
+    data = load_grasp_data(data_dir, participants)
+    if (train is None) != (test is None):
+        raise ValueError("give both train and test participants, or neither")
+    if train is not None:
+        folds, protocol = participant_split(data, train, test), "split"
+    elif protocol == "lopo":
+        folds = leave_one_participant_out(data)
+    else:
+        folds = mixed_folds(data)
+    if quick:
+        folds = folds[:2]
+    adapt = protocol != "mixed"
+    tasks = [(fold, name) for fold in folds for name in names]
+    done = map_chunks(Each(_run_fold), tasks, shared=(data, adapt), n_jobs=n_jobs,
+                      prefer="processes", chunk_size=1)  # fmt: skip
+    results = summarize(data, folds, names, done, protocol=protocol, quick=quick)
+    results["recommended"] = RECOMMENDED if RECOMMENDED in names else None
+    results["seconds"] = round(time.time() - started, 1)
+    if out is not None:
+        write_outputs(Path(out), results, data, done)
+    return results
