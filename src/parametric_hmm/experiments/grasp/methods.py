@@ -204,7 +204,8 @@ class MiniRocketSize(_OnFeatures):
             for fraction in FRACTIONS:
                 rows.append(resample(self._features(cut(X, fraction)), 32).T)
                 labels.append(size)
-        self.model_ = MiniRocketClassifier(random_state=self.seed).fit(np.array(rows), labels)
+        model = MiniRocketClassifier(random_state=self.seed)
+        self.model_ = model.fit(np.array(rows), np.array(labels))
         return self
 
     def predict(self, X):
