@@ -23,13 +23,15 @@ from .data import (
     mixed_folds,
     participant_split,
 )
-from .methods import DTWNearest, GraspPHMM, MiniRocketSize, PerFractionTrees, SizeHMMs
+from .methods import APERTURES, DTWNearest, GraspPHMM, MiniRocketSize, PerFractionTrees, SizeHMMs
 from .report import summarize, write_outputs
+from .synthesis import run_synthesis
 
 __all__ = ["ADAPT_TRIALS", "METHODS", "RECOMMENDED", "run_grasp_benchmark"]
 
 METHODS = {
     "phmm": lambda: GraspPHMM(),
+    "phmm_3_apertures": lambda: GraspPHMM(apertures=APERTURES),
     "phmm_no_wrist": lambda: GraspPHMM(wrist=False),
     "phmm_no_person": lambda: GraspPHMM(person=False),
     "size_hmms": lambda: SizeHMMs(),
@@ -95,6 +97,7 @@ def run_grasp_benchmark(
     quick: bool = False,
     n_jobs: int | None = None,
     participants=None,
+    synthesis: bool = True,
 ) -> dict:
     """Run the grasp benchmark on the reach-to-grasp capture.
 
@@ -116,6 +119,9 @@ def run_grasp_benchmark(
         Worker processes over (fold, method) tasks (``-1``: every core).
     participants : iterable, optional
         Participants to load (default every folder found).
+    synthesis : bool
+        Also synthesize M from S and L (:func:`.synthesis.run_synthesis`;
+        not with ``protocol="mixed"``).
 
     Returns
     -------
@@ -146,6 +152,8 @@ def run_grasp_benchmark(
                       prefer="processes", chunk_size=1)  # fmt: skip
     results = summarize(data, folds, names, done, protocol=protocol, quick=quick)
     results["recommended"] = RECOMMENDED if RECOMMENDED in names else None
+    if synthesis and protocol != "mixed":
+        results["synthesis"] = run_synthesis(data, folds)
     results["seconds"] = round(time.time() - started, 1)
     if out is not None:
         write_outputs(Path(out), results, data, done)

@@ -46,15 +46,21 @@ THUMB, INDEX, MIDDLE = "RThumb4FingerTip", "RIndex4FingerTip", "RMiddle4FingerTi
 APERTURES = ((THUMB, INDEX), (THUMB, MIDDLE), (INDEX, MIDDLE))
 """The published method's grip apertures: thumb-index, thumb-middle, index-middle tips."""
 
+TIPS = (THUMB, INDEX, MIDDLE, "RRing4FingerTip", "RPinky4FingerTip")
+ALL_APERTURES = tuple((a, b) for k, a in enumerate(TIPS) for b in TIPS[k + 1 :])
+"""The distances between every two of the five fingertips (10 pairs)."""
 
-def grasp_features(*, person: bool = True, wrist: bool = True) -> FeaturePipeline:
+
+def grasp_features(
+    *, person: bool = True, wrist: bool = True, apertures=ALL_APERTURES
+) -> FeaturePipeline:
     """The grasp features: apertures (and the wrist) relative to the shoulder, in shoulder widths.
 
     Shoulder-relative and divided by the trial's median shoulder width (so
     the camera's distance and the person's place in the image cancel), then,
     with ``person``, standardised over each person's frames.
     """
-    branches = [Distances(APERTURES)] + ([Positions(["RWrist"])] if wrist else [])
+    branches = [Distances(apertures)] + ([Positions(["RWrist"])] if wrist else [])
     steps = [Relative("RShoulder"), BodyScale("RShoulder", "LShoulder"), Stack(branches)]
     return FeaturePipeline(steps + ([PersonStandardise()] if person else []))
 
@@ -81,7 +87,10 @@ class GraspMethod:
 
 
 class _Recognizing(GraspMethod):
-    adapts = True
+    @property
+    def adapts(self):
+        """Whether the features have a per-person state to adapt."""
+        return self.person
 
     def adapt(self, sequences):
         adapted = copy.copy(self)
@@ -98,14 +107,17 @@ class GraspPHMM(_Recognizing):
 
     estimates_edge = True
 
-    def __init__(self, *, person=True, wrist=True, n_states=6, n_samples=30, n_iter=30):
-        self.person, self.wrist = person, wrist
+    def __init__(
+        self, *, person=True, wrist=True, apertures=ALL_APERTURES, n_states=6, n_samples=30,
+        n_iter=30,
+    ):  # fmt: skip
+        self.person, self.wrist, self.apertures = person, wrist, apertures
         self.options = dict(n_states=n_states, min_duration=1, max_duration=10,
                             n_samples=n_samples, n_iter=n_iter)  # fmt: skip
 
     def fit(self, movements, sizes):
         model = ParametricHMM(**self.options)
-        features = grasp_features(person=self.person, wrist=self.wrist)
+        features = grasp_features(person=self.person, wrist=self.wrist, apertures=self.apertures)
         self.recognizer_ = MovementRecognizer({"grasp": model}, features=features)
         self.recognizer_.fit(movements, ["grasp"] * len(movements))
         return self

@@ -74,7 +74,7 @@ def _confusion(rows, data) -> list:
 def summarize(data, folds, names, done, *, protocol, quick) -> dict:
     """The ``results.json`` content of a run (without ``recommended``)."""
     from .benchmark import METHODS
-    from .methods import GraspPHMM, SizeHMMs
+    from .methods import GraspPHMM
 
     methods, draws = {}, {}
     for name in names:
@@ -84,7 +84,7 @@ def summarize(data, folds, names, done, *, protocol, quick) -> dict:
         methods[name] = _method(rows, seconds, data, isinstance(sample, GraspPHMM))
         methods[name]["told_fraction"] = sample.told_fraction
         for _, n, _, _, fold_draws in done:
-            if n == name and isinstance(sample, (GraspPHMM, SizeHMMs)):
+            if n == name:
                 draws.update(fold_draws)
     return {
         "protocol": protocol,
@@ -141,6 +141,13 @@ def markdown_report(results) -> str:
     ]
     lines += [f"| {k} | " + " | ".join(f"{v:.1f}" for v in vs) + " |"
               for k, vs in results["published"].items()]  # fmt: skip
+    synthesis = results.get("synthesis")
+    if synthesis and synthesis["mean"]:
+        lines += ["", f"Synthesis of M from S and L ({synthesis['frame']}): error, "
+                  f"{synthesis['units']}", "", "| | PHMM | average of S and L | nearest (L) |",
+                  "|---|---:|---:|---:|"]  # fmt: skip
+        for who, e in [*synthesis["per_participant"].items(), ("mean", synthesis["mean"])]:
+            lines.append(f"| {who} | {e['phmm']} | {e['average_s_l']} | {e['nearest_exemplar']} |")
     return "\n".join(lines) + "\n"
 
 
