@@ -70,8 +70,17 @@ def _run_fold(shared, item):
     data, adapt = shared
     fold, name = item
     method = METHODS[name]().fit(data.movements[fold.train], data.sizes[fold.train])
-    rows, seconds = _predict_all(method, data, fold.test, "0")
     draws = {}
+    if adapt or not method.adapts:
+        rows, seconds = _predict_all(method, data, fold.test, "0")
+    else:  # people mixed: each test person's states are those of their training trials
+        rows, seconds = [], []
+        for person in dict.fromkeys(data.participants[fold.test]):
+            known = fold.train[data.participants[fold.train] == person]
+            mine = fold.test[data.participants[fold.test] == person]
+            seen = method.adapt([data.movements.sequences[k] for k in known])
+            more, times = _predict_all(seen, data, mine, "0")
+            rows, seconds = rows + more, seconds + times
     if adapt and method.adapts:
         for person in dict.fromkeys(data.participants[fold.test]):
             mine = fold.test[data.participants[fold.test] == person]
@@ -84,6 +93,30 @@ def _run_fold(shared, item):
             few = method.adapt([data.movements.sequences[k] for k in chosen])
             rows += _predict_all(few, data, np.setdiff1d(mine, chosen), "10")[0]
     return fold.name, name, rows, seconds, draws
+
+
+def _run_facts(seconds: float, n_jobs) -> dict:
+    """When, where and with what versions the run ran."""
+    import datetime
+    import os
+    import platform
+    import sys
+    from importlib.metadata import PackageNotFoundError, version
+
+    versions = {"python": platform.python_version()}
+    for package in ("parametric-hmm", "numpy", "scipy", "numba", "scikit-learn", "aeon"):
+        try:
+            versions[package] = version(package)
+        except PackageNotFoundError:
+            versions[package] = None
+    return {
+        "command": " ".join(["phmm", *sys.argv[1:]]) if sys.argv[0].endswith("phmm") else None,
+        "date": datetime.datetime.now(datetime.timezone.utc).isoformat(timespec="seconds"),
+        "hardware": f"{platform.machine()}, {os.cpu_count()} cores ({platform.processor()})",
+        "n_jobs": n_jobs,
+        "seconds": round(seconds, 1),
+        "versions": versions,
+    }
 
 
 def run_grasp_benchmark(
@@ -108,7 +141,10 @@ def run_grasp_benchmark(
     protocol : {"lopo", "mixed"}
         Leave-one-participant-out, or 5 folds stratified by size with people
         mixed (seed 0). ``train`` and ``test`` (participant ids) give one
-        split instead.
+        split instead. Across people, a method with per-person features is
+        also scored adapted on the test person's unlabelled trials (all of
+        them, and 10); with people mixed, a test trial's person states are
+        fitted on that person's training trials.
     methods : sequence of str, optional
         Names in :data:`METHODS` (default all).
     out : str or path-like, optional
@@ -154,7 +190,7 @@ def run_grasp_benchmark(
     results["recommended"] = RECOMMENDED if RECOMMENDED in names else None
     if synthesis and protocol != "mixed":
         results["synthesis"] = run_synthesis(data, folds)
-    results["seconds"] = round(time.time() - started, 1)
+    results["run"] = _run_facts(time.time() - started, n_jobs)
     if out is not None:
         write_outputs(Path(out), results, data, done)
     return results
