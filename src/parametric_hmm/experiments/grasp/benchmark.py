@@ -8,11 +8,13 @@ into ``out`` and returns the results.
 from __future__ import annotations
 
 import time
+import warnings
 from pathlib import Path
 
 import numpy as np
 
 from parametric_hmm._core.blas import serial_blas
+from parametric_hmm.exceptions import ConvergenceWarning
 from parametric_hmm.execution.local import Each, map_chunks
 
 from .data import (
@@ -69,7 +71,10 @@ def _run_fold(shared, item):
     """Every method on one fold: (fold name, method name, prediction rows, seconds, draws)."""
     data, adapt = shared
     fold, name = item
-    method = METHODS[name]().fit(data.movements[fold.train], data.sizes[fold.train])
+    with warnings.catch_warnings():
+        # EM stops at n_iter=30 on some folds; the models are scored either way
+        warnings.simplefilter("ignore", ConvergenceWarning)
+        method = METHODS[name]().fit(data.movements[fold.train], data.sizes[fold.train])
     draws = {}
     if adapt or not method.adapts:
         rows, seconds = _predict_all(method, data, fold.test, "0")
