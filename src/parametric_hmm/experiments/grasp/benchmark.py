@@ -100,6 +100,20 @@ def _run_fold(shared, item):
     return fold.name, name, rows, seconds, draws
 
 
+def _processor() -> str:
+    """The CPU's model name (``/proc/cpuinfo`` on Linux), or what ``platform`` says."""
+    import platform
+
+    try:
+        with open("/proc/cpuinfo", encoding="utf-8") as info:
+            for line in info:
+                if line.startswith("model name"):
+                    return line.split(":", 1)[1].strip()
+    except OSError:
+        pass
+    return platform.processor() or "unknown"
+
+
 def _run_facts(seconds: float, n_jobs) -> dict:
     """When, where and with what versions the run ran."""
     import datetime
@@ -117,7 +131,7 @@ def _run_facts(seconds: float, n_jobs) -> dict:
     return {
         "command": " ".join(["phmm", *sys.argv[1:]]) if sys.argv[0].endswith("phmm") else None,
         "date": datetime.datetime.now(datetime.timezone.utc).isoformat(timespec="seconds"),
-        "hardware": f"{platform.machine()}, {os.cpu_count()} cores ({platform.processor()})",
+        "hardware": f"{platform.machine()}, {os.cpu_count()} cores ({_processor()})",
         "n_jobs": n_jobs,
         "seconds": round(seconds, 1),
         "versions": versions,
