@@ -20,6 +20,7 @@ from parametric_hmm.features import (
     Stack,
 )
 from parametric_hmm.io import load_features
+from parametric_hmm.preprocessing import resample
 from parametric_hmm.recognition import MovementRecognizer
 
 pytestmark = pytest.mark.filterwarnings("ignore::parametric_hmm.exceptions.ConvergenceWarning")
@@ -156,3 +157,17 @@ def test_a_recognizer_takes_raw_frames_of_the_pipeline_width():
         recognizer.recognize(np.zeros((8, 4)))
     with pytest.raises(TypeError, match="MovementSet"):
         MovementRecognizer(models, features=_pipeline()).fit(movements.sequences, ["grasp"] * 8)
+
+
+def test_the_streaming_recognizer_takes_raw_frames_through_the_pipeline():
+    rng = np.random.default_rng(7)
+    movements = _set(rng)
+    models = {"grasp": ph.ParametricHMM(n_states=3, min_duration=1, max_duration=6,
+                                        n_samples=12, n_iter=5)}  # fmt: skip
+    recognizer = MovementRecognizer(models, features=_pipeline())
+    recognizer.fit(movements, ["grasp"] * len(movements))
+    stream = ph.StreamingRecognizer(recognizer.adapt(movements.sequences[4:]), rate=60.0)
+    X = resample(movements.sequences[0], 60)
+    stream.feed(np.repeat(X[:1], 60, axis=0))
+    events = stream.feed(np.vstack([X, X[::-1], np.repeat(X[:1], 90, axis=0)]))
+    assert [event.label for event in events] == ["grasp"]
