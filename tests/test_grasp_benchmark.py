@@ -46,7 +46,7 @@ def _trial(rng, size, person):
 
 
 def write_capture(root: Path, people=(1, 2, 3), per_size=4, seed=0) -> Path:
-    """The reach-to-grasp layout with a few synthetic trials."""
+    """The reach-to-grasp layout with a few synthetic trials; the left hand is never seen."""
     rng = np.random.default_rng(seed)
     dataset = root / "dataset"
     spans = []
@@ -57,13 +57,14 @@ def write_capture(root: Path, people=(1, 2, 3), per_size=4, seed=0) -> Path:
             for number in range(1, per_size + 1):
                 name = f"P{person}_{size}_{number:02d}.csv"
                 time, points = _trial(rng, size, person)
-                header = ["Time"] + [f"{j}.{c}" for j in JOINTS for c in ("x", "y", "prob")]
+                columns = [*JOINTS, "LPalmBase"]
+                header = ["Time"] + [f"{j}.{c}" for j in columns for c in ("x", "y", "prob")]
                 with (folder / name).open("w", newline="") as stream:
                     writer = csv.writer(stream)
                     writer.writerow(header)
                     for t, frame in zip(time, points, strict=True):
                         cells = [v for x, y in frame for v in (f"{x:.3f}", f"{y:.3f}", "0.9")]
-                        writer.writerow([f"{t:.5f}", *cells])
+                        writer.writerow([f"{t:.5f}", *cells, "0", "0", "0"])
                 spans.append((name, 0.2, 0.7))
     with (dataset / "RtG_onset_end.csv").open("w", newline="") as stream:
         writer = csv.writer(stream)
@@ -96,6 +97,18 @@ def test_the_benchmark_writes_every_output(capture, tmp_path):
     assert {r["adapt"] for r in rows if r["method"] == "phmm"} == {"0", "10", "all"}
     for name in ("report.md", "accuracy.png", "confusion.png"):
         assert (tmp_path / name).stat().st_size > 0
+
+
+def test_the_benchmark_loads_the_joints_it_needs_only(capture):
+    from parametric_hmm.datasets import DroppedTrialsWarning, load_reach_to_grasp
+
+    data = load_grasp_data(capture)
+    assert len(data.sizes) == 36 and data.movements.point_names == list(JOINTS)
+    with pytest.raises(ValueError, match="no usable trial"):
+        with pytest.warns(DroppedTrialsWarning):
+            load_reach_to_grasp(capture)  # every trial lacks the left hand
+    with pytest.raises(ValueError, match="at least one joint"):
+        load_reach_to_grasp(capture, joints=[])
 
 
 class _Spy(GraspMethod):
