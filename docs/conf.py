@@ -51,7 +51,7 @@ exclude_patterns = [
 templates_path = ["_templates"]
 
 # Pages the other parts of the project contribute; their toctree entries are added with them.
-_OPTIONAL_PAGES = ["parallel.md", "grasping.md"]
+_OPTIONAL_PAGES = ["parallel.md"]
 exclude_patterns += [page for page in _OPTIONAL_PAGES if not (DOCS / page).exists()]
 
 myst_enable_extensions = ["dollarmath", "colon_fence", "deflist"]

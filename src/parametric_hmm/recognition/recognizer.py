@@ -10,6 +10,7 @@ per-frame log-likelihood falls below a rejection threshold.
 
 from __future__ import annotations
 
+import copy
 from collections.abc import Mapping
 
 import numpy as np
@@ -18,11 +19,12 @@ from .._validation import check_frames, check_sequences
 from ..base import ParamsMixin, fresh_copy
 from ..exceptions import NotFittedError
 from ..execution.local import Each, is_path, map_chunks
-from ..hmm.model import LeftRightHMM
+from ..features import MIN_ADAPT_MOVEMENTS, FeaturePipeline
 from ..parametric.model import ParametricHMM
-from ..search.setting_search import SEARCHES
 from .classifier import ClassifierMixin
+from .hyperparameters import check_configuration
 from .result import Recognition, is_fitted, posterior_probabilities
+from .type_scores import fit_type, joint_bounds, model_input
 
 __all__ = ["MovementRecognizer", "Recognition"]
 
@@ -73,6 +75,11 @@ class MovementRecognizer(ClassifierMixin, ParamsMixin):
     n_jobs : int, optional
         Worker processes for :meth:`recognize_many` and so :meth:`predict`,
         :meth:`predict_proba` and :meth:`score` (``-1``: every core; ``None``: one).
+    features : FeaturePipeline, optional
+        The models score these features of the raw frames that :meth:`fit`,
+        :meth:`recognize` and the streaming recognizer take. :meth:`fit` (on
+        a MovementSet) fits a copy, ``features_``, each training person's
+        states on their own movements; :meth:`adapt` fits a new person's.
 
     Attributes
     ----------
@@ -84,6 +91,8 @@ class MovementRecognizer(ClassifierMixin, ParamsMixin):
         given fitted models uses ``models`` themselves).
     reject_below_ : float
         The threshold learned by :meth:`calibrate_rejection`; only after it.
+    features_ : FeaturePipeline
+        The fitted copy of ``features``; only after :meth:`fit` with features.
     """
 
     _estimator_type = "classifier"
@@ -98,6 +107,7 @@ class MovementRecognizer(ClassifierMixin, ParamsMixin):
         search: str = "gauss-newton",
         prune: bool = True,
         n_jobs: int | None = None,
+        features: FeaturePipeline | None = None,
     ):
         self.models = models
         self.priors = priors
@@ -106,33 +116,15 @@ class MovementRecognizer(ClassifierMixin, ParamsMixin):
         self.search = search
         self.prune = prune
         self.n_jobs = n_jobs
+        self.features = features
 
     # ---------------------------------------------------------------- set-up
 
     def _check_configuration(self):
         """Validate the hyperparameters; returns the normalised priors."""
-        models = self.models
-        if not isinstance(models, Mapping) or not models:
-            raise TypeError("models must be a non-empty dict of label -> model.")
-        for label, model in models.items():
-            if not isinstance(model, (ParametricHMM, LeftRightHMM)):
-                raise TypeError(
-                    f"model {label!r} is a {type(model).__name__}; expected a ParametricHMM "
-                    "or a LeftRightHMM."
-                )
-        priors = self.priors
-        if priors is None:
-            priors = dict.fromkeys(models, 1.0)
-        if set(priors) != set(models) or any(not value > 0 for value in priors.values()):
-            raise ValueError("priors must give a positive probability for every model label.")
-        if not self.observation_noise >= 0:
-            raise ValueError(f"observation_noise must be >= 0, got {self.observation_noise!r}.")
-        if not isinstance(self.prune, (bool, np.bool_)):
-            raise TypeError(f"prune must be True or False, got {self.prune!r}.")
-        if self.search not in SEARCHES:
-            raise ValueError(f"search must be one of {', '.join(SEARCHES)}, got {self.search!r}.")
-        total = sum(priors.values())
-        return {label: priors[label] / total for label in models}
+        return check_configuration(
+            self.models, self.priors, self.observation_noise, self.prune, self.features, self.search
+        )
 
     def _fitted_models(self):
         """The models in use (``models_`` after fit, else ``models``), checked to be fitted."""
@@ -161,8 +153,60 @@ class MovementRecognizer(ClassifierMixin, ParamsMixin):
 
     @property
     def n_dims(self) -> int:
-        """Dimension of a frame."""
+        """Dimension of a raw frame (the feature pipeline's input, if there is one)."""
+        features = self._features()
+        if features is not None:
+            return features.n_inputs
         return next(iter(self._fitted_models().values())).n_dims
+
+    def _features(self):
+        """The feature pipeline in use (``features_`` after fit, else ``features``), or None."""
+        return vars(self).get("features_", self.features)
+
+    def _as_features(self, X):
+        """One raw movement checked and, with a feature pipeline, turned into its features."""
+        X = check_frames(X, n_dims=self.n_dims)
+        features = self._features()
+        return X if features is None else features.transform(X)
+
+    def adapt(self, sequences) -> MovementRecognizer:
+        """A copy adapted to one person from their unlabelled movements.
+
+        Everything a recognizer learns from a new person goes through here:
+        the per-person states of the feature pipeline (e.g.
+        :class:`~parametric_hmm.features.PersonStandardise` over the
+        person's frames) are fitted on ``sequences``. The models and ``self``
+        are unchanged (the copy shares the models).
+
+        Parameters
+        ----------
+        sequences : list of arrays of shape (n_frames_k, n_dims)
+            Raw movements of the person, at least 2 (no labels).
+
+        Returns
+        -------
+        MovementRecognizer
+            Without a feature pipeline that reads the person, an unchanged
+            copy (the movements are still checked).
+
+        Raises
+        ------
+        ValueError
+            Fewer than 2 movements, a movement of the wrong width, or a
+            feature constant over the person's frames.
+        """
+        self._fitted_models()
+        features = self._features()
+        adapted = copy.copy(self)
+        if features is None:
+            if len(list(sequences)) < MIN_ADAPT_MOVEMENTS:
+                raise ValueError(
+                    f"adapt needs at least {MIN_ADAPT_MOVEMENTS} movements of the person"
+                )
+            check_sequences(sequences, n_dims=self.n_dims, name="movement")
+            return adapted
+        adapted.features_ = features.adapt(sequences)
+        return adapted
 
     @property
     def threshold(self) -> float | None:
@@ -187,10 +231,18 @@ class MovementRecognizer(ClassifierMixin, ParamsMixin):
         self
         """
         self._check_configuration()
-        if hasattr(sequences, "sequences") and hasattr(sequences, "settings"):
+        is_set = hasattr(sequences, "sequences") and hasattr(sequences, "settings")
+        if self.features is not None:
+            if not is_set:
+                raise TypeError("a recognizer with features is fitted on a MovementSet")
+            features = copy.deepcopy(self.features)
+            transformed = features.fit_transform(sequences)
+        if is_set:
             labels = sequences.labels if labels is None else labels
             parameters = sequences.settings if parameters is None else parameters
             sequences = sequences.sequences
+        if self.features is not None:
+            sequences = transformed
         sequences = check_sequences(sequences)
         labels = np.asarray(list(labels), dtype=object)
         if len(labels) != len(sequences):
@@ -213,46 +265,12 @@ class MovementRecognizer(ClassifierMixin, ParamsMixin):
                 model.fit(chosen)
             fitted[label] = model
         self.models_ = fitted
+        if self.features is not None:
+            self.features_ = features
         vars(self).pop("reject_below_", None)  # learned for the old models
         return self
 
     # ------------------------------------------------------------ inference
-
-    @staticmethod
-    def _model_input(model, X, complete, normalised):
-        """X as ``model`` scores it: time-normalised for a ParametricHMM, once per length.
-
-        ``normalised`` (length -> array) is shared by the types of one call.
-        """
-        if not isinstance(model, ParametricHMM) or model.n_samples is None:
-            return X
-        length = model.n_samples if complete else model.prefix_length(len(X))
-        if length not in normalised:
-            normalised[length] = model.time_normalise(X, complete=complete)
-        return normalised[length]
-
-    def _fit_one(self, model, X, complete, start=None, max_evaluations=None):
-        """(maximised log-likelihood, setting or None, frames it was computed on, next setting).
-
-        X is the model's input (:meth:`_model_input`). The next setting is
-        where a search cut short by ``max_evaluations`` would have gone on
-        (``None`` otherwise).
-        """
-        noise = self.observation_noise
-        if isinstance(model, ParametricHMM):
-            estimate = model.estimate(
-                X,
-                start=start,
-                search=self.search,
-                observation_noise=noise,
-                complete=complete,
-                max_evaluations=max_evaluations,
-                time_normalised=model.n_samples is not None,
-            )
-            return estimate.log_likelihood, estimate.setting, len(X), estimate.next_setting
-        noisy = model.with_observation_noise(noise)
-        value = noisy.score(X) if complete else noisy.score_prefix(X)
-        return value, None, len(X), None
 
     def recognize(
         self,
@@ -323,21 +341,29 @@ class MovementRecognizer(ClassifierMixin, ParamsMixin):
         """
         models = self._fitted_models()
         priors = self._check_configuration()
-        X = check_frames(X, n_dims=self.n_dims)
+        X = self._as_features(X)
         log_likelihoods, parameters, per_frame, next_settings = {}, {}, {}, {}
         starts = starts or {}
         normalised = {}
-        inputs = {k: self._model_input(m, X, complete, normalised) for k, m in models.items()}
+        inputs = {k: model_input(m, X, complete, normalised) for k, m in models.items()}
         log_priors = {label: float(np.log(priors[label])) for label in models}
-        bounds = self._joint_bounds(models, inputs, complete, log_priors, max_evaluations)
+        bounds = dict.fromkeys(models, np.inf)
+        # A budgeted search (a stream's provisional estimate) is cheaper than the
+        # bound, and a lone type has nothing to lose to.
+        if self.prune and max_evaluations is None and len(models) > 1:
+            bounds = joint_bounds(
+                models, inputs, complete, log_priors, observation_noise=self.observation_noise
+            )
         best_joint = -np.inf
         for label in sorted(models, key=lambda k: -bounds[k]):  # likeliest winners first
             budget = max_evaluations
             if bounds[label] < best_joint - PRUNE_MARGIN:
                 budget = 1  # cannot win: evaluated at its search's start only
-            value, parameter, n_frames, next_setting = self._fit_one(
-                models[label], inputs[label], complete, starts.get(label), budget
-            )
+            value, parameter, n_frames, next_setting = fit_type(
+                models[label], inputs[label], complete, search=self.search,
+                observation_noise=self.observation_noise, start=starts.get(label),
+                max_evaluations=budget,
+            )  # fmt: skip
             if next_setting is not None:
                 next_settings[label] = next_setting
             log_likelihoods[label] = value
@@ -355,27 +381,6 @@ class MovementRecognizer(ClassifierMixin, ParamsMixin):
         else:
             result = Recognition(best, parameters[best], log_likelihoods, parameters, probabilities)
         return result, next_settings
-
-    def _joint_bounds(self, models, inputs, complete, log_priors, max_evaluations):
-        """label -> upper bound on its maximised log-likelihood plus log prior (inf: none).
-
-        Only for full searches with ``prune`` among two types or more: a budgeted
-        search (a stream's provisional estimate) is cheaper than the bound, and a
-        lone type has nothing to lose to.
-        """
-        bounds = dict.fromkeys(models, np.inf)
-        if not self.prune or max_evaluations is not None or len(models) < 2:
-            return bounds
-        for label, model in models.items():
-            if isinstance(model, ParametricHMM):
-                bound = model.log_likelihood_bound(
-                    inputs[label],
-                    observation_noise=self.observation_noise,
-                    complete=complete,
-                    time_normalised=model.n_samples is not None,
-                )
-                bounds[label] = bound + log_priors[label]
-        return bounds
 
     def recognize_many(
         self,
@@ -430,3 +435,55 @@ class MovementRecognizer(ClassifierMixin, ParamsMixin):
             task, sequences, shared=self, n_jobs=n_jobs, prefer="processes", client=client,
             chunk_size=chunk_size, progress=progress, description="recognize",
         )  # fmt: skip
+
+    def calibrate_rejection(
+        self, sequences, labels, *, quantile: float = 0.01, margin: float | None = None
+    ) -> float:
+        """Learn the rejection threshold ``reject_below_`` from movements of known types.
+
+        The threshold is the ``quantile`` of the per-frame log-likelihoods
+        of the given movements under their own type's model, minus
+        ``margin`` nats per frame. Movements at new settings and by new
+        repetitions fit worse than the training movements themselves, so the
+        default margin is one nat per coordinate and frame (``n_dims``): a
+        movement is rejected when each of its coordinates is, frame by frame,
+        e times less likely than the worst known movements; a random walk or a
+        motionless arm falls far below that. Better still, calibrate on held-out
+        movements.
+
+        Parameters
+        ----------
+        sequences : iterable of arrays of shape (n_frames, n_dims)
+            Movements of known types.
+        labels : sequence of str
+            Their types, each a key of ``models``.
+        quantile : float, default 0.01
+            Quantile of the per-frame log-likelihoods that sets the threshold.
+        margin : float, optional
+            Nats per frame below that quantile; default ``n_dims``.
+
+        Returns
+        -------
+        float
+            The threshold, also stored in ``reject_below_`` (the constructor
+            argument ``reject_below`` is left alone).
+        """
+        models = self._fitted_models()
+        labels = list(labels)
+        sequences = list(sequences)
+        if len(labels) != len(sequences):
+            raise ValueError(f"got {len(sequences)} sequences but {len(labels)} labels.")
+        unknown = set(labels) - set(models)
+        if unknown:
+            raise ValueError(f"labels {sorted(unknown)} have no model.")
+        per_frame = []
+        for X, label in zip(sequences, labels, strict=True):
+            X = model_input(models[label], self._as_features(X), True, {})
+            value, _, n_frames, _ = fit_type(
+                models[label], X, True, search=self.search, observation_noise=self.observation_noise
+            )
+            per_frame.append(value / n_frames)
+        if margin is None:
+            margin = float(self.n_dims)
+        self.reject_below_ = float(np.quantile(per_frame, quantile) - margin)
+        return self.reject_below_
