@@ -18,6 +18,7 @@ from .._aliases import deprecated_name
 from .._validation import check_count
 from ..preprocessing.gaps import fill_frames
 from .result import Recognition
+from .segmentation import noise_free_distance
 
 __all__ = ["Event", "StreamingRecognizer"]
 
@@ -172,7 +173,7 @@ class StreamingRecognizer:
 
     def _noise_free(self, squared, n_dims, n_valid):
         """Distance with the noise of an n_valid-frame average removed from its square."""
-        return float(np.sqrt(max(squared - n_dims * self.tracker_noise**2 / n_valid, 0.0)))
+        return noise_free_distance(squared, n_dims, self.tracker_noise, n_valid)
 
     def _distance(self):
         pose, n_valid = self._average(self._window)
