@@ -16,9 +16,10 @@ import numpy as np
 from parametric_hmm._core.blas import serial_blas
 from parametric_hmm.execution.local import Each, map_chunks
 
+from .clock import MOVEMENT_FRACTIONS
 from .figures import plot_early, plot_error_per_target, plot_synthesis_example
 from .protocols import (
-    EARLY_FRACTIONS,
+    ADAPTATION_LEVELS,
     Fold,
     PointingData,
     leave_one_participant_out,
@@ -27,12 +28,20 @@ from .protocols import (
     thesis_folds,
 )
 from .registry import MethodSpec, default_specs
-from .report import THESIS, markdown_report, method_summary, write_predictions, write_results
+from .report import (
+    THESIS,
+    adaptation_trials,
+    markdown_report,
+    method_summary,
+    write_predictions,
+    write_results,
+)
 from .synthesis import SynthesisFold, run_synthesis_fold
 
 __all__ = [
     "PROTOCOLS",
     "QUICK_PHMM",
+    "RECOMMENDED",
     "SYNTHESIS_FOLDS",
     "run_pointing_benchmark",
     "summarize_synthesis",
@@ -51,8 +60,9 @@ QUICK_PHMM = {"n_states": 8, "min_duration": 2, "max_duration": 6, "n_samples": 
 SYNTHESIS_FOLDS = 4
 """Folds the synthesis experiment runs on by default (evenly spread)."""
 
-PHMM_METHODS = ("phmm_pipeline", "phmm_defaults")
-"""Method names whose early predictions are the run's ``early`` (the first present)."""
+RECOMMENDED = {"method": "pointing", "adapt": "10"}
+"""What the documentation recommends (docs/pointing.md): the ``pointing`` method
+(:class:`~.recommended.PointingPredictor`), adapted on 10 unlabelled trials of the person."""
 
 
 def run_pointing_benchmark(
@@ -107,7 +117,9 @@ def run_pointing_benchmark(
     dict
         What ``results.json`` holds: ``methods.<name>`` scores (see
         :func:`~parametric_hmm.experiments.pointing.report.method_summary`),
-        ``early`` (the PHMM's early predictions), ``synthesis.<model>``,
+        ``recommended`` (the method the documentation recommends, if run)
+        and ``recommended_adapt`` (its adaptation level), ``adaptation_trials``
+        (level -> person -> trial ids adapted on), ``synthesis.<model>``,
         ``trials`` (counts used and dropped), ``reference.thesis``,
         ``folds``, ``protocol``, ``seconds``.
     """
@@ -125,17 +137,19 @@ def run_pointing_benchmark(
     specs = list(default_specs() if specs is None else specs)
     if quick:
         specs = [_quick(spec) for spec in specs]
-    fractions = () if protocol == "thesis" else EARLY_FRACTIONS
+    people_mixed = protocol == "thesis"  # no new person: nothing to adapt to, no early scores
+    fractions = () if people_mixed else MOVEMENT_FRACTIONS
+    levels = () if people_mixed else ADAPTATION_LEVELS
     synthesize = synthesis and protocol != "thesis"
     synthesis_on = _spread(folds, synthesis_folds) if synthesize else []
     where = {"n_jobs": n_jobs, "client": client, "prefer": "processes", "chunk_size": 1}
-    jobs = [(spec, fold, fractions) for spec in specs for fold in folds]
+    jobs = [(spec, fold, fractions, levels) for spec in specs for fold in folds]
     outcomes = map_chunks(
         Each(_method_fold), jobs, shared=data, progress=progress, description="pointing folds",
         **where,
     )  # fmt: skip
     fold_results: dict[str, list] = {spec.name: [] for spec in specs}
-    for (spec, _, _), outcome in zip(jobs, outcomes, strict=True):
+    for (spec, *_), outcome in zip(jobs, outcomes, strict=True):
         fold_results[spec.name].append(outcome)
     quick_options = {"phmm_options": QUICK_PHMM, "n_states_reference": 10} if quick else {}
     synthesis_results: list[SynthesisFold] = map_chunks(
@@ -150,8 +164,10 @@ def run_pointing_benchmark(
         "quick": quick,
         "folds": [fold.name for fold in folds],
         "trials": _counts(data, folds),
+        "recommended": RECOMMENDED["method"] if RECOMMENDED["method"] in methods else None,
+        "recommended_adapt": RECOMMENDED["adapt"] if levels else None,
         "methods": methods,
-        "early": _early(methods),
+        "adaptation_trials": adaptation_trials(fold_results),
         "synthesis": summarize_synthesis(synthesis_results) if synthesis_results else {},
         "synthesis_folds": [fold.name for fold in synthesis_on],
         "reference": {"thesis": THESIS},
@@ -188,8 +204,10 @@ def _quick(spec: MethodSpec) -> MethodSpec:
 @serial_blas
 def _method_fold(data: PointingData, job) -> object:
     """One method on one fold (a task), on one BLAS thread: its small solves lose to threading."""
-    spec, fold, fractions = job
-    return run_fold(spec, fold.train, fold.test, data, fold=fold.name, fractions=fractions)
+    spec, fold, fractions, levels = job
+    return run_fold(
+        spec, fold.train, fold.test, data, fold=fold.name, fractions=fractions, levels=levels
+    )
 
 
 @serial_blas
@@ -213,13 +231,6 @@ def _counts(data: PointingData, folds: list[Fold]) -> dict:
         "participants": data.participants,
         "tested": int(sum(len(f.test) for f in folds)),
     }
-
-
-def _early(methods: dict) -> dict:
-    for name in PHMM_METHODS:
-        if name in methods and "early" in methods[name]:
-            return {"method": name, **methods[name]["early"]}
-    return {}
 
 
 def summarize_synthesis(folds: Sequence[SynthesisFold]) -> dict:
@@ -248,14 +259,14 @@ def _write(results, fold_results, synthesis_folds, data, out: Path) -> None:
     write_results(results, out / "results.json")
     write_predictions(fold_results, data, out / "predictions.csv")
     methods = results["methods"]
-    shown = next((name for name in PHMM_METHODS[:1] if name in methods), None)
+    shown = next((name for name in ("pointing", "phmm_pipeline") if name in methods), None)
     shown = shown or max(methods, key=lambda name: methods[name]["accuracy"])
     plot_error_per_target(
         methods[shown]["per_target"],
         out / "error_per_target.png",
         f"{shown}: mean error and accuracy per target ({results['protocol']})",
     )
-    early = {name: s["early"] for name, s in methods.items() if "early" in s}
+    early = {name: s["early_movement"] for name, s in methods.items() if "early_movement" in s}
     if early:
         plot_early(early, out / "early.png")
     if synthesis_folds:

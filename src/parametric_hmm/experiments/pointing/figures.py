@@ -62,20 +62,20 @@ def plot_error_per_target(per_target: list, path, title: str) -> Path:
 
 
 def plot_early(early: Mapping[str, Mapping[str, dict]], path) -> Path:
-    """27-target accuracy against the fraction of the movement seen, one line per method."""
+    """Median angle at the eye against the fraction of the movement seen, one line per method."""
     plt = _pyplot()
     figure, ax = plt.subplots(figsize=(5.0, 3.6))
     for name, scores in early.items():
         fractions = [float(f) for f in scores]
         ax.plot(
             [100 * f for f in fractions],
-            [100 * s["accuracy"] for s in scores.values()],
+            [s["angle_median_deg"] for s in scores.values()],
             marker="o",
             label=name,
         )
-    ax.set_xlabel("movement seen (% of the trial's frames)")
-    ax.set_ylabel("27-target accuracy (%)")
-    ax.set_ylim(0, 100)
+    ax.set_xlabel("movement seen (% from onset to end of the reach)")
+    ax.set_ylabel("median angle at the eye (degrees)")
+    ax.set_ylim(bottom=0)
     ax.grid(alpha=0.3)
     ax.legend(fontsize=8)
     figure.savefig(path, dpi=90, bbox_inches="tight")

@@ -15,6 +15,7 @@ vector machine on the final frame, as the thesis did), :class:`DefaultPHMM`
 
 from __future__ import annotations
 
+import copy
 from collections.abc import Mapping
 
 import numpy as np
@@ -45,9 +46,13 @@ class PointingMethod:
     predicts_early : bool
         Whether :meth:`predict` accepts an unfinished movement
         (``complete=False``).
+    adapts : bool
+        Whether the method has ``adapt(sequences, person)``: a copy adapted
+        to one person from their unlabelled complete movements.
     """
 
     predicts_early: bool = False
+    adapts: bool = False
 
     def fit(
         self, train: MovementSet, people: Mapping[str, VRPointingParticipant]
@@ -224,6 +229,7 @@ class PointingPipeline(PointingMethod):
     """
 
     predicts_early = True
+    adapts = True
 
     def __init__(self, **options):
         self.options = options
@@ -234,6 +240,12 @@ class PointingPipeline(PointingMethod):
 
     def predict(self, X, person, *, complete=True):
         return np.asarray(self.recognizer_.predict(X, complete=complete), dtype=float)
+
+    def adapt(self, sequences, person):
+        """A copy adapted to one person's unlabelled movements (``PointingRecognizer.adapt``)."""
+        adapted = copy.copy(self)
+        adapted.recognizer_ = self.recognizer_.adapt(sequences)
+        return adapted
 
 
 class PersonalPointingPipeline(PointingPipeline):

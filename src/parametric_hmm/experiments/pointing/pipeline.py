@@ -8,11 +8,13 @@ in the coordinates of the training targets.
 
 from __future__ import annotations
 
+import copy
+
 import numpy as np
 
 from ...parametric.model import ParametricHMM
 from .features import PointingFeatures
-from .rays import ray_map, ray_rotation
+from .rays import ray_map, ray_rotation, unsupervised_rotation
 
 __all__ = ["PointingRecognizer", "nearest_target", "newton_step"]
 
@@ -135,6 +137,20 @@ class PointingRecognizer:
         or more directions not in one plane for ``"linear"``, two for
         ``"rotation"``; others are left uncalibrated) and those added by
         :meth:`calibrate`.
+    adaptation_ : array of shape (3, 3) or None
+        The rotation :meth:`adapt` fitted to one unknown person, applied
+        when ``predict`` is given no calibrated subject; ``None`` until then.
+
+    Adaptation without labels
+    -------------------------
+    :meth:`adapt` fits a new person's correction from their unlabelled
+    movements: a rotation of their eye-fingertip rays, by EM over the
+    unknown targets (:func:`.rays.unsupervised_rotation`): the E step takes
+    each movement's posterior over the training targets from the exemplar
+    models' likelihoods of its corrected features; the M step the rotation
+    that best turns the final rays onto the directions in which the average
+    training person points at those targets, weighted by the posteriors,
+    with a prior of ``adapt_prior`` movements on no rotation.
     """
 
     def __init__(
@@ -151,6 +167,7 @@ class PointingRecognizer:
         covariance_shrinkage=1.0,
         target_spread=0.05,
         calibration="linear",
+        adapt_prior=3.0,
     ):
         self.eye = eye
         self.finger = finger
@@ -163,6 +180,8 @@ class PointingRecognizer:
         self.covariance_shrinkage = covariance_shrinkage
         self.target_spread = target_spread
         self.calibration = calibration
+        self.adapt_prior = adapt_prior
+        self.adaptation_ = None
         self.features_ = None
         self.model_ = None
         self.targets_ = None
@@ -221,6 +240,7 @@ class PointingRecognizer:
         self._stencils = None
         self.population_map_ = self._person_map(sequences, targets)
         self.corrections_ = {}
+        self.adaptation_ = None
         subjects = np.array(getattr(movements, "subjects", [""] * len(sequences)))
         for subject in sorted(set(subjects) - {""}):
             mine = np.flatnonzero(subjects == subject)
@@ -269,6 +289,60 @@ class PointingRecognizer:
         self.corrections_[subject] = np.linalg.solve(self.population_map_, personal)
         return self
 
+    def adapt(self, sequences):
+        """A copy adapted to one new person from their unlabelled movements.
+
+        This recognizer is left unchanged. The copy applies the fitted
+        rotation (class docstring, "Adaptation without labels") whenever
+        ``predict`` is given no calibrated subject; recognition costs the
+        same as before.
+
+        Parameters
+        ----------
+        sequences : list of arrays of shape (n_frames_k, 3 * n_points), metres
+            Complete movements of the person (each ending while pointing),
+            targets unknown; one or more (with one, the prior holds the
+            rotation near none).
+
+        Returns
+        -------
+        PointingRecognizer
+
+        Raises
+        ------
+        ValueError
+            If no movement is given or a movement is malformed.
+        """
+        self._check_fitted()
+        sequences = list(sequences)
+        if not sequences:
+            raise ValueError("adapt needs at least one movement of the person, got none.")
+        rays = [self.features_.final_rays(X) for X in sequences]
+        eyes = np.array([eye for eye, _ in rays])
+        directions = np.array([direction for _, direction in rays])
+        model = self.model_
+
+        def posterior(rotation):
+            frames = [
+                model.time_normalise(self.features_.transform(X, rotation), complete=True)
+                for X in sequences
+            ]
+            logs = np.array([[hmm.score(F) for hmm in model.exemplar_models_] for F in frames])
+            logs = logs - logs.max(axis=1, keepdims=True)
+            weights = np.exp(logs)
+            return weights / weights.sum(axis=1, keepdims=True)
+
+        adapted = copy.copy(self)
+        adapted.adaptation_ = unsupervised_rotation(
+            eyes,
+            directions,
+            self.targets_,
+            prior=self.adapt_prior,
+            posterior=posterior,
+            population=self.population_map_,
+        )
+        return adapted
+
     def _stencil_blends(self, step):
         """Blend weights at +-step along each axis of every target.
 
@@ -308,7 +382,8 @@ class PointingRecognizer:
         subject : str or None
             Who is pointing: a person in :attr:`corrections_` gets their
             calibration applied (class docstring); ``None`` or a person
-            without one gets the uncalibrated estimate.
+            without one gets the estimate with :attr:`adaptation_` (if
+            adapted), else the uncalibrated one.
 
         Returns
         -------
@@ -316,7 +391,7 @@ class PointingRecognizer:
             The setting estimate, in the coordinates of the training targets.
         """
         self._check_fitted()
-        features = self.features_.transform(X, self.corrections_.get(subject))
+        features = self.features_.transform(X, self.corrections_.get(subject, self.adaptation_))
         if self.target_spread is None:
             return self.model_.estimate(features, complete=complete).setting
         return self._estimate_with_targets(features, complete)

@@ -10,14 +10,15 @@ Three protocols split the trials into training and test trials:
   mixed (the thesis's protocol as far as it is stated).
 
 :func:`run_fold` fits one method on a fold's training trials and predicts
-every test trial, complete and after the early fractions of its frames. It is
+every test trial, complete and cut at fractions of the movement on the
+scoring clock of :mod:`.clock`; a method that adapts is then adapted to each
+test person on some of their unlabelled trials and scored on the others. It is
 a pure function of its arguments (no globals, no parallelism inside), so a
 scheduler may run folds as separate tasks.
 """
 
 from __future__ import annotations
 
-import math
 import time
 import warnings
 from collections.abc import Iterable, Mapping
@@ -36,22 +37,26 @@ from parametric_hmm.datasets import (
     load_vr_pointing_participants,
 )
 
+from .clock import MOVEMENT_FRACTIONS, cut_frame, movement_clock
 from .registry import MethodSpec, make_method
 
 __all__ = [
-    "EARLY_FRACTIONS",
+    "ADAPTATION_LEVELS",
+    "Adapted",
     "Fold",
     "FoldResult",
     "PointingData",
+    "Scored",
+    "adaptation_sets",
+    "early_movement",
     "leave_one_participant_out",
     "participant_split",
-    "prefix",
     "run_fold",
     "thesis_folds",
 ]
 
-EARLY_FRACTIONS: tuple[float, ...] = (0.25, 0.5, 0.75, 1.0)
-"""Fractions of each test trial's frames after which the target is predicted."""
+ADAPTATION_LEVELS: tuple = (5, 10, "all")
+"""Unlabelled trials of a test person adapted on: the first k by trial id, or all."""
 
 
 @dataclass(frozen=True)
@@ -108,25 +113,6 @@ class Fold(NamedTuple):
     name: str
     train: np.ndarray
     test: np.ndarray
-
-
-class FoldResult(NamedTuple):
-    """What one method predicted on one fold."""
-
-    method: str
-    fold: str
-    test: np.ndarray
-    """(n,) int: indices of the test trials."""
-    predictions: np.ndarray
-    """(n, 3): predicted target position from the complete trial, metres."""
-    early: dict
-    """fraction -> (n, 3) predictions from the first fraction of the frames (empty if the
-    method cannot predict from an unfinished movement)."""
-    fit_seconds: float
-    predict_ms: float
-    """Median wall time of one complete-trial prediction, milliseconds."""
-    not_converged: int = 0
-    """ConvergenceWarnings raised while fitting (counted, not raised)."""
 
 
 # ----------------------------------------------------------------- protocols
@@ -208,9 +194,132 @@ def _ids(data: PointingData, ids: Iterable, name: str) -> list[str]:
 # ---------------------------------------------------------------------- folds
 
 
-def prefix(X: np.ndarray, fraction: float) -> np.ndarray:
-    """The first ``ceil(fraction * T)`` frames of X (at least 2)."""
-    return X[: max(2, math.ceil(fraction * len(X) - 1e-9))]
+class Scored(NamedTuple):
+    """A method's predictions on some test trials: complete and on the movement's clock."""
+
+    test: np.ndarray
+    """(n,) int: indices of the trials."""
+    predictions: np.ndarray
+    """(n, 3): predicted target position from the complete trial, metres."""
+    early: dict
+    """fraction of the movement -> (n, 3) predictions from the frames up to its cut (empty
+    if the method cannot predict from an unfinished movement)."""
+    eyes: dict
+    """fraction -> (n, 3) the headset at each cut frame, metres."""
+
+
+def early_movement(method, sequences, people, fractions, eye, finger):
+    """Predictions of unfinished movements cut on the scoring clock (:mod:`.clock`).
+
+    Parameters
+    ----------
+    method : PointingMethod
+    sequences : list of arrays of shape (n_frames_k, 21), metres
+    people : list of VRPointingParticipant, one per sequence
+    fractions : iterable of float in [0, 1]
+    eye, finger : slice
+        The headset's and the fingertip's columns.
+
+    Returns
+    -------
+    early, eyes : dict of fraction -> array of shape (n, 3)
+    """
+    spans = [movement_clock(X, finger) for X in sequences]
+    early, eyes = {}, {}
+    for fraction in fractions:
+        cuts = [cut_frame(onset, end, fraction) for onset, end in spans]
+        early[float(fraction)] = np.array(
+            [
+                method.predict(X[: cut + 1], person, complete=False)
+                for X, person, cut in zip(sequences, people, cuts, strict=True)
+            ]
+        ).reshape(-1, 3)
+        eyes[float(fraction)] = np.array(
+            [X[cut, eye] for X, cut in zip(sequences, cuts, strict=True)]
+        ).reshape(-1, 3)
+    return early, eyes
+
+
+def adaptation_sets(data: PointingData, test: np.ndarray, level) -> dict:
+    """For each test person, the trials adapted on at one level and the trials scored.
+
+    ``level`` is a number k (the person's first k test trials by trial id,
+    the recording order, adapted on; the others scored) or ``"all"``
+    (adapted on every one of their trials and scored on all: transductive).
+
+    Returns
+    -------
+    dict of str to (array of int, array of int)
+        person -> (indices adapted on, indices scored), into ``data.movements``.
+    """
+    subjects = data.subjects[test]
+    sets = {}
+    for person in sorted(set(subjects), key=lambda pid: (len(pid), pid)):
+        mine = test[subjects == person]
+        mine = mine[np.argsort(data.trials[mine], kind="stable")]
+        if level == "all":
+            sets[person] = (mine, mine)
+        else:
+            sets[person] = (mine[: int(level)], mine[int(level) :])
+    return sets
+
+
+class Adapted(NamedTuple):
+    """A method's predictions after adapting to each test person at one level."""
+
+    scored: Scored
+    trials: dict
+    """person -> list of the dataset's trial ids adapted on."""
+    seconds: float
+    """Median wall time of one adaptation (one person), seconds."""
+
+
+class FoldResult(NamedTuple):
+    """What one method predicted on one fold."""
+
+    method: str
+    fold: str
+    scored: Scored
+    fit_seconds: float
+    predict_ms: float
+    """Median wall time of one complete-trial prediction, milliseconds."""
+    not_converged: int = 0
+    """ConvergenceWarnings raised while fitting (counted, not raised)."""
+    adapted: Mapping | None = None
+    """adaptation level (5, 10, "all") -> :class:`Adapted` (``None`` or empty if the method
+    cannot adapt)."""
+
+    @property
+    def test(self) -> np.ndarray:
+        return self.scored.test
+
+    @property
+    def predictions(self) -> np.ndarray:
+        return self.scored.predictions
+
+
+def _score(method, test, data, fractions) -> tuple[Scored, np.ndarray]:
+    """Predictions of the test trials (complete, then early) and each complete one's time."""
+    people = [data.people[pid] for pid in data.subjects[test]]
+    sequences = [data.movements.sequences[k] for k in test]
+    predictions = np.empty((len(test), 3))
+    durations = np.empty(len(test))
+    for row, (X, person) in enumerate(zip(sequences, people, strict=True)):
+        started = time.perf_counter()
+        predictions[row] = method.predict(X, person)
+        durations[row] = time.perf_counter() - started
+    early, eyes = {}, {}
+    if method.predicts_early:
+        movements = data.movements
+        early, eyes = early_movement(
+            method,
+            sequences,
+            people,
+            fractions,
+            movements.point_columns("headset"),
+            movements.point_columns("index_finger"),
+        )
+    return Scored(test, predictions, early, eyes), durations
 
 
 def run_fold(
@@ -220,13 +329,17 @@ def run_fold(
     data: PointingData,
     *,
     fold: str = "",
-    fractions: Iterable[float] = EARLY_FRACTIONS,
+    fractions: Iterable[float] = MOVEMENT_FRACTIONS,
+    levels: Iterable = ADAPTATION_LEVELS,
 ) -> FoldResult:
-    """Fit one method on the training trials, predict every test trial.
+    """Fit one method on the training trials, predict every test trial, adapt and predict again.
 
     The method sees the training trials and the calibration frames and body
     measurements of *every* participant (a deployed system has those of a
-    new user), never a test trial's target.
+    new user), never a test trial's target. A method that adapts
+    (``adapts = True``) is then adapted to each test person on their
+    unlabelled trials at each level (:func:`adaptation_sets`) and scored on
+    the others.
 
     Parameters
     ----------
@@ -237,9 +350,11 @@ def run_fold(
     data : PointingData
     fold : str
         Name of the fold, for the result.
-    fractions : iterable of float in (0, 1]
-        Early fractions to predict at (only if the method supports
-        unfinished movements); 1.0 is the complete trial.
+    fractions : iterable of float in [0, 1]
+        Fractions of the movement to predict at (only if the method supports
+        unfinished movements), on the scoring clock of :mod:`.clock`.
+    levels : iterable of int or "all"
+        Adaptation levels (only if the method adapts).
 
     Returns
     -------
@@ -261,35 +376,39 @@ def run_fold(
         if not issubclass(item.category, ConvergenceWarning):
             warnings.warn_explicit(item.message, item.category, item.filename, item.lineno)
     not_converged = sum(issubclass(item.category, ConvergenceWarning) for item in caught)
-    subjects = data.subjects
-    sequences = data.movements.sequences
-    predictions = np.empty((len(test), 3))
-    durations = np.empty(len(test))
-    for row, k in enumerate(test):
-        started = time.perf_counter()
-        predictions[row] = method.predict(sequences[k], people[subjects[k]])
-        durations[row] = time.perf_counter() - started
-    early = {}
-    if method.predicts_early:
-        for fraction in fractions:
-            if fraction >= 1.0:
-                early[float(fraction)] = predictions.copy()
-                continue
-            early[float(fraction)] = np.array(
-                [
-                    method.predict(
-                        prefix(sequences[k], fraction), people[subjects[k]], complete=False
-                    )
-                    for k in test
-                ]
-            )
+    fractions = tuple(fractions)
+    scored, durations = _score(method, test, data, fractions)
+    adapted = {}
+    if getattr(method, "adapts", False):
+        for level in levels:
+            adapted[level] = _adapt(method, test, data, fractions, level)
     return FoldResult(
         spec.name,
         fold,
-        test,
-        predictions,
-        early,
+        scored,
         fit_seconds,
         1e3 * float(np.median(durations)),
         not_converged,
+        adapted,
     )
+
+
+def _adapt(method, test, data, fractions, level) -> Adapted:
+    """Adapt to each test person at one level and score their other trials."""
+    parts, trials, seconds = [], {}, []
+    sequences = data.movements.sequences
+    for person, (adapt_on, scored_on) in adaptation_sets(data, test, level).items():
+        trials[person] = [int(t) for t in data.trials[adapt_on]]
+        if len(scored_on) == 0:
+            continue
+        started = time.perf_counter()
+        personal = method.adapt([sequences[k] for k in adapt_on], data.people[person])
+        seconds.append(time.perf_counter() - started)
+        parts.append(_score(personal, scored_on, data, fractions)[0])
+    scored = Scored(
+        np.concatenate([p.test for p in parts]),
+        np.concatenate([p.predictions for p in parts]),
+        {f: np.concatenate([p.early[f] for p in parts]) for f in parts[0].early},
+        {f: np.concatenate([p.eyes[f] for p in parts]) for f in parts[0].eyes},
+    )
+    return Adapted(scored, trials, float(np.median(seconds)))

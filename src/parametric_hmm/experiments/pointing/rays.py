@@ -4,14 +4,15 @@
 returns its direction seen from a reference eye (the feature of
 :mod:`.features`); :func:`ray_rotation` and :func:`ray_map` fit the rotation
 or linear map that turns a person's pointing directions onto the directions
-of the targets (their calibration).
+of the targets (their calibration); :func:`unsupervised_rotation` fits the
+rotation without knowing the targets.
 """
 
 from __future__ import annotations
 
 import numpy as np
 
-__all__ = ["ray_map", "ray_rotation", "reanchored_rays"]
+__all__ = ["ray_map", "ray_rotation", "reanchored_rays", "unsupervised_rotation"]
 
 
 def unit_vectors(vectors, name):
@@ -166,3 +167,71 @@ def ray_map(directions, target_directions, *, trim=3.0):
         return solution.T
 
     return _trimmed_fit(solve, directions, target_directions, trim)
+
+
+def unsupervised_rotation(
+    eyes, directions, targets, *, n_iter=10, prior=3.0, posterior=None, population=None
+):
+    """A person's ray rotation fitted without labels, by EM over the unknown targets.
+
+    Model: the person's pointing direction ``d_i``, turned by the rotation
+    Q, points at one of the candidate targets, with a von Mises-Fisher
+    spread around the direction from their eye to it. E step: each
+    movement's posterior over the targets (``posterior(Q)``, by default
+    all weight on the target nearest in angle to ``Q d_i``). M step: the
+    rotation maximising the expected log-likelihood, a weighted Wahba
+    problem, plus ``prior`` pseudo-movements that keep each axis where it
+    is (a prior centred on no rotation), so that a handful of movements
+    cannot turn it far. Starts at no rotation; stops when the assignments
+    repeat.
+
+    Parameters
+    ----------
+    eyes, directions : arrays of shape (n, 3)
+        The eye (metres) and the unit pointing direction of each movement.
+    targets : array of shape (m, 3), metres
+        The candidate targets.
+    n_iter : int
+        Most EM iterations.
+    prior : float (>= 0)
+        Weight of the prior, in movements.
+    posterior : callable or None
+        ``posterior(Q) -> array of shape (n, m)``, each row summing to 1:
+        the E step of a richer model (e.g. a PHMM's likelihoods).
+    population : array of shape (3, 3) or None
+        A map P that takes the average person's pointing directions to the
+        target directions (:func:`ray_map`); the rotation then turns this
+        person's directions onto ``P^-1`` of the target directions (onto
+        how the average person points at them). ``None``: onto the target
+        directions themselves.
+
+    Returns
+    -------
+    array of shape (3, 3)
+        The rotation; the identity when ``directions`` is empty.
+    """
+    eyes = np.asarray(eyes, dtype=float).reshape(-1, 3)
+    d = unit_vectors(np.asarray(directions, dtype=float).reshape(-1, 3), "a pointing direction")
+    targets = np.asarray(targets, dtype=float)
+    to_targets = targets[None] - eyes[:, None]  # (n, m, 3)
+    if population is not None:
+        to_targets = np.linalg.solve(np.asarray(population, dtype=float), to_targets[..., None])
+        to_targets = to_targets[..., 0]
+    to_targets = unit_vectors(to_targets, "a target direction")
+    rotation = np.eye(3)
+    last = None
+    for _ in range(n_iter):
+        if posterior is None:
+            cosines = np.einsum("nmk,nk->nm", to_targets, d @ rotation.T)
+            weights = np.zeros_like(cosines)
+            weights[np.arange(len(d)), np.argmax(cosines, axis=1)] = 1.0
+        else:
+            weights = np.asarray(posterior(rotation), dtype=float)
+        if last is not None and np.allclose(weights, last, atol=1e-6):
+            break
+        last = weights
+        expected = np.einsum("nm,nmk->nk", weights, to_targets)
+        u, _, vt = np.linalg.svd(expected.T @ d + prior * np.eye(3))
+        flip = np.diag([1.0, 1.0, np.sign(np.linalg.det(u @ vt))])
+        rotation = u @ flip @ vt
+    return rotation

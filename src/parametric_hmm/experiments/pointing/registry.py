@@ -8,6 +8,7 @@ following :class:`~parametric_hmm.experiments.pointing.methods.PointingMethod`.
 
 from __future__ import annotations
 
+import functools
 from collections.abc import Callable, Mapping
 from typing import NamedTuple
 
@@ -20,7 +21,9 @@ from .methods import (
     PointingMethod,
     PointingPipeline,
 )
+from .peers import AdaptedRay, KinematicTemplates, PostureRegressor
 from .promp import ProMPTarget
+from .recommended import PointingPredictor
 
 __all__ = [
     "METHODS",
@@ -39,6 +42,11 @@ METHODS: dict[str, Callable[..., PointingMethod]] = {
     "phmm_defaults": DefaultPHMM,
     "phmm_pipeline": PointingPipeline,
     "phmm_personal": PersonalPointingPipeline,
+    "ray_adapted": AdaptedRay,
+    "posture_regressor": PostureRegressor,
+    "ktm": KinematicTemplates,
+    "ktm_head_coupled": functools.partial(KinematicTemplates, head_coupled=True),
+    "pointing": PointingPredictor,
 }
 """Registered method kinds: name -> factory taking the spec's options as keywords."""
 
