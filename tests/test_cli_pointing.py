@@ -51,7 +51,23 @@ def test_quick_run_writes_every_file(quick_run):
     for scores in results["methods"].values():
         assert {"accuracy", "error_mean_cm", "error_median_cm", "per_target"} <= set(scores)
         assert len(scores["per_target"]) == 27
-    assert set(results["early"]) == {"method", "0.25", "0.5", "0.75", "1"}
+    fractions = {"0.2", "0.4", "0.5", "0.6", "0.8", "1.0"}
+    levels = {"5", "10", "all"}
+    assert results["recommended"] == "pointing" and results["recommended_adapt"] == "10"
+    recommended = results["methods"]["pointing"]
+    assert set(recommended["early_movement"]) == fractions
+    assert set(recommended["early_movement"]["0.5"]) == {
+        "n_trials",
+        "accuracy",
+        "angle_mean_deg",
+        "angle_median_deg",
+    }
+    assert set(recommended["adapted"]) == levels
+    assert set(recommended["adapted"]["10"]["early_movement"]) == fractions
+    assert {"accuracy", "error_mean_cm"} <= set(recommended["adapted"]["5"])
+    assert set(results["adaptation_trials"]) == levels
+    assert [len(results["adaptation_trials"]["5"][pid]) for pid in ("1", "2")] == [5, 5]
+    assert "adapted" not in results["methods"]["nearest_posture"]
     assert set(results["synthesis"]) == {"3x3x3", "2x2x2"}
     assert results["synthesis"]["2x2x2"]["n_targets"] == 19
     trials = results["trials"]
@@ -64,8 +80,10 @@ def test_quick_run_writes_every_file(quick_run):
 def test_predictions_name_trials_and_reproduce_the_scores(quick_run, capture):
     results, out = quick_run
     rows = read_csv(out / "predictions.csv")
-    assert list(rows[0]) == ["method", "participant", "trial", "x", "y", "z"]
-    assert len(rows) == len(METHODS) * 108
+    assert list(rows[0]) == ["method", "adapt", "participant", "trial", "x", "y", "z"]
+    adapting = [name for name, scores in results["methods"].items() if "adapted" in scores]
+    # 54 trials per person: adapted on 5 or 10 of them and scored on the rest, or on all
+    assert len(rows) == len(METHODS) * 108 + len(adapting) * (98 + 88 + 108)
     targets = {}
     for pid in ("1", "2"):
         for line in read_csv(capture / "raw_data" / pid / "collections.csv"):
@@ -73,8 +91,14 @@ def test_predictions_name_trials_and_reproduce_the_scores(quick_run, capture):
                 [float(line[f"trueTarget.{a}"]) for a in "XYZ"]
             )
     grid = np.unique(np.array(list(targets.values())), axis=0)
-    for method, scores in results["methods"].items():
-        mine = [r for r in rows if r["method"] == method]
+    runs = [(method, "0", scores) for method, scores in results["methods"].items()]
+    runs += [
+        (method, level, adapted)
+        for method, scores in results["methods"].items()
+        for level, adapted in scores.get("adapted", {}).items()
+    ]
+    for method, level, scores in runs:
+        mine = [r for r in rows if r["method"] == method and r["adapt"] == level]
         predicted = np.array([[float(r[a]) for a in "xyz"] for r in mine])
         truth = np.array([targets[(r["participant"], int(r["trial"]))] for r in mine])
         named = np.argmin(np.linalg.norm(predicted[:, None] - grid[None], axis=2), axis=1)
@@ -129,7 +153,8 @@ def test_cli_thesis_protocol_has_no_early_or_synthesis(capture, tmp_path):
     assert main(argv) == 0
     results = json.loads((out / "results.json").read_text())
     assert results["folds"] == ["fold 1/5", "fold 2/5"]  # quick: 2 of the 5 folds
-    assert "early" not in results["methods"]["head_finger_ray"] and results["synthesis"] == {}
+    ray = results["methods"]["head_finger_ray"]
+    assert "early_movement" not in ray and "adapted" not in ray and results["synthesis"] == {}
 
 
 def test_cli_errors(capture, tmp_path, capsys):
@@ -180,7 +205,7 @@ def _without_timings(value):
         return {
             key: _without_timings(item)
             for key, item in value.items()
-            if key not in ("seconds", "predict_ms", "fit_seconds")
+            if key not in ("seconds", "predict_ms", "fit_seconds", "adapt_seconds")
         }
     if isinstance(value, list):
         return [_without_timings(item) for item in value]

@@ -14,7 +14,12 @@ from parametric_hmm.experiments.pointing.pipeline import (
     nearest_target,
     newton_step,
 )
-from parametric_hmm.experiments.pointing.rays import ray_map, ray_rotation, reanchored_rays
+from parametric_hmm.experiments.pointing.rays import (
+    ray_map,
+    ray_rotation,
+    reanchored_rays,
+    unsupervised_rotation,
+)
 
 REAL = Path(__file__).resolve().parents[1] / ".." / "shared" / "data" / "vr-pointing"
 NAMES = ["finger", "head", "shoulder"]
@@ -361,6 +366,60 @@ def test_calibration_errors():
         recognizer.calibrate("a", trials[:2], train.settings[:2])
     with pytest.raises(ValueError, match="calibration must be one of"):
         PointingRecognizer(eye="head", finger="finger", calibration="affine").fit(train)
+
+
+# --------------------------------------------------------------------------
+# Adaptation without labels
+# --------------------------------------------------------------------------
+
+
+def test_unsupervised_rotation_recovers_a_habit_from_unlabelled_rays():
+    rng = np.random.default_rng(20)
+    habit = Rotation.from_rotvec([0.05, -0.07, 0.0]).as_matrix()
+    eyes = np.zeros((20, 3))
+    truth = GRID[rng.integers(len(GRID), size=20)]
+    pointing = unit(truth) @ habit.T  # the person points turned by the habit
+    found = unsupervised_rotation(eyes, pointing, GRID, prior=0.0)
+    np.testing.assert_allclose(found, habit.T, atol=1e-9)
+    # the prior holds one movement's rotation near none
+    one = unsupervised_rotation(eyes[:1], pointing[:1], GRID, prior=3.0)
+    assert np.degrees(Rotation.from_matrix(one).magnitude()) < 4.0
+    np.testing.assert_array_equal(unsupervised_rotation(eyes[:0], pointing[:0], GRID), np.eye(3))
+
+
+def test_adapting_to_a_new_person_without_labels_matches_calibration():
+    rng = np.random.default_rng(13)
+    train = synthetic_people([1.6, 1.75], rng, repetitions=2, biases=[np.eye(3)] * 2)
+    recognizer = PointingRecognizer(eye="head", finger="finger").fit(train)
+    habit = [Rotation.from_rotvec([0.06, 0.08, 0.0]).as_matrix()]
+    new = synthetic_people([1.68], rng, repetitions=1, biases=habit)
+    truth = nearest_target(np.asarray(new.settings), recognizer.targets_)
+    plain = np.array([recognizer.predict_target(X) for X in new])
+    order = rng.permutation(len(new))
+    adapted = recognizer.adapt([new.sequences[i] for i in order[:10]])
+    assert recognizer.adaptation_ is None  # the fitted recognizer is unchanged
+    np.testing.assert_array_equal([recognizer.predict_target(X) for X in new], plain)
+    rest = order[10:]
+    after = np.array([adapted.predict_target(new.sequences[i]) for i in rest])
+    assert np.mean(plain[rest] == truth[rest]) < 0.8
+    assert np.mean(after == truth[rest]) > 0.95
+    # a calibrated subject keeps their own calibration
+    adapted.calibrate("known", new.sequences[:9], new.settings[:9])
+    assert not np.allclose(adapted.corrections_["known"], adapted.adaptation_)
+
+
+def test_adaptation_errors():
+    rng = np.random.default_rng(21)
+    train = synthetic_people([1.7], rng, repetitions=1)
+    with pytest.raises(ValueError, match="not trained yet"):
+        PointingRecognizer().adapt(train.sequences[:3])
+    recognizer = PointingRecognizer(eye="head", finger="finger").fit(train)
+    with pytest.raises(ValueError, match="at least one movement"):
+        recognizer.adapt([])
+    with pytest.raises(ValueError, match="9"):
+        recognizer.adapt([np.zeros((30, 7))])
+    one = recognizer.adapt(train.sequences[:1]).adaptation_
+    assert np.degrees(Rotation.from_matrix(one).magnitude()) < 4.0
 
 
 # --------------------------------------------------------------------------

@@ -9,6 +9,12 @@ import pytest
 
 from _vr_pointing_fixture import TARGETS, write_capture
 from parametric_hmm.datasets import VR_POINTING_POINTS, MovementSet
+from parametric_hmm.experiments.pointing.clock import (
+    MOVEMENT_FRACTIONS,
+    angle_at_eye,
+    cut_frame,
+    movement_clock,
+)
 from parametric_hmm.experiments.pointing.methods import (
     HeadFingerRay,
     nearest_target,
@@ -17,9 +23,9 @@ from parametric_hmm.experiments.pointing.methods import (
 from parametric_hmm.experiments.pointing.promp import ProMPTarget, condition_on_frames
 from parametric_hmm.experiments.pointing.protocols import (
     PointingData,
+    adaptation_sets,
     leave_one_participant_out,
     participant_split,
-    prefix,
     run_fold,
     thesis_folds,
 )
@@ -74,10 +80,29 @@ def test_participant_split_and_its_errors(data):
         participant_split(data, [1], "")
 
 
-def test_prefix_keeps_the_first_fraction_of_frames():
-    X = np.arange(40.0).reshape(20, 2)
-    assert len(prefix(X, 0.25)) == 5 and len(prefix(X, 1.0)) == 20 and len(prefix(X, 0.01)) == 2
-    np.testing.assert_array_equal(prefix(X, 0.5), X[:10])
+def test_the_scoring_clock_by_hand():
+    # the fingertip waits 5 frames, moves 1 m in 10 equal steps, then holds
+    path = np.concatenate([np.zeros(5), np.linspace(0.1, 1.0, 10), np.ones(5)])
+    X = np.zeros((20, 6))
+    X[:, 0] = path
+    onset, end = movement_clock(X, slice(0, 3))
+    assert (onset, end) == (5, 14)  # 0.1 >= 5 % at frame 5; 1.0 >= 95 % first at frame 14
+    assert [cut_frame(onset, end, f) for f in (0.0, 0.5, 1.0)] == [5, 9, 14]
+    with pytest.raises(ValueError, match="fraction"):
+        cut_frame(onset, end, 1.5)
+    eyes = np.zeros((2, 3))
+    angles = angle_at_eye(eyes, [[1.0, 0.0, 0.0], [1.0, 1.0, 0.0]], [[2.0, 0.0, 0.0]] * 2)
+    np.testing.assert_allclose(angles, [0.0, 45.0])
+
+
+def test_adaptation_sets_take_the_first_trials_in_recording_order(data):
+    (fold,) = participant_split(data, [1, 2], [3])
+    sets = adaptation_sets(data, fold.test, 5)
+    adapt_on, scored = sets["3"]
+    assert len(adapt_on) == 5 and len(scored) == len(fold.test) - 5
+    assert np.all(np.diff(data.trials[np.concatenate([adapt_on, scored])]) > 0)
+    everything, scored_all = adaptation_sets(data, fold.test, "all")["3"]
+    np.testing.assert_array_equal(everything, scored_all)
 
 
 # ------------------------------------------------------------------- scoring
@@ -116,10 +141,10 @@ def test_the_ray_names_every_target_when_the_finger_is_on_the_ray(tmp_path):
     result = run_fold(MethodSpec("ray", "head_finger_ray"), fold.train, fold.test, data)
     truth = data.movements.settings[fold.test]
     np.testing.assert_array_equal(result.predictions, truth)
-    assert set(result.early) == {0.25, 0.5, 0.75, 1.0}
+    assert set(result.scored.early) == set(MOVEMENT_FRACTIONS)
     # early on, the arm is still down: far fewer targets are named
-    early = nearest_target(result.early[0.25], data.targets) == nearest_target(truth, data.targets)
-    assert early.mean() < 0.5
+    early = result.scored.early[0.2]
+    assert np.mean(nearest_target(early, data.targets) == nearest_target(truth, data.targets)) < 0.5
 
 
 def test_promp_weights_are_those_of_movement_primitives(data):
@@ -199,7 +224,7 @@ def test_promp_reads_off_a_target_that_is_linear_in_the_movement():
     train = linear_pointing(np.repeat(TARGETS, 6, axis=0), mixing, start, rng, lengths=(80, 80))
     test = linear_pointing(TARGETS, mixing, start, rng, lengths=(80, 80))
     method = ProMPTarget().fit(train, {})
-    early = np.array([method.predict(prefix(X, 0.5), None, complete=False) for X in test])
+    early = np.array([method.predict(X[:40], None, complete=False) for X in test])
     assert np.max(np.linalg.norm(early - TARGETS, axis=1)) < 0.1
 
 
@@ -214,7 +239,7 @@ def test_final_posture_methods_on_repeated_identical_postures(tmp_path):
     np.testing.assert_array_equal(nearest.predictions, truth)
     svm = run_fold(MethodSpec("svm", "svm_final_frame"), fold.train, fold.test, data, fractions=())
     assert np.mean(np.all(svm.predictions == truth, axis=1)) > 0.9
-    assert svm.early == {} and set(nearest.early) == {0.25, 0.5, 0.75, 1.0}
+    assert svm.scored.early == {} and set(nearest.scored.early) == set(MOVEMENT_FRACTIONS)
 
 
 def test_personal_pipeline_calibrates_known_people_only(data):
@@ -269,3 +294,51 @@ def test_real_capture_ray_fold_names_trials_by_their_dataset_ids():
     assert 0.2 < accuracy < 0.9  # SOURCE.md: 62 % across people; chance is 3.7 %
     assert json.dumps(data.dropped)  # the dropped trials stay reportable
     assert TARGETS.shape == data.targets.shape
+
+
+# --------------------------------------------------------- peers, adaptation
+
+
+def test_peers_predict_early_and_adapt_on_a_fold(data):
+    (fold,) = participant_split(data, [1, 2], [3])
+    truth = data.movements.settings[fold.test]
+    for kind in ("ray_adapted", "posture_regressor", "ktm", "ktm_head_coupled", "pointing"):
+        spec = MethodSpec(kind, kind, {"n_estimators": 10} if kind == "posture_regressor" else {})
+        result = run_fold(spec, fold.train, fold.test, data, levels=(5, "all"))
+        assert set(result.scored.early) == set(MOVEMENT_FRACTIONS), kind
+        assert set(result.adapted) == {5, "all"}
+        five = result.adapted[5]
+        assert len(five.scored.test) == len(fold.test) - 5 and len(five.trials["3"]) == 5
+        named = nearest_target(result.predictions, data.targets)
+        assert np.mean(named == nearest_target(truth, data.targets)) > 0.3, kind
+
+
+def test_kinematic_templates_take_the_travel_of_the_best_matching_template():
+    from parametric_hmm.experiments.pointing.peers import KinematicTemplates, _pad, _turn_toward
+
+    method = KinematicTemplates(start_angle=1.0)
+    method.eye_, method.finger_, method.rate_ = slice(3, 6), slice(0, 3), 50.0
+    method.rotation_ = np.eye(3)
+
+    def sweep(speeds):  # the ray turns about the x axis at these degrees per frame
+        angles = np.radians(np.concatenate([[0.0, 0.0], np.cumsum(speeds)]))
+        finger = np.c_[np.zeros_like(angles), -np.cos(angles), np.sin(angles)]
+        return np.hstack([finger, np.zeros_like(finger)])
+
+    slow, fast = [2.0] * 20, [6.0] * 12
+    method.templates_ = [method._profile(sweep(s))[2] for s in (slow, fast)]
+    method.travel_ = np.array([40.0, 72.0])
+    method._padded = _pad(method.templates_)
+    observed = sweep(fast[:4])
+    rays, start, _ = method._profile(observed)
+    np.testing.assert_allclose(
+        method.direction(observed, complete=False), _turn_toward(rays[start], rays[-1], 72.0)
+    )
+    np.testing.assert_allclose(method.direction(observed), rays[-1])  # complete: the ray now
+
+
+def test_a_direction_method_adapted_on_nothing_is_unchanged(data):
+    method = make_method(MethodSpec("ray_adapted", "ray_adapted")).fit(data.movements, data.people)
+    copy = method.adapt([], None)
+    np.testing.assert_array_equal(copy.rotation_, np.eye(3))
+    assert copy is not method
