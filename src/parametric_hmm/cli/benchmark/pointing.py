@@ -8,12 +8,15 @@ from parametric_hmm.cli import options
 def register(kinds) -> None:
     pointing = kinds.add_parser(
         "pointing",
-        help="real people pointing at 27 targets: target recognition, early prediction and "
-        "synthesis against baselines",
+        help="real people pointing at 27 targets: target recognition, early prediction on the "
+        "movement's clock, unsupervised adaptation to each new person and synthesis against "
+        "baselines",
         description="Reads a capture in the layout of the modelling-human-pointing study "
         "(raw_data/<participant>/collection_<trial>.csv, participants.csv; not bundled: no "
         'licence). Needs the extra bench: pip install "parametric-hmm[bench]". Writes '
-        "results.json, predictions.csv, report.md and figures into --out.",
+        "results.json, predictions.csv, report.md and figures into --out. Methods that adapt "
+        "are also adapted to each test person on their first 5, 10 and all unlabelled trials "
+        "and scored on the others (the same with --train/--test).",
     )
     pointing.add_argument(
         "--data", required=True, metavar="DIR", help="folder holding raw_data/ (or raw_data/)"
@@ -33,7 +36,8 @@ def register(kinds) -> None:
         "--methods",
         metavar="NAMES",
         help="comma-separated methods to run (default: all: head_finger_ray, nearest_posture, "
-        "svm_final_frame, promp, phmm_defaults, phmm_pipeline, phmm_personal)",
+        "svm_final_frame, promp, phmm_defaults, phmm_pipeline, phmm_personal, ray_adapted, "
+        "posture_regressor, ktm, ktm_head_coupled, pointing (recommended))",
     )
     options.add_output_folder(pointing, "results/pointing")
     options.add_quick(pointing, help="a smoke run: 2 folds, small models (not a measurement)")
