@@ -37,6 +37,9 @@ class DirectionMethod(PointingMethod):
     ----------
     prior : float
         Weight, in movements, of the prior of no rotation in :meth:`adapt`.
+        0 by default: the peer as the issue measured it (plain EM); on
+        leave-one-participant-out over participants 1-8 a prior of 1 or 3
+        cost the ray 2 and 6 points after 10 movements.
 
     Attributes
     ----------
@@ -47,7 +50,7 @@ class DirectionMethod(PointingMethod):
     predicts_early = True
     adapts = True
 
-    def __init__(self, *, prior: float = 3.0):
+    def __init__(self, *, prior: float = 0.0):
         self.prior = prior
 
     def fit(self, train, people):
@@ -145,7 +148,7 @@ class PostureRegressor(DirectionMethod):
         n_estimators=100,
         min_samples_leaf=3,
         stride=2,
-        prior=3.0,
+        prior=0.0,
         seed=0,
     ):
         super().__init__(prior=prior)
@@ -223,7 +226,7 @@ class KinematicTemplates(DirectionMethod):
         As for :class:`DirectionMethod`.
     """
 
-    def __init__(self, *, head_coupled=False, head_weight=20.0, start_angle=3.0, prior=3.0):
+    def __init__(self, *, head_coupled=False, head_weight=20.0, start_angle=3.0, prior=0.0):
         super().__init__(prior=prior)
         self.head_coupled = head_coupled
         self.head_weight = head_weight

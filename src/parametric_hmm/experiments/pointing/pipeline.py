@@ -97,6 +97,8 @@ class PointingRecognizer:
         the plain estimate slides along the line of sight, where the ray
         carries little information, and names the target about 8 points
         less often (README).
+    adapt_prior : float
+        Weight, in movements, of the prior of no rotation in :meth:`adapt`.
     calibration : {"linear", "rotation"}
         The form of a person's correction (below): a general linear map of
         the ray direction (:func:`ray_map`, nine unknowns; also corrects a
@@ -150,7 +152,10 @@ class PointingRecognizer:
     models' likelihoods of its corrected features; the M step the rotation
     that best turns the final rays onto the directions in which the average
     training person points at those targets, weighted by the posteriors,
-    with a prior of ``adapt_prior`` movements on no rotation.
+    with a prior of ``adapt_prior`` movements on no rotation (1 by default:
+    on leave-one-participant-out over participants 1-8, adapted on 10
+    movements, 86.1 % against 85.7 % without a prior and 85.6 % with 3;
+    after 5 movements 85.8 % against 82.9 % without a prior).
     """
 
     def __init__(
@@ -167,7 +172,7 @@ class PointingRecognizer:
         covariance_shrinkage=1.0,
         target_spread=0.05,
         calibration="linear",
-        adapt_prior=3.0,
+        adapt_prior=1.0,
     ):
         self.eye = eye
         self.finger = finger

@@ -170,7 +170,7 @@ def ray_map(directions, target_directions, *, trim=3.0):
 
 
 def unsupervised_rotation(
-    eyes, directions, targets, *, n_iter=10, prior=3.0, posterior=None, population=None
+    eyes, directions, targets, *, n_iter=10, prior=1.0, posterior=None, population=None
 ):
     """A person's ray rotation fitted without labels, by EM over the unknown targets.
 
