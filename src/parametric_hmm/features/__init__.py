@@ -5,19 +5,9 @@ features a model is trained on: positions relative to a point, scaled by a
 body length, grip apertures, directions, speeds, per-person standardisation.
 """
 
+from .feature_transforms import Directions, Distances, FromStart, PersonStandardise, Speeds
 from .pipeline import MIN_ADAPT_MOVEMENTS, FeaturePipeline, Stack
-from .transforms import (
-    BodyScale,
-    Directions,
-    Distances,
-    FromStart,
-    Layout,
-    PersonStandardise,
-    Positions,
-    Relative,
-    Speeds,
-    Transform,
-)
+from .transforms import BodyScale, Layout, Positions, Relative, Transform
 
 __all__ = [
     "MIN_ADAPT_MOVEMENTS",

@@ -18,13 +18,30 @@ import numpy as np
 
 from .._validation import check_frames, check_sequences
 from ..exceptions import NotFittedError
-from .transforms import KINDS, Layout, Transform
+from .feature_transforms import Directions, Distances, FromStart, PersonStandardise, Speeds
+from .transforms import BodyScale, Layout, Positions, Relative, Transform
 
 __all__ = ["MIN_ADAPT_MOVEMENTS", "FeaturePipeline", "Stack"]
 
 MIN_ADAPT_MOVEMENTS = 2
 """Fewest movements :meth:`FeaturePipeline.adapt` accepts: one movement's frames
 describe one repetition, not the person."""
+
+KINDS = {
+    kind.__name__: kind
+    for kind in (
+        Relative,
+        BodyScale,
+        Positions,
+        Distances,
+        Directions,
+        Speeds,
+        FromStart,
+        PersonStandardise,
+    )
+}
+"""Transform classes by name (what :meth:`Transform.to_dict` stores as ``kind``); a stored
+:class:`Stack` is read by :func:`_from_dict`, which rebuilds the transforms it holds."""
 
 
 class Stack(Transform):
@@ -43,19 +60,70 @@ class Stack(Transform):
             raise ValueError("a Stack needs one or more transforms that read the sequence only")
 
     def output_layout(self, layout):
+        """Return the layout of the stacked features: every transform's columns, in order.
+
+        Parameters
+        ----------
+        layout : Layout
+            The input's columns (and points), the same for every transform.
+
+        Returns
+        -------
+        Layout
+            Feature columns, no points.
+
+        Raises
+        ------
+        ValueError
+            If the input lacks what one of the transforms reads.
+        """
         layouts = [t.output_layout(layout) for t in self.transforms]
         return Layout(tuple(c for out in layouts for c in out.columns), None, None)
 
     def fit(self, sequences, layout):
+        """Fit every transform on the same training sequences.
+
+        Parameters
+        ----------
+        sequences : list of arrays of shape (n_frames_k, n_in)
+            The training sequences, in the columns of ``layout``.
+        layout : Layout
+            The input's columns (and points).
+
+        Returns
+        -------
+        Stack
+            ``self``, every transform fitted.
+        """
         super().fit(sequences, layout)
         for transform in self.transforms:
             transform.fit(sequences, layout)
         return self
 
     def transform(self, X):
+        """Return every transform's features of one sequence, side by side.
+
+        Parameters
+        ----------
+        X : array of shape (n_frames, n_in)
+            One sequence, in the columns of the fitted layout.
+
+        Returns
+        -------
+        ndarray of shape (n_frames, n_out)
+            The transforms' features in their order; ``n_out`` is the sum of
+            their widths.
+        """
         return np.column_stack([t.transform(X) for t in self.transforms])
 
     def config(self):
+        """Return the constructor arguments: every transform stored whole.
+
+        Returns
+        -------
+        dict
+            ``{"transforms": [...]}``, each transform's :meth:`to_dict`.
+        """
         return {"transforms": [t.to_dict() for t in self.transforms]}
 
 
@@ -103,7 +171,19 @@ class FeaturePipeline:
     # ------------------------------------------------------------- fitting
 
     def fit(self, data) -> FeaturePipeline:
-        """Fit every step on a MovementSet (no labels); returns ``self``."""
+        """Fit every step on a MovementSet (no labels).
+
+        Parameters
+        ----------
+        data : MovementSet
+            Its ``point_names`` and ``point_dim`` name the columns; its
+            ``subjects`` (when set) say whose each movement is.
+
+        Returns
+        -------
+        FeaturePipeline
+            ``self``, fitted, as by :meth:`fit_transform`.
+        """
         self.fit_transform(data)
         return self
 
@@ -245,7 +325,23 @@ class FeaturePipeline:
 
     @classmethod
     def from_dict(cls, entry: dict) -> FeaturePipeline:
-        """The pipeline :meth:`to_dict` described, fitted as it was."""
+        """Return the pipeline :meth:`to_dict` described, fitted as it was.
+
+        Parameters
+        ----------
+        entry : dict
+            What :meth:`to_dict` returned (e.g. read back from JSON).
+
+        Returns
+        -------
+        FeaturePipeline
+            The fitted pipeline, its per-person states included.
+
+        Raises
+        ------
+        ValueError
+            If ``entry`` is not a stored pipeline or names an unknown transform.
+        """
         try:
             pipeline = cls([_from_dict(step) for step in entry["steps"]])
             stored = entry["input"]

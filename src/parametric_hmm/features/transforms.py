@@ -1,4 +1,4 @@
-"""Feature transforms: per-frame features of a recording of points, fitted without labels.
+"""Feature transforms: the layout of a sequence, the base class and the transforms that keep points.
 
 Every transform maps a sequence of frames, shape (n_frames, n_in), to a
 sequence of features, shape (n_frames, n_out), frame by frame or causally
@@ -18,6 +18,11 @@ The input of a transform is described by a :class:`Layout`: its column
 names and, while the columns are still points, the point names and their
 dimension. A transform's state is plain numbers, so :meth:`to_dict` is
 JSON and a model file can hold it.
+
+This module holds :class:`Layout`, :class:`Transform` and the transforms
+whose output is still points (:class:`Relative`, :class:`BodyScale`,
+:class:`Positions`); :mod:`.feature_transforms` holds those whose output is
+features.
 """
 
 from __future__ import annotations
@@ -26,25 +31,22 @@ from typing import ClassVar, NamedTuple
 
 import numpy as np
 
-__all__ = [
-    "BodyScale",
-    "Directions",
-    "Distances",
-    "FromStart",
-    "Layout",
-    "PersonStandardise",
-    "Positions",
-    "Relative",
-    "Speeds",
-    "Transform",
-]
-
-MIN_STD = 1e-9
-"""A feature whose standard deviation over a person's frames is below this is constant."""
+__all__ = ["BodyScale", "Layout", "Positions", "Relative", "Transform"]
 
 
 class Layout(NamedTuple):
-    """What the columns of a sequence are."""
+    """What the columns of a sequence are.
+
+    Parameters
+    ----------
+    columns : tuple of str
+        Name of every column.
+    points : tuple of str or None
+        Point names if the columns are points (``point_dim`` columns each, in
+        point order), else ``None``.
+    point_dim : int or None
+        Coordinates per point (2 or 3) if the columns are points, else ``None``.
+    """
 
     columns: tuple[str, ...]
     """Name of every column."""
@@ -55,13 +57,42 @@ class Layout(NamedTuple):
 
     @classmethod
     def of_points(cls, points, point_dim: int) -> Layout:
-        """The layout of stacked points: columns ``<point>.x``, ``<point>.y`` (``.z``)."""
+        """Return the layout of stacked points: columns ``<point>.x``, ``<point>.y`` (``.z``).
+
+        Parameters
+        ----------
+        points : sequence of str
+            The point names, in column order.
+        point_dim : int
+            Coordinates per point: 2 (x, y) or 3 (x, y, z).
+
+        Returns
+        -------
+        Layout
+            ``point_dim`` columns per point, the points and ``point_dim`` set.
+        """
         axes = "xyz"[:point_dim]
         points = tuple(str(p) for p in points)
         return cls(tuple(f"{p}.{a}" for p in points for a in axes), points, int(point_dim))
 
     def point_index(self, name: str) -> int:
-        """Position of point ``name``; a clear error if the columns are not points or lack it."""
+        """Return the position of point ``name`` among the points.
+
+        Parameters
+        ----------
+        name : str
+            The point.
+
+        Returns
+        -------
+        int
+            Its index in ``points`` (its columns start at ``index * point_dim``).
+
+        Raises
+        ------
+        ValueError
+            If the columns are not points, or no point is called ``name``.
+        """
         if self.points is None:
             raise ValueError(
                 f"point {name!r} is asked for, but the columns are features {self.columns[:4]}, "
@@ -77,13 +108,6 @@ def _points(X, layout: Layout) -> np.ndarray:
     return X.reshape(len(X), len(layout.points), layout.point_dim)
 
 
-def _pairs(pairs) -> list[tuple[str, str]]:
-    pairs = [tuple(str(p) for p in pair) for pair in pairs]
-    if not pairs or any(len(pair) != 2 or pair[0] == pair[1] for pair in pairs):
-        raise ValueError(f"pairs must be one or more (point, other point) pairs, got {pairs!r}")
-    return pairs
-
-
 class Transform:
     """One feature transform (the base class: subclasses set ``reads`` and the methods)."""
 
@@ -91,28 +115,91 @@ class Transform:
     """What the transform reads besides the frame: ``"sequence"`` or ``"person"``."""
 
     def output_layout(self, layout: Layout) -> Layout:
-        """The layout of the features given the input's (checks that the input fits)."""
+        """Return the layout of the features for an input of ``layout``.
+
+        Parameters
+        ----------
+        layout : Layout
+            The input's columns (and points).
+
+        Returns
+        -------
+        Layout
+            The output's columns; its points if the output is still points.
+
+        Raises
+        ------
+        ValueError
+            If the input lacks what the transform reads (e.g. a named point).
+        """
         raise NotImplementedError
 
     def fit(self, sequences, layout: Layout) -> Transform:
-        """Learn what the transform needs from the training sequences (no labels); ``self``."""
+        """Learn what the transform needs from the training sequences (no labels).
+
+        This base method stores ``layout`` as ``layout_``; a transform that
+        learns numbers from the frames also sets them.
+
+        Parameters
+        ----------
+        sequences : list of arrays of shape (n_frames_k, n_in)
+            The training sequences, in the columns of ``layout``.
+        layout : Layout
+            The input's columns (and points).
+
+        Returns
+        -------
+        Transform
+            ``self``, fitted.
+        """
         self.layout_ = layout
         return self
 
     def transform(self, X) -> np.ndarray:
-        """The features of one sequence, array of shape (n_frames, n_out)."""
+        """Return the features of one sequence.
+
+        Parameters
+        ----------
+        X : array of shape (n_frames, n_in)
+            One sequence, in the columns of the fitted layout ``layout_``.
+
+        Returns
+        -------
+        ndarray of shape (n_frames, n_out)
+            Its features, in the columns of :meth:`output_layout`.
+        """
         raise NotImplementedError
 
     def config(self) -> dict:
-        """The constructor arguments, JSON values."""
+        """Return the constructor arguments.
+
+        Returns
+        -------
+        dict
+            Keyword arguments (JSON values) that make this transform anew.
+        """
         raise NotImplementedError
 
     def state(self) -> dict:
-        """What :meth:`fit` learned beyond the layout, JSON values."""
+        """Return what :meth:`fit` learned beyond the layout.
+
+        Returns
+        -------
+        dict
+            JSON values; empty for a transform that learns nothing.
+        """
         return {}
 
     def set_state(self, state: dict) -> None:
-        """Restore :meth:`state`."""
+        """Restore what :meth:`fit` learned beyond the layout.
+
+        This base method learns nothing and restores nothing.
+
+        Parameters
+        ----------
+        state : dict
+            What :meth:`state` returned.
+        """
 
     def to_dict(self) -> dict:
         """The transform as JSON: its kind, configuration, input layout and state."""
@@ -142,15 +229,52 @@ class Relative(Transform):
         self.origin = str(origin)
 
     def output_layout(self, layout):
+        """Return ``layout`` unchanged: the output is the same points.
+
+        Parameters
+        ----------
+        layout : Layout
+            The input's points.
+
+        Returns
+        -------
+        Layout
+            ``layout``.
+
+        Raises
+        ------
+        ValueError
+            If the input's columns are not points or lack ``origin``.
+        """
         layout.point_index(self.origin)
         return layout
 
     def transform(self, X):
+        """Subtract the origin's position from every point, frame by frame.
+
+        Parameters
+        ----------
+        X : array of shape (n_frames, n_points * point_dim)
+            Stacked points, data units (e.g. metres).
+
+        Returns
+        -------
+        ndarray of shape (n_frames, n_points * point_dim)
+            Every point minus the origin of its frame, data units; the
+            origin's columns are 0.
+        """
         index = self.layout_.point_index(self.origin)
         points = _points(X, self.layout_)
         return (points - points[:, index : index + 1]).reshape(len(X), -1)
 
     def config(self):
+        """Return the constructor arguments.
+
+        Returns
+        -------
+        dict
+            ``{"origin": origin}``.
+        """
         return {"origin": self.origin}
 
 
@@ -171,11 +295,44 @@ class BodyScale(Transform):
         self.a, self.b = str(a), str(b)
 
     def output_layout(self, layout):
+        """Return ``layout`` unchanged: the output is the same points.
+
+        Parameters
+        ----------
+        layout : Layout
+            The input's points.
+
+        Returns
+        -------
+        Layout
+            ``layout``.
+
+        Raises
+        ------
+        ValueError
+            If the input's columns are not points or lack ``a`` or ``b``.
+        """
         layout.point_index(self.a), layout.point_index(self.b)
         return layout
 
     def length(self, X) -> float:
-        """The median distance of the two points over the frames of X (data units)."""
+        """Return the median distance of points ``a`` and ``b`` over the frames of ``X``.
+
+        Parameters
+        ----------
+        X : array of shape (n_frames, n_points * point_dim)
+            Stacked points, data units (e.g. metres).
+
+        Returns
+        -------
+        float
+            The body length, data units.
+
+        Raises
+        ------
+        ValueError
+            If the length is 0 (the two points coincide).
+        """
         points = _points(X, self.layout_)
         a, b = self.layout_.point_index(self.a), self.layout_.point_index(self.b)
         length = float(np.median(np.linalg.norm(points[:, a] - points[:, b], axis=1)))
@@ -184,9 +341,28 @@ class BodyScale(Transform):
         return length
 
     def transform(self, X):
+        """Divide every column by the sequence's body length, :meth:`length`.
+
+        Parameters
+        ----------
+        X : array of shape (n_frames, n_points * point_dim)
+            Stacked points, data units (e.g. metres).
+
+        Returns
+        -------
+        ndarray of shape (n_frames, n_points * point_dim)
+            The points in body lengths (unitless).
+        """
         return X / self.length(X)
 
     def config(self):
+        """Return the constructor arguments.
+
+        Returns
+        -------
+        dict
+            ``{"a": a, "b": b}``.
+        """
         return {"a": self.a, "b": self.b}
 
 
@@ -196,6 +372,7 @@ class Positions(Transform):
     Parameters
     ----------
     points : sequence of str
+        The points to keep; the output has their columns in this order.
     """
 
     def __init__(self, points):
@@ -204,198 +381,50 @@ class Positions(Transform):
             raise ValueError("points must name at least one point")
 
     def output_layout(self, layout):
+        """Return the layout of the kept points.
+
+        Parameters
+        ----------
+        layout : Layout
+            The input's points.
+
+        Returns
+        -------
+        Layout
+            ``points``, ``point_dim`` columns each, of the input's ``point_dim``.
+
+        Raises
+        ------
+        ValueError
+            If the input's columns are not points or lack one of ``points``.
+        """
         for point in self.points:
             layout.point_index(point)
         return Layout.of_points(self.points, layout.point_dim)
 
     def transform(self, X):
+        """Keep the columns of ``points``, in their order.
+
+        Parameters
+        ----------
+        X : array of shape (n_frames, n_points * point_dim)
+            Stacked points, data units (e.g. metres).
+
+        Returns
+        -------
+        ndarray of shape (n_frames, len(points) * point_dim)
+            The kept points, data units.
+        """
         points = _points(X, self.layout_)
         index = [self.layout_.point_index(p) for p in self.points]
         return points[:, index].reshape(len(X), -1)
 
     def config(self):
-        return {"points": list(self.points)}
+        """Return the constructor arguments.
 
-
-class Distances(Transform):
-    """The distance between the points of each pair (e.g. grip apertures), one column each.
-
-    Parameters
-    ----------
-    pairs : sequence of (str, str)
-    """
-
-    def __init__(self, pairs):
-        self.pairs = _pairs(pairs)
-
-    def output_layout(self, layout):
-        for a, b in self.pairs:
-            layout.point_index(a), layout.point_index(b)
-        return Layout(tuple(f"|{a}-{b}|" for a, b in self.pairs), None, None)
-
-    def transform(self, X):
-        points = _points(X, self.layout_)
-        index = [(self.layout_.point_index(a), self.layout_.point_index(b)) for a, b in self.pairs]
-        return np.column_stack(
-            [np.linalg.norm(points[:, b] - points[:, a], axis=1) for a, b in index]
-        )
-
-    def config(self):
-        return {"pairs": [list(pair) for pair in self.pairs]}
-
-
-class Directions(Transform):
-    """The unit direction from the first point of each pair to the second, ``point_dim`` columns.
-
-    A frame where the two points coincide has no direction and raises.
-
-    Parameters
-    ----------
-    pairs : sequence of (str, str)
-    """
-
-    def __init__(self, pairs):
-        self.pairs = _pairs(pairs)
-
-    def output_layout(self, layout):
-        for a, b in self.pairs:
-            layout.point_index(a), layout.point_index(b)
-        axes = "xyz"[: layout.point_dim]
-        return Layout(tuple(f"{a}->{b}.{x}" for a, b in self.pairs for x in axes), None, None)
-
-    def transform(self, X):
-        points = _points(X, self.layout_)
-        columns = []
-        for a, b in self.pairs:
-            step = points[:, self.layout_.point_index(b)] - points[:, self.layout_.point_index(a)]
-            norm = np.linalg.norm(step, axis=1, keepdims=True)
-            if not np.all(norm > 0):
-                raise ValueError(f"points {a!r} and {b!r} coincide in a frame: no direction")
-            columns.append(step / norm)
-        return np.column_stack(columns)
-
-    def config(self):
-        return {"pairs": [list(pair) for pair in self.pairs]}
-
-
-class Speeds(Transform):
-    """The speed of each point, data units per second, by backward differences.
-
-    Frame t reads frames t-1 and t; the first frame takes the second's speed
-    (0 for a one-frame sequence).
-
-    Parameters
-    ----------
-    points : sequence of str
-    rate : float
-        Frame rate, Hz.
-    """
-
-    def __init__(self, points, rate: float):
-        self.points = [str(p) for p in points]
-        self.rate = float(rate)
-        if not self.points:
-            raise ValueError("points must name at least one point")
-        if not self.rate > 0:
-            raise ValueError(f"rate must be a positive frame rate in Hz, got {rate!r}")
-
-    def output_layout(self, layout):
-        for point in self.points:
-            layout.point_index(point)
-        return Layout(tuple(f"speed({p})" for p in self.points), None, None)
-
-    def transform(self, X):
-        points = _points(X, self.layout_)[:, [self.layout_.point_index(p) for p in self.points]]
-        if len(X) < 2:
-            return np.zeros((len(X), len(self.points)))
-        speed = np.linalg.norm(np.diff(points, axis=0), axis=2) * self.rate
-        return np.vstack([speed[:1], speed])
-
-    def config(self):
-        return {"points": list(self.points), "rate": self.rate}
-
-
-class FromStart(Transform):
-    """Every column minus its value in the sequence's first frame (the change since the start).
-
-    It reads the first frame of the sequence, so the features of an
-    unfinished movement are those of the first frames of the finished one.
-    """
-
-    def output_layout(self, layout):
-        return Layout(tuple(f"{c}-start" for c in layout.columns), None, None)
-
-    def transform(self, X):
-        return X - X[:1]
-
-    def config(self):
-        return {}
-
-
-class PersonStandardise(Transform):
-    """Each column standardised over one person's frames: ``(x - mean) / std``.
-
-    It reads a person's other movements (``reads = "person"``).
-    :meth:`fit` learns the mean and standard deviation over all training
-    frames (``mean_``, ``std_``), used for a person without a state of their
-    own; :meth:`fit_person` returns a person's state, which
-    :meth:`transform` uses when given it.
-    """
-
-    reads = "person"
-
-    def output_layout(self, layout):
-        return Layout(layout.columns, None, None)
-
-    def fit(self, sequences, layout):
-        super().fit(sequences, layout)
-        self.mean_, self.std_ = self.fit_person(sequences)
-        return self
-
-    def fit_person(self, sequences) -> tuple[np.ndarray, np.ndarray]:
-        """(mean, std), arrays of shape (n_columns,), over the frames of ``sequences``.
-
-        Raises
-        ------
-        ValueError
-            If a column is constant over those frames.
+        Returns
+        -------
+        dict
+            ``{"points": points}``.
         """
-        frames = np.vstack(list(sequences))
-        mean, std = frames.mean(axis=0), frames.std(axis=0)
-        constant = [c for c, s in zip(self.layout_.columns, std, strict=True) if not s > MIN_STD]
-        if constant:
-            raise ValueError(
-                f"features {constant} are constant over the person's {len(frames)} frames: "
-                "they cannot be standardised"
-            )
-        return mean, std
-
-    def transform(self, X, person=None):
-        mean, std = (self.mean_, self.std_) if person is None else person
-        return (X - mean) / std
-
-    def config(self):
-        return {}
-
-    def state(self):
-        return {"mean": self.mean_.tolist(), "std": self.std_.tolist()}
-
-    def set_state(self, state):
-        self.mean_ = np.asarray(state["mean"], dtype=float)
-        self.std_ = np.asarray(state["std"], dtype=float)
-
-
-KINDS = {
-    kind.__name__: kind
-    for kind in (
-        Relative,
-        BodyScale,
-        Positions,
-        Distances,
-        Directions,
-        Speeds,
-        FromStart,
-        PersonStandardise,
-    )
-}
-"""Transform classes by name (what :meth:`Transform.to_dict` stores as ``kind``)."""
+        return {"points": list(self.points)}
