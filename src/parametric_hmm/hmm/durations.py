@@ -156,3 +156,31 @@ def raise_infeasible(model, X, name="X", *, complete=True):
         f"({model.n_states} states x {model.min_duration}..{model.max_duration} frames); "
         f"time-normalise it first, e.g. ph.resample(X, {(low + high) // 2})."
     )
+
+
+def check_parameters(means, duration_probs, hyperparameters):
+    """Means and duration probabilities of :meth:`LeftRightHMM.from_parameters`, checked.
+
+    Sets ``n_states`` and, where not given, the duration bounds in
+    ``hyperparameters`` (a dict, changed in place) from the support of the
+    probabilities.
+
+    Returns
+    -------
+    means : array of shape (n_states, n_dims)
+    probs : array of shape (n_states, n_durations)
+    """
+    means = np.array(means, dtype=float)
+    if means.ndim != 2:
+        raise ValueError(f"means must have shape (n_states, n_dims), got {means.shape}.")
+    n_states = means.shape[0]
+    if not np.all(np.isfinite(means)):
+        raise ValueError("means contain NaN or infinite values.")
+    given = hyperparameters.setdefault("n_states", n_states)
+    if given != n_states:
+        raise ValueError(f"n_states={given!r} but means has {n_states} states.")
+    probs = check_duration_probs(duration_probs, n_states)
+    low, high = support_bounds(probs)
+    hyperparameters.setdefault("min_duration", low)
+    hyperparameters.setdefault("max_duration", high)
+    return means, probs

@@ -24,7 +24,7 @@ from .gradient import ScoreGradient, gradients
 __all__ = ["LeftRightHMM", "ScoreGradient"]
 
 
-class LeftRightHMM(synthesis.SynthesisMixin, ParamsMixin):
+class LeftRightHMM(ParamsMixin):
     """Left-right Gaussian HMM whose states last a bounded number of frames.
 
     Parameters
@@ -147,20 +147,9 @@ class LeftRightHMM(synthesis.SynthesisMixin, ParamsMixin):
         TypeError
             If a keyword is not a constructor argument.
         """
-        means = np.array(means, dtype=float)
-        if means.ndim != 2:
-            raise ValueError(f"means must have shape (n_states, n_dims), got {means.shape}.")
+        means, probs = durations.check_parameters(means, duration_probs, hyperparameters)
         n_states, n_dims = means.shape
-        if not np.all(np.isfinite(means)):
-            raise ValueError("means contain NaN or infinite values.")
-        given = hyperparameters.pop("n_states", n_states)
-        if given != n_states:
-            raise ValueError(f"n_states={given!r} but means has {n_states} states.")
-        probs = durations.check_duration_probs(duration_probs, n_states)
-        low, high = durations.support_bounds(probs)
-        hyperparameters.setdefault("min_duration", low)
-        hyperparameters.setdefault("max_duration", high)
-        model = cls(n_states=n_states, **hyperparameters)
+        model = cls(**hyperparameters)
         probs = durations.fit_to_bounds(probs, *model.duration_bounds())
         model.means_ = means
         model.covars_ = gaussian.check_covariances(covars, model.covariance_type, n_states, n_dims)
@@ -466,6 +455,57 @@ class LeftRightHMM(synthesis.SynthesisMixin, ParamsMixin):
             n_jobs=self.n_jobs if n_jobs is None else n_jobs,
         )  # fmt: skip
         return self
+
+    def mean_trajectory(self, n_frames: int | None = None, *, return_std: bool = False):
+        """The curve through the state means placed at their expected-duration times.
+
+        A monotone cubic through the state means, each at the centre of its
+        expected duration, held flat before the first and after the last
+        (:func:`parametric_hmm.hmm.synthesis.mean_trajectory` gives the construction).
+
+        Parameters
+        ----------
+        n_frames : int, optional
+            Output length; by default the expected length ``sum_k E[d_k]``.
+        return_std : bool
+            Also return per-frame standard deviations, the state standard
+            deviations interpolated linearly between the same times.
+
+        Returns
+        -------
+        trajectory : array of shape (n_frames, n_dims)
+        std : array of shape (n_frames, n_dims), only with ``return_std``
+        """
+        return synthesis.mean_trajectory(self, n_frames, return_std)
+
+    def sample(self, n_sequences: int = 1, random_state=None) -> list:
+        """Draw complete movements from the model.
+
+        Parameters
+        ----------
+        n_sequences : int, default 1
+        random_state : int or numpy.random.Generator, optional
+            Seed of the draws; default: the model's ``random_state``.
+
+        Returns
+        -------
+        list of arrays of shape (n_frames_k, n_dims)
+            Lengths vary with the sampled state durations.
+        """
+        sequences, _ = self.sample_with_states(n_sequences, random_state)
+        return sequences
+
+    def sample_with_states(self, n_sequences=1, random_state=None):
+        """Like :meth:`sample`, also returning each sequence's state labels.
+
+        Parameters
+        ----------
+        n_sequences, random_state
+            As for :meth:`sample`.
+        """
+        self._check_fitted()
+        rng = np.random.default_rng(self.random_state if random_state is None else random_state)
+        return synthesis.sample_with_states(self, n_sequences, rng)
 
 
 def _score_chunk(model, sequences):

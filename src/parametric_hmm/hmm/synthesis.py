@@ -1,9 +1,8 @@
 """Movements from a fitted left-right HMM: its mean trajectory, and random draws.
 
-The public entry points are :meth:`LeftRightHMM.mean_trajectory
+Functions of a fitted model; :meth:`LeftRightHMM.mean_trajectory
 <parametric_hmm.hmm.model.LeftRightHMM.mean_trajectory>` and
-:meth:`~parametric_hmm.hmm.model.LeftRightHMM.sample`, which document the
-construction; these functions take a fitted model.
+:meth:`~parametric_hmm.hmm.model.LeftRightHMM.sample` call them.
 """
 
 from __future__ import annotations
@@ -12,69 +11,19 @@ import numpy as np
 
 from .._core import gaussian
 
-__all__ = ["SynthesisMixin", "mean_trajectory", "sample_with_states"]
-
-
-class SynthesisMixin:
-    """The methods of :class:`~parametric_hmm.hmm.model.LeftRightHMM` that make movements."""
-
-    def mean_trajectory(self, n_frames: int | None = None, *, return_std: bool = False):
-        """The curve through the state means placed at their expected-duration times.
-
-        State i starts at ``s_i = sum_{k<i} E[d_k]`` frames and its mean sits at
-        its centre ``s_i + (E[d_i] - 1) / 2``; the output frames span
-        ``[0, sum_k E[d_k] - 1]`` evenly and are joined by a monotone cubic
-        (PCHIP) interpolant, which never overshoots the means. Before the
-        first and after the last centre the curve holds the first and last
-        state means, so a movement starts and ends exactly at them.
-
-        Parameters
-        ----------
-        n_frames : int, optional
-            Output length; by default the expected length ``sum_k E[d_k]``.
-        return_std : bool
-            Also return per-frame standard deviations, the state standard
-            deviations interpolated linearly between the same times.
-
-        Returns
-        -------
-        trajectory : array of shape (n_frames, n_dims)
-        std : array of shape (n_frames, n_dims), only with ``return_std``
-        """
-        return mean_trajectory(self, n_frames, return_std)
-
-    def sample(self, n_sequences: int = 1, random_state=None) -> list:
-        """Draw complete movements from the model.
-
-        Parameters
-        ----------
-        n_sequences : int, default 1
-        random_state : int or numpy.random.Generator, optional
-            Seed of the draws; default: the model's ``random_state``.
-
-        Returns
-        -------
-        list of arrays of shape (n_frames_k, n_dims)
-            Lengths vary with the sampled state durations.
-        """
-        sequences, _ = self.sample_with_states(n_sequences, random_state)
-        return sequences
-
-    def sample_with_states(self, n_sequences=1, random_state=None):
-        """Like :meth:`sample`, also returning each sequence's state labels.
-
-        Parameters
-        ----------
-        n_sequences, random_state
-            As for :meth:`sample`.
-        """
-        self._check_fitted()
-        rng = np.random.default_rng(self.random_state if random_state is None else random_state)
-        return sample_with_states(self, n_sequences, rng)
+__all__ = ["mean_trajectory", "sample_with_states"]
 
 
 def mean_trajectory(model, n_frames, return_std):
-    """The state means joined at their expected-duration times (PCHIP), and optionally the std."""
+    """The state means joined at their expected-duration times (PCHIP), and optionally the std.
+
+    State i starts at ``s_i = sum_{k<i} E[d_k]`` frames and its mean sits at
+    its centre ``s_i + (E[d_i] - 1) / 2``; the output frames span
+    ``[0, sum_k E[d_k] - 1]`` evenly and are joined by a monotone cubic
+    (PCHIP) interpolant, which never overshoots the means. Before the first
+    and after the last centre the curve holds the first and last state means,
+    so a movement starts and ends exactly at them.
+    """
     from scipy.interpolate import PchipInterpolator
 
     model._check_fitted()
