@@ -20,16 +20,12 @@ made by measurement:
   profile of the paper setting) is NumPy and Python glue between kernel
   calls, so two threads could run it at most 1.15 times faster than one.
 
-Processes come from a pool kept for the rest of the session (starting one
-costs an import of the library, 1-2 s on a loaded 2-core machine), forked
-from a server process where the platform has one (``forkserver``: safe in a
-threaded parent, unlike ``fork``) and spawned elsewhere. The shared object is
-pickled once per call into a temporary file that the tasks name (a pair of
-models is 3.4 MB, 6.3 MB before the models left their caches of factors
-out: sent with each of a call's chunks it cost more than a
-recognition of 200 movements gained), and unpickled once per worker and
-call; pickle is used only for this transport between our own processes,
-and the file is removed when the call ends.
+Processes come from joblib's loky executor, kept warm between calls, and
+the shared object reaches each of them once per worker lifetime
+(:mod:`parametric_hmm.execution.processes`, :mod:`parametric_hmm.execution.shared`);
+a call whose measured work is too small to pay for them runs in the calling
+process. Inside a Dask worker the cluster already gives every core its
+work, so local parallelism there runs serially (and says so once per process).
 A Dask ``client`` sends the work to a cluster instead
 (:mod:`parametric_hmm.execution.cluster`).
 """
@@ -37,22 +33,15 @@ A Dask ``client`` sends the work to a cluster instead
 from __future__ import annotations
 
 import itertools
-import multiprocessing
 import os
-import pickle
-import tempfile
-import uuid
+import sys
+import warnings
 from collections.abc import Callable, Sequence
-from concurrent.futures import (
-    FIRST_COMPLETED,
-    Executor,
-    ProcessPoolExecutor,
-    ThreadPoolExecutor,
-    wait,
-)
+from concurrent.futures import FIRST_COMPLETED, ThreadPoolExecutor, wait
 from typing import Any
 
-from .tasks import checked_chunk, progress_bar, run_chunk
+from . import processes
+from .tasks import CHUNKS_PER_WORKER, checked_chunk, progress_bar, run_chunk
 
 __all__ = [
     "PREFER",
@@ -66,23 +55,18 @@ __all__ = [
 
 PREFER = ("threads", "processes")
 
-CHUNKS_PER_WORKER = 8
-"""Chunks per local worker: enough to balance uneven items, few enough that
-per-chunk costs (task hand-off, 0.2-0.3 ms) stay negligible. With 2 ms
-recognitions the last chunk's wait weighs: ``recognize_many`` of 200
-movements on 2 workers took 1.62x the serial speed with 4 chunks per worker,
-1.78x with 8 and 1.75x with 16 (one run, medians of 5)."""
-
-_POOLS: dict[int, ProcessPoolExecutor] = {}
-_WORKER_SHARED: tuple[str, Any] | None = None
+_SAID_SERIAL_IN_DASK: list[bool] = []
 
 
 def effective_n_jobs(n_jobs: int | None) -> int:
     """The number of workers ``n_jobs`` asks for on this machine.
 
-    ``None`` and ``1`` mean serial; ``-1`` every core this process may use,
-    ``-2`` all but one, and so on (the joblib convention).
+    ``None`` takes the ``n_jobs`` of an enclosing ``joblib.parallel_config``
+    (serial without one); ``1`` means serial; ``-1`` every core this process
+    may use, ``-2`` all but one, and so on (the joblib convention).
     """
+    if n_jobs is None:
+        n_jobs = _configured_n_jobs()
     if n_jobs is None:
         return 1
     if isinstance(n_jobs, bool) or not isinstance(n_jobs, int) or n_jobs == 0:
@@ -93,6 +77,15 @@ def effective_n_jobs(n_jobs: int | None) -> int:
     if n_jobs > 0:
         return n_jobs
     return max(1, _available_cores() + 1 + n_jobs)
+
+
+def _configured_n_jobs() -> int | None:
+    """The ``n_jobs`` of an enclosing ``joblib.parallel_config``, if any."""
+    if "joblib" not in sys.modules:
+        return None
+    from joblib.parallel import get_active_backend
+
+    return get_active_backend()[1]
 
 
 def _available_cores() -> int:
@@ -129,7 +122,7 @@ def map_chunks(
         function (picklable) for processes and Dask.
     items : sequence
     shared : object
-        Passed to every call; sent once per worker.
+        Passed to every call; reaches each worker process once per lifetime.
     n_jobs : int, optional
         Local workers (see :func:`effective_n_jobs`); ``None`` or 1 runs
         serially in this thread, as one chunk.
@@ -161,38 +154,26 @@ def map_chunks(
             client, function, items, shared=shared, chunk_size=chunk_size,
             progress=progress, description=description,
         )  # fmt: skip
-    n_workers = min(effective_n_jobs(n_jobs), max(1, len(items)))
     if chunk_size is not None and (isinstance(chunk_size, bool) or chunk_size < 1):
         raise ValueError(f"chunk_size must be a positive number of items, got {chunk_size!r}.")
-    if chunk_size is not None:
-        n_chunks = -(-len(items) // chunk_size)
-    elif n_workers == 1:
-        # One batch call, or one call per item when a bar should move.
-        n_chunks = len(items) if progress else 1
-    else:
-        n_chunks = CHUNKS_PER_WORKER * n_workers
-    slices = chunk_slices(len(items), n_chunks)
-    if n_workers == 1:
-        with progress_bar(len(items), progress, description) as bar:
+    n_workers = min(effective_n_jobs(n_jobs), max(1, len(items)))
+    if n_workers > 1 and _in_dask_worker():
+        n_workers = 1
+    with progress_bar(len(items), progress, description) as bar:
+        if n_workers > 1 and prefer == "processes":
+            return processes.map_in_processes(function, shared, items, n_workers, chunk_size, bar)
+        if chunk_size is not None:
+            n_chunks = -(-len(items) // chunk_size)
+        elif n_workers == 1:
+            # One batch call, or one call per item when a bar should move.
+            n_chunks = len(items) if progress else 1
+        else:
+            n_chunks = CHUNKS_PER_WORKER * n_workers
+        slices = chunk_slices(len(items), n_chunks)
+        if n_workers == 1:
             return [r for s in slices for r in _advance(bar, function(shared, items[s]), s)]
-    if prefer == "threads":
         with ThreadPoolExecutor(n_workers) as executor:
-            return _gather(executor, run_chunk, function, shared, items, slices, progress,
-                           description)  # fmt: skip
-    handle, path = tempfile.mkstemp(prefix="phmm-shared-", suffix=".pickle")
-    try:
-        with os.fdopen(handle, "wb") as file:
-            pickle.dump(shared, file, pickle.HIGHEST_PROTOCOL)
-        call = _SharedInProcess(uuid.uuid4().hex, path)
-        return _gather(_process_pool(n_workers), _run_chunk_in_process, function, call, items,
-                       slices, progress, description)  # fmt: skip
-    except BaseException:
-        # A pool whose worker died (BrokenProcessPool) or that was interrupted
-        # is not reused.
-        _drop_pool(n_workers)
-        raise
-    finally:
-        os.unlink(path)
+            return _gather(executor, function, shared, items, slices, bar)
 
 
 class Each:
@@ -225,32 +206,48 @@ def is_path(item) -> bool:
 
 
 def shutdown() -> None:
-    """Stop the worker processes kept for ``prefer="processes"`` (they also stop at exit)."""
-    for n_workers in list(_POOLS):
-        _drop_pool(n_workers)
+    """Stop the worker processes kept for ``prefer="processes"`` (they also stop when idle
+    and at exit)."""
+    processes.shutdown()
 
 
-# --------------------------------------------------------------------------
-# Local execution
-# --------------------------------------------------------------------------
+def _in_dask_worker() -> bool:
+    """Whether this runs in a task of a Dask worker (then said once per process)."""
+    if "distributed" not in sys.modules:
+        return False
+    from distributed import get_worker
+
+    try:
+        get_worker()
+    except ValueError:
+        return False
+    if not _SAID_SERIAL_IN_DASK:
+        _SAID_SERIAL_IN_DASK.append(True)
+        warnings.warn(
+            "n_jobs asks for local workers inside a Dask worker, where the cluster already "
+            "gives every core its work: running serially in this worker (said once per "
+            "process).",
+            RuntimeWarning,
+            stacklevel=4,
+        )
+    return True
 
 
-def _gather(executor: Executor, runner, function, shared, items, slices, progress, description):
+def _gather(executor, function, shared, items, slices, bar):
     """Submit one task per slice and collect the results in item order as they complete."""
     results: list = [None] * len(slices)
-    with progress_bar(len(items), progress, description) as bar:
-        pending = {
-            executor.submit(runner, function, shared, items[s]): k for k, s in enumerate(slices)
-        }
-        try:
-            while pending:
-                done, _ = wait(pending, return_when=FIRST_COMPLETED)
-                for future in done:
-                    k = pending.pop(future)
-                    results[k] = _advance(bar, future.result(), slices[k])
-        finally:
-            for future in pending:
-                future.cancel()
+    pending = {
+        executor.submit(run_chunk, function, shared, items[s]): k for k, s in enumerate(slices)
+    }
+    try:
+        while pending:
+            done, _ = wait(pending, return_when=FIRST_COMPLETED)
+            for future in done:
+                k = pending.pop(future)
+                results[k] = _advance(bar, future.result(), slices[k])
+    finally:
+        for future in pending:
+            future.cancel()
     return [r for chunk in results for r in chunk]
 
 
@@ -258,37 +255,3 @@ def _advance(bar, results, s: slice) -> list:
     results = checked_chunk(results, s.stop - s.start)
     bar.update(len(results))
     return results
-
-
-class _SharedInProcess:
-    """Where a call's shared object lies, pickled once by the parent: unpickled once per
-    worker and call (``token`` names the call)."""
-
-    def __init__(self, token: str, path: str):
-        self.token = token
-        self.path = path
-
-
-def _run_chunk_in_process(function, call: _SharedInProcess, chunk):
-    global _WORKER_SHARED
-    if _WORKER_SHARED is None or _WORKER_SHARED[0] != call.token:
-        with open(call.path, "rb") as file:
-            _WORKER_SHARED = (call.token, pickle.load(file))
-    return function(_WORKER_SHARED[1], chunk)
-
-
-def _process_pool(n_workers: int) -> ProcessPoolExecutor:
-    pool = _POOLS.get(n_workers)
-    if pool is None:
-        methods = multiprocessing.get_all_start_methods()
-        context = multiprocessing.get_context("forkserver" if "forkserver" in methods else "spawn")
-        if context.get_start_method() == "forkserver":
-            context.set_forkserver_preload(["parametric_hmm"])
-        pool = _POOLS[n_workers] = ProcessPoolExecutor(n_workers, mp_context=context)
-    return pool
-
-
-def _drop_pool(n_workers: int) -> None:
-    pool = _POOLS.pop(n_workers, None)
-    if pool is not None:
-        pool.shutdown(wait=True, cancel_futures=True)

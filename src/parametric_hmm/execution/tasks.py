@@ -2,6 +2,10 @@
 
 from __future__ import annotations
 
+CHUNKS_PER_WORKER = 8
+"""Chunks per local worker (at most, for processes): enough to balance uneven
+items, few enough that per-chunk costs (a hand-off of 0.2-0.3 ms) stay small."""
+
 
 def run_chunk(function, shared, chunk):
     """One task: ``function(shared, chunk)``."""
