@@ -1,29 +1,31 @@
-"""Parallel speed: n_jobs threads/processes and a 2-worker Dask LocalCluster against one process.
+"""Parallel speed: serial, threads, processes and a 2-worker LocalCluster; first and warm calls.
 
 The paper setting: two movement types (point, grasp), 3x3 ParametricHMMs of
 20 states and 21-D full covariances trained on the built-in simulator's
 paper protocol (seed 0); the test movements of the protocols of seeds
-0, 1, 2, ... (280 each, as many as ``--movements`` asks for). Times, in one
-run, serial and parallel interleaved so that both see the same load:
+0, 1, 2, ... (280 each, as many as the largest size asks for). In one run:
 
-* ``LeftRightHMM.score_many`` (threads), ``ParametricHMM.fit`` (threads for
-  the exemplar models) and ``MovementRecognizer.recognize_many``
-  (processes; and in threads, to show why not): serial and ``n_jobs=-1``,
-  medians over repeats, and the ratio;
-* ``phmm recognize`` on all the movements (one MovementSet file): one
-  process, ``--jobs -1`` and ``--scheduler`` a running 2-worker
-  ``LocalCluster``: throughput in movements/s, and the ratio to one process;
-* the per-task overhead: a task that does nothing, on the cluster and in the
-  local process pool, and what sending the models to the workers costs once
-  per call.
+* ``recognize_many`` of 60, 200 and 2,000 movements: serial, in threads
+  (``map_chunks(prefer="threads")``, to show why not), in processes
+  (``n_jobs=-1``) and on a 2-worker ``LocalCluster`` (``client=``);
+  - **first call**: each in a fresh Python process, timed from the call
+    (the process has imported the library and loaded the models; for the
+    cluster, the cluster has started, its start is reported beside);
+  - **warm calls**: in this process, after one call of each kind, medians
+    over repeats, the variants interleaved so that they see the same load;
+* ``ParametricHMM.fit`` of one type (3x3 exemplars) and
+  ``LeftRightHMM.score_many``: serial and ``n_jobs=-1``;
+* ``phmm recognize`` of all the movements: one process, ``--jobs -1`` and
+  ``--scheduler`` the running cluster;
+* what the scaling model of docs/parallel.md needs: the per-movement cost,
+  the per-task overhead of the cluster and of the local processes (a task
+  that does nothing), the bytes of the models and of a movement.
 
 Every parallel result is checked to equal the serial one exactly. The load
-average of the machine and the cores each variant actually got (CPU seconds
-of this process and its worker processes per wall second) are printed with
-every figure: on a shared machine the ratios only mean something beside
-them (Linux shares the CPU between sessions first, so two workers of one
-busy session get no more than its share).
-Run: ``.venv/bin/python benchmarks/bench_parallel.py [--quick] [--movements N] [--repeats R]``.
+average of the machine and the cores each variant got (CPU seconds of this
+process and its worker processes per wall second) are printed beside every
+figure: on a shared machine the ratios only mean something beside them.
+Run: ``.venv/bin/python benchmarks/bench_parallel.py [--quick] [--repeats R]``.
 """
 
 from __future__ import annotations
@@ -32,6 +34,9 @@ import argparse
 import contextlib
 import io
 import os
+import pickle
+import subprocess
+import sys
 import tempfile
 import time
 
@@ -43,7 +48,42 @@ from parametric_hmm.datasets import MovementSet, paper_protocol
 from parametric_hmm.execution.cluster import connect, map_chunks_on_cluster
 from parametric_hmm.execution.local import Each, map_chunks
 
-TARGETS = {"score_many": 1.6, "recognize_many": 1.6, "phmm recognize on the cluster": 1.5}
+SIZES = (60, 200, 2000)
+TARGETS = {
+    "first call, 200 movements, processes": 1.0,
+    "first call, 2000 movements, processes": 1.4,
+    "warm, 60 movements, processes": 1.5,
+    "warm, 200 movements, processes": 1.8,
+    "warm, 2000 movements, processes": 1.8,
+    "warm, 2000 movements, cluster": 1.6,
+    "fit": 1.5,
+}
+
+FIRST_CALL = """
+import contextlib, sys, time
+import parametric_hmm as ph
+from parametric_hmm.datasets import MovementSet
+from parametric_hmm.execution.cluster import connect
+from parametric_hmm.execution.local import Each, map_chunks
+folder, n, variant = sys.argv[1], int(sys.argv[2]), sys.argv[3]
+models = {k: ph.load(f"{folder}/{k}.phmm") for k in ("point", "grasp")}
+recognizer = ph.MovementRecognizer(models)
+movements = list(MovementSet.load(f"{folder}/movements.npz").sequences)[:n]
+start = time.perf_counter()
+with connect("local:2") if variant == "cluster" else contextlib.nullcontext() as c:
+    if variant == "cluster":
+        c.wait_for_workers(2)
+    started = time.perf_counter() - start
+    start = time.perf_counter()
+    if variant == "threads":
+        map_chunks(Each(ph.MovementRecognizer.recognize), movements, shared=recognizer, n_jobs=-1)
+    else:
+        where = {"serial": {}, "processes": {"n_jobs": -1}, "cluster": {"client": c}}[variant]
+        recognizer.recognize_many(movements, **where)
+    print(time.perf_counter() - start, started)
+"""
+
+VARIANTS = ("serial", "threads", "processes", "cluster")
 
 
 def _nothing(shared, chunk):
@@ -57,8 +97,8 @@ def _load():
 def tree_cpu_seconds():
     """CPU seconds (user + system) of this process and all its descendants (Linux /proc).
 
-    Counts the worker processes of the local pool (children of the fork
-    server) and of the LocalCluster (children of its nannies) alike.
+    Counts the local worker processes and those of the LocalCluster (children
+    of its nannies) alike.
     """
     parents, cpu = {}, {}
     tick = os.sysconf("SC_CLK_TCK")
@@ -102,17 +142,22 @@ def interleaved(functions, repeats):
 def report(what, medians, unit_count=None, unit="movement"):
     """One line per variant: wall time, throughput, CPU per item, ratio to serial, cores got.
 
-    CPU per item is the work a variant spends (all its processes); with the
-    cores free its speed-up over serial is at most (cores) x (serial CPU per
-    item / its CPU per item).
+    Returns ``{variant: ratio to the first variant}``.
     """
     serial = next(iter(medians.values()))[0]
+    ratios = {}
     for name, (seconds, cpu) in medians.items():
-        line = f"  {what:<28} {name:<10} {seconds * 1e3:9.1f} ms"
+        ratios[name] = serial / seconds
+        line = f"  {what:<26} {name:<10} {seconds * 1e3:9.1f} ms"
         if unit_count:
-            line += f"  {unit_count / seconds:7.1f} {unit}s/s  CPU {cpu / unit_count * 1e3:7.2f} ms"
-        line += f"  x{serial / seconds:4.2f}  cores used {cpu / seconds:4.2f}  ({_load()})"
-        print(line)
+            line += f"  {unit_count / seconds:7.1f} {unit}s/s"
+            if cpu:
+                line += f"  CPU {cpu / unit_count * 1e3:6.2f} ms"
+        line += f"  x{ratios[name]:4.2f}"
+        if cpu:
+            line += f"  cores used {cpu / seconds:4.2f}"
+        print(line + f"  ({_load()})")
+    return ratios
 
 
 def same_recognitions(a, b):
@@ -134,59 +179,77 @@ def quiet_phmm(argv):
     return out.getvalue()
 
 
+def first_calls(folder, sizes, repeats):
+    """Median seconds of the first call of each variant and size, each in a fresh process."""
+    times = {(n, v): [] for n in sizes for v in VARIANTS}
+    starts = []
+    # Once, untimed: the compiled kernels' disk cache is filled before any timing.
+    subprocess.run([sys.executable, "-c", FIRST_CALL, folder, "2", "serial"], check=True)
+    for _ in range(repeats):
+        for n in sizes:
+            for variant in VARIANTS:
+                out = subprocess.run(
+                    [sys.executable, "-c", FIRST_CALL, folder, str(n), variant],
+                    check=True, capture_output=True, text=True,
+                ).stdout.split()  # fmt: skip
+                times[n, variant].append(float(out[0]))
+                if variant == "cluster":
+                    starts.append(float(out[1]))
+    print(f"\nfirst call of a fresh process (medians of {repeats}; the cluster's start, "
+          f"{np.median(starts):.1f} s, not included):")  # fmt: skip
+    ratios = {}
+    for n in sizes:
+        medians = {v: (float(np.median(times[n, v])), 0.0) for v in VARIANTS}
+        for v, r in report(f"recognize_many {n}", medians, n).items():
+            ratios[f"first call, {n} movements, {v}"] = r
+    return ratios
+
+
+def warm_calls(recognizer, movements, client, sizes, repeats):
+    in_threads = Each(ph.MovementRecognizer.recognize)
+    for kind in ({"n_jobs": -1}, {"client": client}):
+        recognizer.recognize_many(movements[:400], **kind)  # start and warm the workers
+    print(f"\nwarm calls (medians of {repeats} or more, interleaved):")
+    ratios = {}
+    for n in sizes:
+        medians, results = interleaved(
+            _variants(recognizer, movements[:n], client, in_threads),
+            repeats if n >= 1000 else 3 * repeats,
+        )
+        for name, result in results.items():
+            assert same_recognitions(results["serial"], result), name
+        for v, r in report(f"recognize_many {n}", medians, n).items():
+            ratios[f"warm, {n} movements, {v}"] = r
+    return ratios
+
+
+def _variants(recognizer, subset, client, in_threads):
+    return {
+        "serial": lambda: recognizer.recognize_many(subset),
+        "threads": lambda: map_chunks(in_threads, subset, shared=recognizer, n_jobs=-1),
+        "processes": lambda: recognizer.recognize_many(subset, n_jobs=-1),
+        "cluster": lambda: recognizer.recognize_many(subset, client=client),
+    }
+
+
 def main(argv=None):
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--quick", action="store_true", help="fewer movements and repeats")
-    parser.add_argument("--movements", type=int, default=1120, help="movements for phmm recognize")
+    parser.add_argument("--quick", action="store_true", help="sizes 60 and 200, fewer repeats")
     parser.add_argument("--repeats", type=int, default=3, help="repeats of each timing")
     args = parser.parse_args(argv)
-    n_movements = 280 if args.quick else args.movements
-    repeats = 2 if args.quick else args.repeats
+    sizes = SIZES[:2] if args.quick else SIZES
+    repeats = 1 if args.quick else args.repeats
     print(f"{os.cpu_count()} cores, {_load()} at the start")
 
     train = paper_protocol(seed=0)["train"]
     models = {k: ph.ParametricHMM().fit(train.select(label=k)) for k in ("point", "grasp")}
     recognizer = ph.MovementRecognizer(models)
-    tests = [paper_protocol(seed=s)["test"] for s in range(-(-n_movements // 280))]
-    test = MovementSet.concat(tests)
-    movements = list(test.sequences)[:n_movements]
+    n_max = max(sizes)
+    test = MovementSet.concat([paper_protocol(seed=s)["test"] for s in range(-(-n_max // 280))])
+    movements = list(test.sequences)[:n_max]
     print(f"{len(movements)} test movements, {np.mean([len(X) for X in movements]):.0f} frames")
 
-    print("\nn_jobs=-1 against serial (medians over repeats):")
-    model = models["point"].model_at([0.10, 0.25])
-    scored = [ph.resample(X, 100) for X in movements]
-    medians, results = interleaved(
-        {"serial": lambda: model.score_many(scored),
-         "n_jobs=-1": lambda: model.score_many(scored, n_jobs=-1)},
-        5 * repeats,
-    )  # fmt: skip
-    assert np.array_equal(results["serial"], results["n_jobs=-1"])
-    report("score_many (threads)", medians, len(scored))
-
-    subset = movements[: 60 if args.quick else 200]
-    recognizer.recognize_many(subset[:8], n_jobs=-1)  # start the worker processes
-    # Threads for comparison: why recognize_many uses processes.
-    in_threads = Each(ph.MovementRecognizer.recognize)
-    medians, results = interleaved(
-        {"serial": lambda: recognizer.recognize_many(subset),
-         "n_jobs=-1": lambda: recognizer.recognize_many(subset, n_jobs=-1),
-         "threads": lambda: map_chunks(in_threads, subset, shared=recognizer, n_jobs=-1)},
-        repeats,
-    )  # fmt: skip
-    assert same_recognitions(results["serial"], results["n_jobs=-1"])
-    assert same_recognitions(results["serial"], results["threads"])
-    report("recognize_many (processes)", medians, len(subset))
-
-    point = train.select(label="point")
-    medians, results = interleaved(
-        {"serial": lambda: ph.ParametricHMM().fit(point),
-         "n_jobs=-1": lambda: ph.ParametricHMM().fit(point, n_jobs=-1)},
-        repeats,
-    )  # fmt: skip
-    a, b = results["serial"].exemplar_models_, results["n_jobs=-1"].exemplar_models_
-    assert all(np.array_equal(x.covars_, y.covars_) for x, y in zip(a, b, strict=True))
-    report("fit (exemplar threads)", medians, 1, unit="fit")
-
+    ratios = {}
     with tempfile.TemporaryDirectory() as folder:
         files = []
         for kind, model in models.items():
@@ -194,49 +257,76 @@ def main(argv=None):
             ph.save(model, files[-1])
         data = os.path.join(folder, "movements.npz")
         MovementSet(
-            movements, list(test.labels)[:n_movements], test.settings[:n_movements],
-            60.0, point_names=test.point_names,
+            movements, list(test.labels)[:n_max], test.settings[:n_max], 60.0,
+            point_names=test.point_names,
         ).save(data)  # fmt: skip
-        command = ["recognize", *files, data, "--json", "--no-progress"]
-        start = time.perf_counter()
+        ratios |= first_calls(folder, sizes, repeats)
+
         with connect("local:2") as client:
             client.wait_for_workers(2)
-            print(f"\nLocalCluster of 2 worker processes started in "
-                  f"{time.perf_counter() - start:.1f} s ({_load()})")  # fmt: skip
-            address = client.scheduler.address
-            recognizer.recognize_many(movements[:8], client=client)  # workers import the library
-            print(f"\nphmm recognize on {len(movements)} movements:")
+            ratios |= warm_calls(recognizer, movements, client, sizes, repeats)
+
+            point = train.select(label="point")
+            medians, results = interleaved(
+                {"serial": lambda: ph.ParametricHMM().fit(point),
+                 "n_jobs=-1": lambda: ph.ParametricHMM().fit(point, n_jobs=-1)},
+                3 * repeats,
+            )  # fmt: skip
+            a, b = results["serial"].exemplar_models_, results["n_jobs=-1"].exemplar_models_
+            assert all(np.array_equal(x.covars_, y.covars_) for x, y in zip(a, b, strict=True))
+            print("\nParametricHMM.fit of one type (3x3 exemplars):")
+            ratios["fit"] = report("fit", medians, 1, unit="fit")["n_jobs=-1"]
+
+            model = models["point"].model_at([0.10, 0.25])
+            scored = [ph.resample(X, 100) for X in movements[:400]]
+            medians, results = interleaved(
+                {"serial": lambda: model.score_many(scored),
+                 "n_jobs=-1": lambda: model.score_many(scored, n_jobs=-1)},
+                5 * repeats,
+            )  # fmt: skip
+            assert np.array_equal(results["serial"], results["n_jobs=-1"])
+            print("\nLeftRightHMM.score_many (threads):")
+            report("score_many", medians, len(scored))
+
+            command = ["recognize", *files, data, "--json", "--no-progress"]
             medians, outputs = interleaved(
                 {"serial": lambda: quiet_phmm(command),
                  "--jobs -1": lambda: quiet_phmm([*command, "--jobs", "-1"]),
-                 "cluster": lambda: quiet_phmm([*command, "--scheduler", address])},
+                 "cluster": lambda: quiet_phmm(
+                     [*command, "--scheduler", client.scheduler.address])},
                 repeats,
             )  # fmt: skip
             assert outputs["serial"] == outputs["--jobs -1"] == outputs["cluster"]
+            print(f"\nphmm recognize of {len(movements)} movements:")
             report("phmm recognize", medians, len(movements))
 
-            print("\nper-task overhead (a task that does nothing), medians over repeats:")
-            n_tasks = 200
-            tasks, _ = interleaved(
-                {"cluster": lambda: map_chunks_on_cluster(
-                    client, _nothing, range(n_tasks), chunk_size=1),
-                 "processes": lambda: map_chunks(
-                    _nothing, range(n_tasks), n_jobs=2, prefer="processes", chunk_size=1)},
-                repeats,
-            )  # fmt: skip
-            for name, (seconds, _) in tasks.items():
-                print(f"  {name:<10} {seconds / n_tasks * 1e3:6.2f} ms per task ({_load()})")
-            sent, _ = interleaved(
-                {"with models": lambda: map_chunks_on_cluster(
-                    client, _nothing, [0, 1], shared=recognizer, chunk_size=1),
-                 "without": lambda: map_chunks_on_cluster(
-                    client, _nothing, [0, 1], chunk_size=1)},
-                repeats,
-            )  # fmt: skip
-            scatter = sent["with models"][0] - sent["without"][0]
-            print(f"  sending the models ({len(models)} types) to the workers: "
-                  f"{scatter * 1e3:.0f} ms per call")  # fmt: skip
-    print("\ntargets: " + ", ".join(f"{k} >= {v}x" for k, v in TARGETS.items()))
+            overheads(client, recognizer, movements, repeats)
+    print("\ntargets (ratio to serial):")
+    for name, target in TARGETS.items():
+        if name in ratios:
+            mark = "ok" if ratios[name] >= target else "MISSED"
+            print(f"  {name:<40} x{ratios[name]:4.2f} (target >= {target}) {mark}")
+
+
+def overheads(client, recognizer, movements, repeats):
+    """The inputs of the scaling model: costs per movement and per task, and bytes."""
+    n_tasks = 200
+    medians, _ = interleaved(
+        {"serial": lambda: recognizer.recognize_many(movements[:200]),
+         "cluster": lambda: map_chunks_on_cluster(client, _nothing, range(n_tasks), chunk_size=1),
+         "processes": lambda: map_chunks(
+            _nothing, range(n_tasks), n_jobs=2, prefer="processes", chunk_size=1)},
+        repeats,
+    )  # fmt: skip
+    print("\nscaling model inputs (medians):")
+    print(f"  one movement, serial:          {medians['serial'][0] / 200 * 1e3:6.2f} ms")
+    for name in ("cluster", "processes"):
+        print(f"  a task that does nothing, {name:<10} {medians[name][0] / n_tasks * 1e3:6.2f} ms")
+    print(f"  the models, pickled:           {len(pickle.dumps(recognizer)) / 1e6:6.2f} MB")
+    sizes = [len(pickle.dumps(X)) for X in movements]
+    print(f"  a movement, pickled:           {np.mean(sizes) / 1e3:6.1f} kB")
+    result = pickle.dumps(recognizer.recognize(movements[0]))
+    print(f"  a recognition, pickled:        {len(result) / 1e3:6.1f} kB")
 
 
 if __name__ == "__main__":

@@ -1,6 +1,10 @@
-"""n_jobs: threads and processes give exactly the serial results, in input order."""
+"""n_jobs: threads and processes give exactly the serial results, in input order, from
+a script without a main guard, from standard input and in IPython."""
 
 import os
+import subprocess
+import sys
+import threading
 
 import numpy as np
 import pytest
@@ -16,6 +20,7 @@ from parametric_hmm.execution.local import (
     effective_n_jobs,
     map_chunks,
 )
+from parametric_hmm.execution.shared import publish, resolve
 
 
 def _tag(shared, chunk):
@@ -195,3 +200,101 @@ def test_fit_with_threads_gives_the_serial_exemplar_models():
         np.testing.assert_array_equal(a.means_, b.means_)
         np.testing.assert_array_equal(a.covars_, b.covars_)
         np.testing.assert_array_equal(a.duration_probs_, b.duration_probs_)
+
+
+def _pid(shared, chunk):
+    return [os.getpid()] * len(chunk)
+
+
+def test_map_chunks_in_processes_runs_on_worker_processes_given_a_chunk_size():
+    pids = map_chunks(_pid, list(range(8)), n_jobs=2, prefer="processes", chunk_size=1)
+    assert set(pids) - {os.getpid()}
+
+
+def test_map_chunks_in_processes_stays_in_this_process_for_work_too_small_to_pay():
+    # A few microseconds of work: far below what starting or using workers costs.
+    assert set(map_chunks(_pid, list(range(10)), n_jobs=2, prefer="processes")) == {os.getpid()}
+
+
+def test_n_jobs_none_follows_joblib_parallel_config():
+    joblib = pytest.importorskip("joblib")
+    with joblib.parallel_config(n_jobs=2):
+        assert effective_n_jobs(None) == 2
+        assert effective_n_jobs(1) == 1
+    assert effective_n_jobs(None) == 1
+
+
+def _inner_threads(shared, chunk):
+    """A chunk that itself asks for threads: they run in its own thread."""
+    return [(threading.get_ident(), set(map_chunks(_thread_of, range(4), n_jobs=2))) for _ in chunk]
+
+
+def _thread_of(shared, chunk):
+    return [threading.get_ident()] * len(chunk)
+
+
+def test_a_call_inside_a_threads_chunk_runs_serially_in_that_thread():
+    results = map_chunks(_inner_threads, list(range(6)), n_jobs=2, chunk_size=1)
+    assert all(inner == {outer} for outer, inner in results)
+
+
+def test_the_shared_object_is_published_once_while_its_bytes_stay_the_same():
+    first, again = publish({"models": [1, 2]}), publish({"models": [1, 2]})
+    other = publish({"models": [3]})
+    assert first.token == again.token != other.token
+    assert resolve(first) is resolve(again) == {"models": [1, 2]}
+
+
+SCRIPT = """
+import os
+import numpy as np
+import parametric_hmm as ph
+
+folder = {folder!r}
+recognizer = ph.MovementRecognizer(
+    {{kind: ph.load(os.path.join(folder, kind + ".phmm")) for kind in ("point", "grasp")}}
+)
+with np.load(os.path.join(folder, "movements.npz")) as data:
+    movements = [data[f"arr_{{k}}"] for k in range(len(data.files))]
+parallel = recognizer.recognize_many(movements, n_jobs=-1, chunk_size=2)
+serial = recognizer.recognize_many(movements)
+same = all(
+    a.label == b.label and a.log_likelihoods == b.log_likelihoods
+    for a, b in zip(parallel, serial, strict=True)
+)
+print("identical" if same else "different")
+"""
+
+
+@pytest.fixture(scope="module")
+def script(recognizer, tmp_path_factory):
+    """A user's script without a main guard, and the files it reads."""
+    folder = tmp_path_factory.mktemp("script")
+    for kind, model in recognizer.models.items():
+        ph.save(model, folder / f"{kind}.phmm")
+    np.savez(folder / "movements.npz", *_movements(6))
+    path = folder / "run.py"
+    path.write_text(SCRIPT.format(folder=str(folder)))
+    return path
+
+
+def _run(command, **options):
+    env = {**os.environ, "PYTHONPATH": os.pathsep.join(sys.path)}
+    done = subprocess.run(command, capture_output=True, text=True, env=env, timeout=300, **options)
+    assert done.returncode == 0, done.stderr
+    return done.stdout
+
+
+def test_processes_work_from_a_script_without_a_main_guard(script):
+    assert _run([sys.executable, str(script)]).split()[-1] == "identical"
+
+
+def test_processes_work_from_a_script_read_on_standard_input(script):
+    with open(script) as stdin:
+        assert _run([sys.executable, "-"], stdin=stdin).split()[-1] == "identical"
+
+
+def test_processes_work_in_ipython(script):
+    pytest.importorskip("IPython")
+    command = [sys.executable, "-m", "IPython", "--quick", "--no-banner", "-c", script.read_text()]
+    assert _run(command).split()[-1] == "identical"

@@ -4,12 +4,16 @@ Needs the extra ``pip install "parametric-hmm[dask]"`` (``dask[distributed]``),
 imported only when a client is given. The library does not schedule anything
 itself: :func:`map_chunks_on_cluster` hands Dask
 
-* the shared object (the models) **once per call**, as the result of one
+* the shared object (the models) **once per client**, as the result of one
   task of its own that every chunk depends on, so a task carries only a
-  reference to it and each worker fetches it once. It is a task, not
-  scattered data, because Dask can recompute a task whose result was lost
-  with its worker but not scattered data: with ``client.scatter`` a worker
-  killed at the wrong moment took the only copy and failed the whole call;
+  reference to it. The client keeps that task for later calls with the same
+  object (the same pickled bytes; the last :data:`KEPT` objects), and its
+  result is replicated to every worker, so that the scheduler spreads the
+  chunks over all workers instead of sending them where the only copy lies.
+  It is a task, not scattered data, because Dask recomputes a task whose
+  result was lost with its workers but not scattered data: with
+  ``client.scatter`` a worker killed at the wrong moment took the only copy
+  and failed the whole call;
 * one task per chunk of items, the chunks sized for the cluster
   (:data:`TASKS_PER_THREAD` per worker thread, at most
   :data:`MAX_TASK_BYTES` of arrays each); arrays travel inside their task,
@@ -29,14 +33,18 @@ be reached.
 from __future__ import annotations
 
 import contextlib
+import hashlib
 import logging
 import math
+import pickle
 import uuid
+import weakref
 from collections.abc import Callable, Iterator, Sequence
 from typing import Any
 
 import numpy as np
 
+from .shared import KEPT
 from .tasks import checked_chunk, progress_bar, run_chunk
 
 __all__ = [
@@ -56,6 +64,9 @@ scheduling, plus the task's bytes) stays small beside the work."""
 MAX_TASK_BYTES = 4_000_000
 """Largest array payload of one task (bytes); keeps every task well below
 Dask's large-graph warning and the scheduler's memory."""
+
+_SHARED_ON: weakref.WeakKeyDictionary = weakref.WeakKeyDictionary()
+"""client -> {digest of the pickled shared object: its future}, the last KEPT."""
 
 CONNECT_TIMEOUT = 5.0
 """Seconds to wait for a scheduler before giving up (:func:`connect`)."""
@@ -110,7 +121,7 @@ def map_chunks_on_cluster(
         raise ValueError(f"chunk_size must be a positive number of items, got {chunk_size!r}.")
     starts = range(0, len(items), chunk_size)
     name = f"{description or 'phmm'}-{uuid.uuid4().hex[:12]}"
-    shared_future = client.submit(_the_shared_object, shared, key=f"{name}-shared", pure=False)
+    shared_future = _shared_on(client, shared)
     futures = [
         client.submit(
             run_chunk,
@@ -132,13 +143,30 @@ def map_chunks_on_cluster(
                 results[k] = checked_chunk(future.result(), expected)
                 bar.update(expected)
     finally:
-        client.cancel([*futures, shared_future])
+        client.cancel(futures)
     return [r for chunk in results for r in chunk]
 
 
-def _the_shared_object(shared: Any) -> Any:
-    """The task whose result is the shared object (recomputed by Dask if its worker is lost)."""
-    return shared
+def _shared_on(client, shared: Any):
+    """The future of ``shared`` on the cluster of ``client``, submitted once and replicated."""
+    data = pickle.dumps(shared, pickle.HIGHEST_PROTOCOL)
+    digest = hashlib.blake2b(data, digest_size=16).hexdigest()
+    known = _SHARED_ON.setdefault(client, {})
+    future = known.pop(digest, None)
+    if future is None or future.status not in ("pending", "finished"):
+        future = client.submit(_the_shared_object, data, key=f"phmm-shared-{digest}", pure=False)
+        with contextlib.suppress(Exception):
+            # Copies on every worker; a copy lost with its worker is rebuilt from the task.
+            client.replicate([future])
+    known[digest] = future
+    while len(known) > KEPT:
+        known.pop(next(iter(known))).release()
+    return future
+
+
+def _the_shared_object(data: bytes) -> Any:
+    """The task whose result is the shared object (recomputed by Dask if its workers are lost)."""
+    return pickle.loads(data)
 
 
 @contextlib.contextmanager

@@ -25,7 +25,8 @@ the shared object reaches each of them once per worker lifetime
 (:mod:`parametric_hmm.execution.processes`, :mod:`parametric_hmm.execution.shared`);
 a call whose measured work is too small to pay for them runs in the calling
 process. Inside a Dask worker the cluster already gives every core its
-work, so local parallelism there runs serially (and says so once per process).
+work, so local parallelism there runs serially (and says so once per process),
+as does a call made inside a chunk that already runs in a thread of another.
 A Dask ``client`` sends the work to a cluster instead
 (:mod:`parametric_hmm.execution.cluster`).
 """
@@ -35,6 +36,7 @@ from __future__ import annotations
 import itertools
 import os
 import sys
+import threading
 import warnings
 from collections.abc import Callable, Sequence
 from concurrent.futures import FIRST_COMPLETED, ThreadPoolExecutor, wait
@@ -56,6 +58,8 @@ __all__ = [
 PREFER = ("threads", "processes")
 
 _SAID_SERIAL_IN_DASK: list[bool] = []
+_THREAD_POOLS: dict[int, ThreadPoolExecutor] = {}
+_IN_THREAD_POOL = threading.local()
 
 
 def effective_n_jobs(n_jobs: int | None) -> int:
@@ -157,7 +161,8 @@ def map_chunks(
     if chunk_size is not None and (isinstance(chunk_size, bool) or chunk_size < 1):
         raise ValueError(f"chunk_size must be a positive number of items, got {chunk_size!r}.")
     n_workers = min(effective_n_jobs(n_jobs), max(1, len(items)))
-    if n_workers > 1 and _in_dask_worker():
+    if n_workers > 1 and (getattr(_IN_THREAD_POOL, "active", False) or _in_dask_worker()):
+        # In a chunk of an outer call's threads, or in a Dask task: those use every core.
         n_workers = 1
     with progress_bar(len(items), progress, description) as bar:
         if n_workers > 1 and prefer == "processes":
@@ -172,8 +177,7 @@ def map_chunks(
         slices = chunk_slices(len(items), n_chunks)
         if n_workers == 1:
             return [r for s in slices for r in _advance(bar, function(shared, items[s]), s)]
-        with ThreadPoolExecutor(n_workers) as executor:
-            return _gather(executor, function, shared, items, slices, bar)
+        return _gather(_thread_pool(n_workers), function, shared, items, slices, bar)
 
 
 class Each:
@@ -206,8 +210,10 @@ def is_path(item) -> bool:
 
 
 def shutdown() -> None:
-    """Stop the worker processes kept for ``prefer="processes"`` (they also stop when idle
-    and at exit)."""
+    """Stop the worker threads and processes kept for later calls (processes also stop
+    when idle, both at exit)."""
+    for n_workers in list(_THREAD_POOLS):
+        _THREAD_POOLS.pop(n_workers).shutdown(wait=True)
     processes.shutdown()
 
 
@@ -231,6 +237,20 @@ def _in_dask_worker() -> bool:
             stacklevel=4,
         )
     return True
+
+
+def _thread_pool(n_workers: int) -> ThreadPoolExecutor:
+    """Threads kept for later calls (starting them for every E-step of EM would cost more)."""
+    pool = _THREAD_POOLS.get(n_workers)
+    if pool is None:
+        pool = _THREAD_POOLS[n_workers] = ThreadPoolExecutor(
+            n_workers, thread_name_prefix="phmm", initializer=_mark_thread_pool
+        )
+    return pool
+
+
+def _mark_thread_pool() -> None:
+    _IN_THREAD_POOL.active = True
 
 
 def _gather(executor, function, shared, items, slices, bar):

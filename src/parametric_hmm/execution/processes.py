@@ -9,8 +9,9 @@ travels as a :class:`~parametric_hmm.execution.shared.SharedRef`, so it
 reaches each worker once per worker lifetime.
 
 How a call runs is decided from its measured cost. The calling process
-computes the first item itself (the probe), which gives the per-item cost
-``c`` of the call; then
+computes the first two items itself (the probe); the faster of the two gives
+the per-item cost ``c`` of the call (the first item of a process also pays
+for loading the compiled kernels); then
 
 * the rest is computed in the calling process too when it is less work
   than :data:`MIN_PARALLEL_SECONDS` (warm workers) or
@@ -42,6 +43,9 @@ __all__ = [
     "map_in_processes",
     "shutdown",
 ]
+
+PROBE = 2
+"""Items the calling process computes first, to measure the cost of one."""
 
 IDLE_TIMEOUT = 300.0
 """Seconds an idle worker process waits for work before it exits."""
@@ -75,11 +79,13 @@ def map_in_processes(function, shared: Any, items: list, n_workers: int, chunk_s
     and the workers are always used); ``bar`` counts completed items.
     """
     if chunk_size is None:
-        start = time.perf_counter()
-        first = checked_chunk(function(shared, items[:1]), 1)
-        bar.update(1)
-        cost = time.perf_counter() - start
-        rest = items[1:]
+        first, costs = [], []
+        for item in items[:PROBE]:
+            start = time.perf_counter()
+            first += checked_chunk(function(shared, [item]), 1)
+            costs.append(time.perf_counter() - start)
+            bar.update(1)
+        cost, rest = min(costs), items[PROBE:]
         warm = _is_warm(n_workers)
         if not rest or cost * len(rest) < (MIN_PARALLEL_SECONDS if warm else MIN_START_SECONDS):
             return first + _serially(function, shared, rest, bar)
