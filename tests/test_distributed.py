@@ -4,6 +4,7 @@ import importlib.util
 import os
 import signal
 import uuid
+import warnings
 from concurrent.futures import ThreadPoolExecutor
 
 import numpy as np
@@ -14,6 +15,7 @@ from conftest import reach
 from parametric_hmm.cli import main
 from parametric_hmm.execution.cluster import (
     MAX_TASK_BYTES,
+    MIN_TASK_SECONDS,
     TASKS_PER_THREAD,
     connect,
     map_chunks_on_cluster,
@@ -65,6 +67,9 @@ def test_task_chunk_size_gives_a_few_tasks_per_thread_within_the_byte_limit():
     assert task_chunk_size(3, 8) == 1
     item_bytes = MAX_TASK_BYTES / 10
     assert task_chunk_size(10_000, 2, item_bytes) == 10
+    # Items of a known cost are batched to at least MIN_TASK_SECONDS of work.
+    assert task_chunk_size(60, 2, item_seconds=MIN_TASK_SECONDS / 20) == 20
+    assert task_chunk_size(2000, 2, item_seconds=MIN_TASK_SECONDS / 20) == 250
 
 
 def test_cluster_returns_results_in_input_order(client):
@@ -109,6 +114,47 @@ def test_a_workers_error_reaches_the_caller(client, recognizer):
     movements[1] = movements[1][:, :2]
     with pytest.raises(ValueError, match="has 2 dimensions, the model expects 3"):
         recognizer.recognize_many(movements, client=client, chunk_size=1)
+
+
+def _shared_keys(client):
+    return {key for keys in client.has_what().values() for key in keys if "phmm-shared" in key}
+
+
+def _kept_tokens():
+    from parametric_hmm.execution import shared
+
+    return set(shared._WORKER_CACHE)
+
+
+def test_the_models_are_sent_once_per_client_and_unpickled_once_per_worker(client, recognizer):
+    movements = _movements(8)
+    recognizer.recognize_many(movements, client=client, chunk_size=1)
+    before, kept = _shared_keys(client), client.run(_kept_tokens)
+    assert before
+    recognizer.recognize_many(movements, client=client, chunk_size=1)
+    assert _shared_keys(client) == before
+    assert client.run(_kept_tokens) == kept
+
+
+def _recognize_twice_with_n_jobs(recognizer, movements):
+    """In a Dask task: recognize_many(n_jobs=-1) twice, with the warnings it gave."""
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always")
+        results = [recognizer.recognize_many(movements, n_jobs=-1, chunk_size=1) for _ in "ab"]
+    return results, [str(w.message) for w in caught], os.getpid()
+
+
+def test_n_jobs_inside_a_dask_worker_runs_serially_and_says_so_once(client, recognizer):
+    movements = _movements(4)
+    (first, second), messages, pid = client.submit(
+        _recognize_twice_with_n_jobs, recognizer, movements, pure=False
+    ).result()
+    assert pid in client.run(os.getpid).values()
+    local = recognizer.recognize_many(movements)
+    _same_recognitions(first, local)
+    _same_recognitions(second, local)
+    assert len(messages) == 1
+    assert "inside a Dask worker" in messages[0]
 
 
 def _recognize_when_released(shared, chunk):

@@ -4,19 +4,25 @@ Needs the extra ``pip install "parametric-hmm[dask]"`` (``dask[distributed]``),
 imported only when a client is given. The library does not schedule anything
 itself: :func:`map_chunks_on_cluster` hands Dask
 
-* the shared object (the models) **once per client**, as the result of one
-  task of its own that every chunk depends on, so a task carries only a
-  reference to it. The client keeps that task for later calls with the same
-  object (the same pickled bytes; the last :data:`KEPT` objects), and its
-  result is replicated to every worker, so that the scheduler spreads the
-  chunks over all workers instead of sending them where the only copy lies.
-  It is a task, not scattered data, because Dask recomputes a task whose
-  result was lost with its workers but not scattered data: with
+* the shared object (the models) pickled **once per client**, as the
+  result of one task of its own that every chunk depends on, so a task
+  carries only a reference to it. The client keeps that task for later
+  calls with the same object (the same bytes; the last
+  :data:`~parametric_hmm.execution.shared.KEPT` objects), and each worker
+  unpickles it once and keeps the object. Its result declares itself small
+  to the scheduler, so the chunks are spread by load over all workers
+  instead of being sent where the only copy lies; a worker fetches the bytes
+  when it lacks them (Dask's memory manager may drop extra copies between
+  calls). It is a task, not scattered data, because Dask recomputes a task
+  whose result was lost with its worker, but not scattered data: with
   ``client.scatter`` a worker killed at the wrong moment took the only copy
   and failed the whole call;
 * one task per chunk of items, the chunks sized for the cluster
   (:data:`TASKS_PER_THREAD` per worker thread, at most
-  :data:`MAX_TASK_BYTES` of arrays each); arrays travel inside their task,
+  :data:`MAX_TASK_BYTES` of arrays each, and, once a call of the same
+  function has measured the seconds per item on the workers, at least
+  :data:`MIN_TASK_SECONDS` of work each, so that the scheduler's per-task
+  cost stays under a tenth of the work); arrays travel inside their task,
   so the scheduler can rerun a task whose worker was lost (Dask retries it on
   another worker, up to ``distributed.scheduler.allowed-failures`` times), and
   items given as paths are read on the workers from shared storage, so the
@@ -37,6 +43,7 @@ import hashlib
 import logging
 import math
 import pickle
+import time
 import uuid
 import weakref
 from collections.abc import Callable, Iterator, Sequence
@@ -44,12 +51,13 @@ from typing import Any
 
 import numpy as np
 
-from .shared import KEPT
-from .tasks import checked_chunk, progress_bar, run_chunk
+from .shared import KEPT, kept
+from .tasks import checked_chunk, progress_bar
 
 __all__ = [
     "CONNECT_TIMEOUT",
     "MAX_TASK_BYTES",
+    "MIN_TASK_SECONDS",
     "TASKS_PER_THREAD",
     "connect",
     "map_chunks_on_cluster",
@@ -65,20 +73,33 @@ MAX_TASK_BYTES = 4_000_000
 """Largest array payload of one task (bytes); keeps every task well below
 Dask's large-graph warning and the scheduler's memory."""
 
+MIN_TASK_SECONDS = 0.05
+"""Least work per task once the cost per item is known: ten times Dask's per-task
+cost (a few milliseconds of scheduling and transfer on a loaded machine)."""
+
+_SECONDS_PER_ITEM: dict[str, float] = {}
+"""Chunk function -> seconds per item, measured on the workers by its last call."""
+
 _SHARED_ON: weakref.WeakKeyDictionary = weakref.WeakKeyDictionary()
-"""client -> {digest of the pickled shared object: its future}, the last KEPT."""
+"""client -> {digest of the pickled shared object: the future of its bytes}, the last KEPT."""
 
 CONNECT_TIMEOUT = 5.0
 """Seconds to wait for a scheduler before giving up (:func:`connect`)."""
 
 
-def task_chunk_size(n_items: int, n_threads: int, item_bytes: float = 0.0) -> int:
+def task_chunk_size(
+    n_items: int, n_threads: int, item_bytes: float = 0.0, item_seconds: float = 0.0
+) -> int:
     """Items per task for ``n_items`` on a cluster of ``n_threads`` worker threads.
 
-    :data:`TASKS_PER_THREAD` tasks per thread, fewer items where the
-    ``item_bytes`` (mean array bytes per item) would exceed :data:`MAX_TASK_BYTES`.
+    :data:`TASKS_PER_THREAD` tasks per thread, or more items where that would
+    be less than :data:`MIN_TASK_SECONDS` of work at ``item_seconds`` per item,
+    and fewer items where the ``item_bytes`` (mean array bytes per item) would
+    exceed :data:`MAX_TASK_BYTES`.
     """
     size = math.ceil(n_items / (TASKS_PER_THREAD * max(1, n_threads)))
+    if item_seconds > 0:
+        size = max(size, math.ceil(MIN_TASK_SECONDS / item_seconds))
     if item_bytes > 0:
         size = min(size, max(1, int(MAX_TASK_BYTES // item_bytes)))
     return max(1, size)
@@ -116,7 +137,10 @@ def map_chunks_on_cluster(
             f"(`dask worker {client.scheduler.address}`) and try again."
         )
     if chunk_size is None:
-        chunk_size = task_chunk_size(len(items), n_threads, _mean_array_bytes(items))
+        chunk_size = task_chunk_size(
+            len(items), n_threads, _mean_array_bytes(items),
+            _SECONDS_PER_ITEM.get(_name_of(function), 0.0),
+        )  # fmt: skip
     elif isinstance(chunk_size, bool) or not isinstance(chunk_size, int) or chunk_size < 1:
         raise ValueError(f"chunk_size must be a positive number of items, got {chunk_size!r}.")
     starts = range(0, len(items), chunk_size)
@@ -124,7 +148,7 @@ def map_chunks_on_cluster(
     shared_future = _shared_on(client, shared)
     futures = [
         client.submit(
-            run_chunk,
+            _timed_chunk,
             function,
             shared_future,
             items[a : a + chunk_size],
@@ -135,38 +159,62 @@ def map_chunks_on_cluster(
     ]
     index = {future.key: k for k, future in enumerate(futures)}
     results: list = [None] * len(futures)
+    seconds = 0.0
     try:
         with progress_bar(len(items), progress, description) as bar:
             for future in as_completed(futures):
                 k = index[future.key]
                 expected = len(items[starts[k] : starts[k] + chunk_size])
-                results[k] = checked_chunk(future.result(), expected)
+                chunk_results, chunk_seconds = future.result()
+                results[k] = checked_chunk(chunk_results, expected)
+                seconds += chunk_seconds
                 bar.update(expected)
     finally:
         client.cancel(futures)
+    _SECONDS_PER_ITEM[_name_of(function)] = seconds / len(items)
     return [r for chunk in results for r in chunk]
 
 
+def _timed_chunk(function, shared: _SharedBytes, chunk) -> tuple[list, float]:
+    """One task: ``function(shared, chunk)`` and the seconds it took on its worker."""
+    value = kept(shared.digest, lambda: shared.data)
+    start = time.perf_counter()
+    return function(value, chunk), time.perf_counter() - start
+
+
+class _SharedBytes:
+    """The pickled shared object, as the result of its task on the cluster.
+
+    Its size, as the scheduler sees it, is that of its digest: the scheduler
+    then places the chunks that need it by the load of the workers.
+    """
+
+    def __init__(self, digest: str, data: bytes):
+        self.digest = digest
+        self.data = data
+
+    def __sizeof__(self) -> int:
+        return len(self.digest)
+
+
+def _name_of(function) -> str:
+    """Which chunk function this is, for its cost per item (an Each by the function it maps)."""
+    inner = getattr(function, "function", function)
+    return f"{getattr(inner, '__module__', '')}.{getattr(inner, '__qualname__', repr(inner))}"
+
+
 def _shared_on(client, shared: Any):
-    """The future of ``shared`` on the cluster of ``client``, submitted once and replicated."""
+    """The future of ``shared`` on the cluster of ``client``, submitted once per client."""
     data = pickle.dumps(shared, pickle.HIGHEST_PROTOCOL)
     digest = hashlib.blake2b(data, digest_size=16).hexdigest()
     known = _SHARED_ON.setdefault(client, {})
     future = known.pop(digest, None)
     if future is None or future.status not in ("pending", "finished"):
-        future = client.submit(_the_shared_object, data, key=f"phmm-shared-{digest}", pure=False)
-        with contextlib.suppress(Exception):
-            # Copies on every worker; a copy lost with its worker is rebuilt from the task.
-            client.replicate([future])
+        future = client.submit(_SharedBytes, digest, data, key=f"phmm-shared-{digest}", pure=False)
     known[digest] = future
     while len(known) > KEPT:
         known.pop(next(iter(known))).release()
     return future
-
-
-def _the_shared_object(data: bytes) -> Any:
-    """The task whose result is the shared object (recomputed by Dask if its workers are lost)."""
-    return pickle.loads(data)
 
 
 @contextlib.contextmanager

@@ -9,7 +9,9 @@ only the token and the file's path; each worker keeps the last
 :data:`KEPT` objects it read, by token. A worker started later (one that
 replaced a killed worker, or after the pool stopped idle workers) reads the
 file again, so nothing depends on which workers saw the object before.
-Pickle is used only for this transport between the library's own processes.
+Dask workers keep their shared objects the same way
+(:mod:`parametric_hmm.execution.cluster`). Pickle is used only for this
+transport between the library's own processes.
 """
 
 from __future__ import annotations
@@ -21,9 +23,10 @@ import shutil
 import tempfile
 import uuid
 from collections import OrderedDict
+from collections.abc import Callable
 from typing import Any
 
-__all__ = ["KEPT", "SharedRef", "publish", "resolve"]
+__all__ = ["KEPT", "SharedRef", "kept", "publish", "resolve"]
 
 KEPT = 4
 """Shared objects kept by the calling process (files) and by each worker (objects)."""
@@ -69,15 +72,24 @@ def publish(shared: Any) -> SharedRef:
 
 def resolve(ref: SharedRef) -> Any:
     """In a worker: the shared object of ``ref``, read from its file the first time."""
-    if ref.token in _WORKER_CACHE:
-        _WORKER_CACHE.move_to_end(ref.token)
-        return _WORKER_CACHE[ref.token]
-    with open(ref.path, "rb") as file:
-        shared = pickle.load(file)
-    _WORKER_CACHE[ref.token] = shared
+    return kept(ref.token, lambda: _read(ref.path))
+
+
+def kept(token: str, fetch: Callable[[], bytes]) -> Any:
+    """In a worker: the object of ``token``, unpickled from ``fetch()`` the first time."""
+    if token in _WORKER_CACHE:
+        _WORKER_CACHE.move_to_end(token)
+        return _WORKER_CACHE[token]
+    shared = pickle.loads(fetch())
+    _WORKER_CACHE[token] = shared
     while len(_WORKER_CACHE) > KEPT:
         _WORKER_CACHE.popitem(last=False)
     return shared
+
+
+def _read(path: str) -> bytes:
+    with open(path, "rb") as file:
+        return file.read()
 
 
 def _folder() -> str:
