@@ -184,7 +184,9 @@ def first_calls(folder, sizes, repeats):
     times = {(n, v): [] for n in sizes for v in VARIANTS}
     starts = []
     # Once, untimed: the compiled kernels' disk cache is filled before any timing.
-    subprocess.run([sys.executable, "-c", FIRST_CALL, folder, "2", "serial"], check=True)
+    subprocess.run(
+        [sys.executable, "-c", FIRST_CALL, folder, "2", "serial"], check=True, capture_output=True
+    )
     for _ in range(repeats):
         for n in sizes:
             for variant in VARIANTS:

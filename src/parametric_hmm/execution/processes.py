@@ -9,14 +9,15 @@ travels as a :class:`~parametric_hmm.execution.shared.SharedRef`, so it
 reaches each worker once per worker lifetime.
 
 How a call runs is decided from its measured cost. The calling process
-computes the first two items itself (the probe); the faster of the two gives
-the per-item cost ``c`` of the call (the first item of a process also pays
-for loading the compiled kernels); then
+computes the first two items itself (the probe); the smaller CPU time of the
+two gives the per-item cost ``c`` of the call (the first item of a process
+also pays for loading the compiled kernels); then
 
 * the rest is computed in the calling process too when it is less work
-  than :data:`MIN_PARALLEL_SECONDS` (warm workers) or
-  :data:`MIN_START_SECONDS` (no warm workers: starting them would cost more
-  than they give);
+  than :data:`MIN_PARALLEL_SECONDS` (warm workers), or, without warm
+  workers, when starting N of them would cost more than they give: they
+  spend :data:`START_CPU_SECONDS` each, so N workers finish ``W`` seconds of
+  work sooner only if ``W > N * START_CPU_SECONDS / (N - 1)`` (3 s for 2);
 * otherwise chunks of at least :data:`MIN_CHUNK_SECONDS` of work go to the
   workers, at most :data:`IN_FLIGHT` per worker at a time, so that each
   always has its next chunk. While freshly started workers import the
@@ -39,7 +40,7 @@ __all__ = [
     "IN_FLIGHT",
     "MIN_CHUNK_SECONDS",
     "MIN_PARALLEL_SECONDS",
-    "MIN_START_SECONDS",
+    "START_CPU_SECONDS",
     "map_in_processes",
     "shutdown",
 ]
@@ -54,10 +55,10 @@ MIN_PARALLEL_SECONDS = 0.02
 """Least work (seconds of one process) for which warm workers are used: a call
 hands out chunks at about 0.3 ms each and gathers results at about as much."""
 
-MIN_START_SECONDS = 2.0
-"""Least work (seconds of one process) for which workers are started: starting two
-costs 1.2-1.5 s of CPU each (an interpreter, the library, its compiled kernels),
-which the calling process competes with while it works on."""
+START_CPU_SECONDS = 1.5
+"""CPU seconds a worker process spends before its first result: an interpreter,
+the library (1.0-1.4 s measured on a 2-core machine) and loading its compiled
+kernels (0.2-0.7 s)."""
 
 MIN_CHUNK_SECONDS = 0.01
 """Least work per chunk: its hand-off (pickling the chunk and its results, two
@@ -81,19 +82,25 @@ def map_in_processes(function, shared: Any, items: list, n_workers: int, chunk_s
     if chunk_size is None:
         first, costs = [], []
         for item in items[:PROBE]:
-            start = time.perf_counter()
+            start = time.thread_time()
             first += checked_chunk(function(shared, [item]), 1)
-            costs.append(time.perf_counter() - start)
+            costs.append(time.thread_time() - start)
             bar.update(1)
         cost, rest = min(costs), items[PROBE:]
         warm = _is_warm(n_workers)
-        if not rest or cost * len(rest) < (MIN_PARALLEL_SECONDS if warm else MIN_START_SECONDS):
+        least = MIN_PARALLEL_SECONDS if warm else _least_work_to_start(n_workers)
+        if not rest or cost * len(rest) < least:
             return first + _serially(function, shared, rest, bar)
         chunk_size = _chunk_size(len(rest), n_workers, cost)
     else:
         first, rest, warm = [], items, _is_warm(n_workers)
     chunks = [rest[a : a + chunk_size] for a in range(0, len(rest), chunk_size)]
     return first + _run(function, shared, chunks, n_workers, help_start=not warm, bar=bar)
+
+
+def _least_work_to_start(n_workers: int) -> float:
+    """Seconds of work for which starting ``n_workers`` (> 1) processes pays."""
+    return START_CPU_SECONDS * n_workers / (n_workers - 1)
 
 
 def _chunk_size(n_items: int, n_workers: int, cost: float) -> int:

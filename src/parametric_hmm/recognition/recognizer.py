@@ -385,13 +385,19 @@ class MovementRecognizer(ParamsMixin):
             ``load`` where it is recognized.
         n_jobs : int, optional
             Worker processes on this machine for this call (``-1``: every
-            core), overriding the constructor's ``n_jobs``. The search holds
-            the GIL most of the time, so processes, not threads.
+            core; ``None``: the constructor's ``n_jobs``, else that of an
+            enclosing ``joblib.parallel_config``). The search holds the GIL
+            most of the time, so processes (joblib's loky, kept warm between
+            calls; the models reach each once per worker lifetime), not
+            threads. A batch too small to pay for them is recognized in this
+            process; inside a Dask worker, serially (see docs/parallel.md).
         client : dask.distributed.Client, optional
-            Recognize on this Dask cluster instead: the models travel to each
-            worker once per call, the sequences in chunks.
+            Recognize on this Dask cluster instead: the models are sent once
+            per client, the sequences in chunks.
         chunk_size : int, optional
-            Sequences per task (default: a few tasks per worker).
+            Sequences per task (default: sized from the measured cost of one
+            movement, a few tasks per worker); given, the workers are always
+            used.
         load : callable ``load(path, rate) -> array``, optional
             Reads a path item, e.g. :func:`parametric_hmm.datasets.load_sequence`
             (needed only when items are paths; it must be picklable for
