@@ -299,4 +299,6 @@ def test_pointing_benchmark_folds_as_tasks_equal_the_local_run(client, tmp_path)
         for scores in results["methods"].values():
             scores.pop("predict_ms")
             scores.pop("fit_seconds", None)
+            for adapted in scores.get("adapted", {}).values():
+                adapted.pop("adapt_seconds", None)  # a timing: the only part that may differ
     assert remote == local

@@ -49,11 +49,10 @@ class LeftRightHMM(ParamsMixin):
 
     Attributes
     ----------
-    The attributes exist only once the model has parameters, after
-    :meth:`fit`, :meth:`fit_from` or :meth:`from_parameters`; before, every
-    method that needs them raises :class:`~parametric_hmm.exceptions.NotFittedError`.
-    Treat the fitted arrays as read-only: to change a parameter, assign a new
-    array (the inference cache is keyed on the arrays' identity).
+    They exist after :meth:`fit`, :meth:`fit_from` or :meth:`from_parameters`
+    (before, methods raise :class:`~parametric_hmm.exceptions.NotFittedError`).
+    They are read-only: assign a new array to change one (the inference cache
+    is keyed on the arrays' identity).
 
     means_ : array of shape (n_states, n_dims)
     covars_ : array, shape depends on ``covariance_type``
@@ -297,7 +296,7 @@ class LeftRightHMM(ParamsMixin):
         """
         factors, log_durations = self._inference_args()
         sequences = check_sequences(sequences, self.n_dims)
-        n_jobs = self.n_jobs if n_jobs is None else n_jobs
+        n_jobs = self._jobs(n_jobs)
         if n_jobs not in (None, 1):
             scores = map_chunks(_score_chunk, sequences, shared=self, n_jobs=n_jobs)
             return np.array(scores, dtype=float)
@@ -384,16 +383,8 @@ class LeftRightHMM(ParamsMixin):
         """
         if init is not None:
             self.fit_from(sequences, init=init, fixed=fixed, n_jobs=n_jobs)
-        elif training.check_fixed(fixed):
-            raise ValueError("fixed parameters need a starting model: pass init=model.")
         else:
-            low, high = self.duration_bounds()
-            sequences = training.check_sequences(self, sequences, None, low, high)
-            training.segment_start(self, sequences, low, high)
-            training.baum_welch(
-                self, sequences, fixed=set(), n_iter=self.n_iter, shrinkage=None,
-                n_jobs=self.n_jobs if n_jobs is None else n_jobs,
-            )  # fmt: skip
+            training.fit_from_segments(self, sequences, fixed, self._jobs(n_jobs))
         if not self.converged_:
             warnings.warn(
                 f"Baum-Welch did not converge in n_iter={self.n_iter} iterations "
@@ -444,17 +435,13 @@ class LeftRightHMM(ParamsMixin):
         """
         if not isinstance(init, LeftRightHMM):
             raise TypeError(f"init must be a fitted LeftRightHMM, got {type(init).__name__}.")
-        n_iter = training.check_options(self.n_iter if n_iter is None else n_iter, shrinkage)
-        fixed = training.check_fixed(fixed)
-        low, high = self.duration_bounds()
-        init._check_fitted()
-        sequences = training.check_sequences(self, sequences, init.n_dims, low, high)
-        training.copy_start(self, init, low, high)
-        training.baum_welch(
-            self, sequences, fixed=fixed, n_iter=n_iter, shrinkage=shrinkage,
-            n_jobs=self.n_jobs if n_jobs is None else n_jobs,
-        )  # fmt: skip
+        n_iter = self.n_iter if n_iter is None else n_iter
+        training.fit_from_model(self, sequences, init, fixed, n_iter, shrinkage, self._jobs(n_jobs))
         return self
+
+    def _jobs(self, n_jobs):
+        """``n_jobs`` of a call, or the constructor's."""
+        return self.n_jobs if n_jobs is None else n_jobs
 
     def mean_trajectory(self, n_frames: int | None = None, *, return_std: bool = False):
         """The curve through the state means placed at their expected-duration times.

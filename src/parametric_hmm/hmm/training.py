@@ -192,3 +192,24 @@ def _forward_backward_chunk(shared, bounds):
         kernels.forward_backward(log_b[start - first : stop - first], log_durations)
         for start, stop in bounds
     ]
+
+
+def fit_from_segments(model, sequences, fixed, n_jobs):
+    """Baum-Welch from every sequence cut into ``n_states`` equal parts (``LeftRightHMM.fit``)."""
+    if check_fixed(fixed):
+        raise ValueError("fixed parameters need a starting model: pass init=model.")
+    low, high = model.duration_bounds()
+    sequences = check_sequences(model, sequences, None, low, high)
+    segment_start(model, sequences, low, high)
+    baum_welch(model, sequences, fixed=set(), n_iter=model.n_iter, shrinkage=None, n_jobs=n_jobs)
+
+
+def fit_from_model(model, sequences, init, fixed, n_iter, shrinkage, n_jobs):
+    """Baum-Welch from the parameters of ``init`` (:meth:`LeftRightHMM.fit_from`)."""
+    n_iter = check_options(n_iter, shrinkage)
+    fixed = check_fixed(fixed)
+    low, high = model.duration_bounds()
+    init._check_fitted()
+    sequences = check_sequences(model, sequences, init.n_dims, low, high)
+    copy_start(model, init, low, high)
+    baum_welch(model, sequences, fixed=fixed, n_iter=n_iter, shrinkage=shrinkage, n_jobs=n_jobs)
