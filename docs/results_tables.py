@@ -9,6 +9,7 @@ that every block equals it, so no number in a table is typed by hand.
 Usage::
 
     python docs/results_tables.py record NAME path/to/results.json --command "phmm ..."
+        [--attach KEY other/results.json "phmm ..."]
     python docs/results_tables.py write     # rewrite every table block from the JSON
     python docs/results_tables.py check     # exit 1 if a block differs from its JSON
 """
@@ -64,6 +65,11 @@ def _provenance_line(name: str) -> str:
     )
 
 
+def _mark(name: str, results: dict) -> str:
+    """A method's name as a table shows it: in code, bold with a note if recommended."""
+    return f"**`{name}`** (recommended)" if name == results.get("recommended") else f"`{name}`"
+
+
 def _pointing_recognition(name: str) -> str:
     results = load(name)
     lines = [
@@ -72,12 +78,13 @@ def _pointing_recognition(name: str) -> str:
     ]
     for method, scores in results["methods"].items():
         lines.append(
-            f"| {method} | {_pct(scores['accuracy'])} | {scores['error_mean_cm']:.1f} | "
-            f"{scores['error_median_cm']:.1f} | {scores['predict_ms']:.2f} |"
+            f"| {_mark(method, results)} | {_pct(scores['accuracy'])} | "
+            f"{scores['error_mean_cm']:.1f} | {scores['error_median_cm']:.1f} | "
+            f"{scores['predict_ms']:.2f} |"
         )
     thesis = results["reference"]["thesis"]
     lines.append(
-        f"| thesis (quoted, not rerun) | {_pct(thesis['accuracy'], 2)} | "
+        f"| thesis (quoted, not rerun; people mixed) | {_pct(thesis['accuracy'], 2)} | "
         f"{thesis['error_mean_cm']:.2f} | | |"
     )
     return "\n".join([*lines, "", _provenance_line(name)])
@@ -85,33 +92,91 @@ def _pointing_recognition(name: str) -> str:
 
 def _pointing_participants(name: str) -> str:
     results = load(name)
-    methods = list(results["methods"])
-    people = list(next(iter(results["methods"].values()))["per_participant"])
-    lines = ["| participant | " + " | ".join(methods) + " |", "|---:|" + "---:|" * len(methods)]
-    for person in people:
-        cells = [
-            f"{100 * results['methods'][m]['per_participant'][person]['accuracy']:.0f} %"
-            for m in methods
-        ]
-        lines.append(f"| {person} | " + " | ".join(cells) + " |")
-    return "\n".join(lines)
+    level = results.get("recommended_adapt")
+    people = list(results["trials"]["participants"])
+    lines = [
+        "| method | " + " | ".join(f"P{p}" for p in people) + " |",
+        "|---|" + "---:|" * len(people),
+    ]
+    for method, scores in results["methods"].items():
+        adapted = scores.get("adapted", {}).get(level, {}).get("per_participant", {})
+        cells = []
+        for person in people:
+            cell = f"{100 * scores['per_participant'][str(person)]['accuracy']:.0f}"
+            if str(person) in adapted:
+                cell += f" → {100 * adapted[str(person)]['accuracy']:.0f}"
+            cells.append(cell)
+        lines.append(f"| {_mark(method, results)} | " + " | ".join(cells) + " |")
+    note = (
+        f"Accuracy (%) per held-out participant; `a → b`: not adapted → adapted on {level} "
+        "unlabelled trials (scored on the others)."
+    )
+    return "\n".join([*lines, "", note])
+
+
+def _fraction(f: str) -> str:
+    return "end" if float(f) == 1.0 else f"{float(f):.0%}".replace("%", " %")
 
 
 def _pointing_early(name: str) -> str:
     results = load(name)
-    early = {m: s["early"] for m, s in results["methods"].items() if "early" in s}
-    fractions = list(next(iter(early.values())))
+    rows = [(m, _mark(m, results), s["early_movement"]) for m, s in results["methods"].items()]
+    recommended, level = results.get("recommended"), results.get("recommended_adapt")
+    if recommended and level in results["methods"][recommended].get("adapted", {}):
+        adapted = results["methods"][recommended]["adapted"][level]["early_movement"]
+        rows.append((recommended, f"{_mark(recommended, results)}, adapted on {level}", adapted))
+    fractions = list(rows[0][2])
     lines = [
-        "| method | " + " | ".join(f"{float(f):.0%} of the frames" for f in fractions) + " |",
+        "| method | " + " | ".join(_fraction(f) for f in fractions) + " |",
         "|---|" + "---:|" * len(fractions),
     ]
-    for method, scores in early.items():
+    for _, shown, early in rows:
         cells = [
-            f"{_pct(scores[f]['accuracy'])} ({scores[f]['error_median_cm']:.1f} cm)"
+            f"{early[f]['angle_median_deg']:.1f}° / {early[f]['angle_mean_deg']:.1f}° "
+            f"({100 * early[f]['accuracy']:.0f} %)"
             for f in fractions
         ]
-        lines.append(f"| {method} | " + " | ".join(cells) + " |")
-    return "\n".join(lines)
+        lines.append(f"| {shown} | " + " | ".join(cells) + " |")
+    note = (
+        "Median / mean angle at the eye between the predicted and the true target (degrees), "
+        "and accuracy over the 27 targets, at fractions of the movement's clock; the adapted "
+        "row is scored on the trials not adapted on."
+    )
+    return "\n".join([*lines, "", note])
+
+
+def _pointing_adaptation(name: str) -> str:
+    results = load(name)
+    levels = list(results["adaptation_trials"])
+    best = results.get("recommended"), results.get("recommended_adapt")
+
+    def cell(scores: dict, method: str, level: str | None) -> str:
+        shown = f"{_pct(scores['accuracy'])} / {scores['error_mean_cm']:.0f} cm"
+        return f"**{shown}**" if (method, level) == best else shown
+
+    def title(level: str) -> str:
+        return "adapted on all (transductive)" if level == "all" else f"adapted on {level}"
+
+    lines = [
+        "| method | not adapted | "
+        + " | ".join(title(k) for k in levels)
+        + f" | adapting on {best[1]} (s) |",
+        "|---|---:|" + "---:|" * len(levels) + "---:|",
+    ]
+    for method, scores in results["methods"].items():
+        adapted = scores.get("adapted", {})
+        cells = [cell(adapted[k], method, k) if k in adapted else "" for k in levels]
+        seconds = f"{adapted[best[1]]['adapt_seconds']:.2f}" if best[1] in adapted else ""
+        lines.append(
+            f"| {_mark(method, results)} | {cell(scores, method, None)} | "
+            + " | ".join(cells)
+            + f" | {seconds} |"
+        )
+    note = (
+        "Accuracy over the 27 targets / mean distance from the true target; each test person "
+        "adapted on their first k unlabelled trials and scored on the others."
+    )
+    return "\n".join([*lines, "", note])
 
 
 def _pointing_synthesis(name: str) -> str:
@@ -127,6 +192,133 @@ def _pointing_synthesis(name: str) -> str:
             f"{scores['blend_cm']:.1f} | {scores['nearest_cm']:.1f} |"
         )
     return "\n".join(lines)
+
+
+# Labels of the grasp benchmark's variants of its recommended PHMM (the ablation).
+GRASP_VARIANTS = {
+    "phmm": "`phmm` (10 apertures + wrist, per person)",
+    "phmm_3_apertures": "3 published apertures + wrist",
+    "phmm_no_wrist": "no wrist",
+    "phmm_no_person": "no per-person standardisation",
+}
+
+
+def _grasp_name(method: str, results: dict, scores: dict) -> str:
+    told = " (told f)" if scores.get("told_fraction") else ""
+    return _mark(method, results) + told
+
+
+def _grasp_accuracies(early: dict, fractions: list) -> list[str]:
+    return [f"{100 * early[f]['accuracy']:.1f}" for f in fractions]
+
+
+def _grasp_lopo() -> str:
+    results = load("grasp")
+    fractions = [str(f) for f in results["fractions"]]
+    lines = [
+        "| method | "
+        + " | ".join(f"{float(f):.0%}".replace("%", " %") for f in fractions)
+        + " | edge error (mm) | predict (ms) |",
+        "|---|" + "---:|" * (len(fractions) + 2),
+    ]
+    for method, scores in results["methods"].items():
+        error = scores.get("size_error_mean_mm")
+        lines.append(
+            f"| {_grasp_name(method, results, scores)} | "
+            + " | ".join(_grasp_accuracies(scores["early_movement"], fractions))
+            + f" | {'' if error is None else f'{error:.1f}'} | {scores['predict_ms']:.2f} |"
+        )
+        if method in GRASP_VARIANTS and method != results.get("recommended"):
+            continue  # its adapted scores are in the ablation table
+        for level, adapted in scores.get("adapted", {}).items():
+            how = "all the person's trials (transductive)" if level == "all" else f"{level} trials"
+            lines.append(
+                f"| {_mark(method, results)}, adapted on {how} | "
+                + " | ".join(_grasp_accuracies(adapted["early_movement"], fractions))
+                + " | | |"
+            )
+    note = (
+        "Accuracy (%) over the 3 sizes at fractions of the reach (chance: 33 %); "
+        "adapted on 10: scored on the person's other trials."
+    )
+    return "\n".join([*lines, "", note, "", _provenance_line("grasp")])
+
+
+def _grasp_participants() -> str:
+    results = load("grasp")
+    people = list(next(iter(results["methods"].values()))["per_participant"])
+    lines = ["| method | " + " | ".join(people) + " |", "|---|" + "---:|" * len(people)]
+    for method, scores in results["methods"].items():
+        cells = [f"{100 * scores['per_participant'][p]['accuracy']:.1f}" for p in people]
+        lines.append(f"| {_grasp_name(method, results, scores)} | " + " | ".join(cells) + " |")
+    return "\n".join([*lines, "", "Accuracy (%) at 100 % of the reach, not adapted."])
+
+
+def _grasp_ablation() -> str:
+    results = load("grasp")
+    lines = [
+        "| variant | not adapted | adapted (all) | adapted (10) |",
+        "|---|---:|---:|---:|",
+    ]
+    for method, label in GRASP_VARIANTS.items():
+        scores = results["methods"].get(method)
+        if scores is None:
+            continue
+        adapted = scores.get("adapted", {})
+        cells = [
+            f"{100 * adapted[k]['accuracy']:.1f}" if k in adapted else "—" for k in ("all", "10")
+        ]
+        lines.append(f"| {label} | {100 * scores['accuracy']:.1f} | " + " | ".join(cells) + " |")
+    return "\n".join(lines)
+
+
+def _grasp_mixed() -> str:
+    results = load("grasp")
+    mixed = results["mixed_run"]
+    fractions = [str(f) for f in results["fractions"]]
+    lines = [
+        "| method | "
+        + " | ".join(f"{float(f):.0%}".replace("%", " %") for f in fractions)
+        + " | edge error (mm) |",
+        "|---|" + "---:|" * (len(fractions) + 1),
+    ]
+    for method, scores in mixed["methods"].items():
+        error = scores.get("size_error_mean_mm")
+        told = results["methods"].get(method, {})
+        lines.append(
+            f"| {_grasp_name(method, results, told)} | "
+            + " | ".join(_grasp_accuracies(scores["early_movement"], fractions))
+            + f" | {'' if error is None else f'{error:.1f}'} |"
+        )
+    source = f"*From `{mixed['command']}`; data in `docs/results/grasp.json`.*"
+    return "\n".join([*lines, "", source])
+
+
+def _grasp_published() -> str:
+    results = load("grasp")
+    fractions = results["fractions"]
+    lines = [
+        "| split | " + " | ".join(f"{float(f):.0%}".replace("%", " %") for f in fractions) + " |",
+        "|---|" + "---:|" * len(fractions),
+    ]
+    for split, values in results["published"].items():
+        lines.append(f"| {split} | " + " | ".join(f"{v:.1f}" for v in values) + " |")
+    return "\n".join(lines)
+
+
+def _grasp_synthesis() -> str:
+    synthesis = load("grasp")["synthesis"]
+    lines = [
+        "| held-out person | PHMM | average of S and L | nearest exemplar (L) |",
+        "|---|---:|---:|---:|",
+    ]
+    rows = [*synthesis["per_participant"].items(), ("mean", synthesis["mean"])]
+    for person, scores in rows:
+        lines.append(
+            f"| {person} | {scores['phmm']:.3f} | {scores['average_s_l']:.3f} | "
+            f"{scores['nearest_exemplar']:.3f} |"
+        )
+    return "\n".join([*lines, "", f"Eq. 3 error, {synthesis['units']}."])
 
 
 def _lasa_synthesis() -> str:
@@ -215,24 +407,81 @@ def _reproduce_noise() -> str:
 
 def _readme_headline() -> str:
     lopo, mixed = load("pointing"), load("pointing-thesis")
-    lasa, paper = load("lasa"), load("reproduce")
+    lasa, paper, grasp = load("lasa"), load("reproduce"), load("grasp")
 
-    def best_baseline(results: dict, ours: tuple[str, ...]) -> tuple[str, float]:
-        others = {m: s["accuracy"] for m, s in results["methods"].items() if m not in ours}
-        name = max(others, key=others.get)
+    def best_peer(methods: dict, score, ours: str, lower: bool = False) -> tuple[str, float]:
+        """The best method that is not ours nor a PHMM of ours, by ``score(scores)``."""
+        others = {
+            m: score(s)
+            for m, s in methods.items()
+            if m != ours and not m.startswith("phmm") and score(s) is not None
+        }
+        name = (min if lower else max)(others, key=others.get)
         return name, others[name]
 
-    phmm_names = ("phmm_pipeline", "phmm_personal", "phmm_defaults")
-    rows = []
-    for results, title, ours in (
-        (lopo, "new people (leave one out)", "phmm_pipeline"),
-        (mixed, "people mixed, calibrated per person", "phmm_personal"),
-    ):
-        name, accuracy = best_baseline(results, phmm_names)
-        rows.append(
-            f"| [People pointing](docs/benchmarks/pointing.md), {title} | target accuracy | "
-            f"**{_pct(results['methods'][ours]['accuracy'])}** | {_pct(accuracy)} ({name}) |"
+    def row(page: str, title: str, measure: str, ours, peer, shown, lower=False) -> str:
+        better = ours[1] < peer[1] if lower else ours[1] > peer[1]
+        value = f"**{shown(ours[1])}**" if better else shown(ours[1])
+        return (
+            f"| [{page}](docs/benchmarks/{page.split()[-1]}.md), {title} | {measure} | "
+            f"{value} ({ours[0]}) | {shown(peer[1])} ({peer[0]}) |"
         )
+
+    def accuracy(scores: dict) -> float:
+        return scores["accuracy"]
+
+    def adapted(scores: dict) -> float | None:
+        return scores.get("adapted", {}).get(level, {}).get("accuracy")
+
+    def early(scores: dict) -> float:
+        return scores["early_movement"]["0.5"]["angle_median_deg"]
+
+    ours, level = lopo["recommended"], lopo["recommended_adapt"]
+    methods, page = lopo["methods"], "People pointing"
+    rows = [
+        row(
+            page,
+            "new people (leave one out)",
+            "target accuracy",
+            (ours, accuracy(methods[ours])),
+            best_peer(methods, accuracy, ours),
+            _pct,
+        ),
+        row(
+            page,
+            f"new people, adapted on {level} unlabelled trials",
+            "target accuracy",
+            (ours, adapted(methods[ours])),
+            best_peer(methods, adapted, ours),
+            _pct,
+        ),
+        row(
+            page,
+            "new people, early: at 50 % of the movement",
+            "median angle",
+            (ours, early(methods[ours])),
+            best_peer(methods, early, ours, lower=True),
+            lambda x: f"{x:.1f}°",
+            lower=True,
+        ),
+        row(
+            page,
+            "people mixed, calibrated per person",
+            "target accuracy",
+            ("phmm_personal", accuracy(mixed["methods"]["phmm_personal"])),
+            best_peer(mixed["methods"], accuracy, mixed.get("recommended") or ""),
+            _pct,
+        ),
+    ]
+    ours, methods = grasp["recommended"], grasp["methods"]
+    peer = best_peer(methods, accuracy, ours)
+    shown = f"{_pct(accuracy(methods[ours]))} / {_pct(methods[ours]['adapted']['10']['accuracy'])}"
+    shown = f"**{shown}**" if methods[ours]["accuracy"] > peer[1] else shown
+    rows.append(
+        "| [People grasping](docs/benchmarks/grasping.md), new people (leave one out), 3 sizes "
+        "| size accuracy, whole reach: not adapted / adapted on 10 unlabelled trials | "
+        f"{shown} ({ours}) | {_pct(peer[1])} ({peer[0]}; no adaptation) |"
+    )
     methods = [m for m in lasa if isinstance(lasa[m], dict) and "rmse_mean" in lasa[m]]
     ours = min((m for m in methods if m.startswith("phmm")), key=lambda m: lasa[m]["rmse_mean"])
     peer = min((m for m in methods if not m.startswith("phmm")), key=lambda m: lasa[m]["rmse_mean"])
@@ -310,8 +559,15 @@ TABLES: dict[str, Callable[[], str]] = {
     "pointing-lopo": lambda: _pointing_recognition("pointing"),
     "pointing-lopo-participants": lambda: _pointing_participants("pointing"),
     "pointing-lopo-early": lambda: _pointing_early("pointing"),
+    "pointing-lopo-adaptation": lambda: _pointing_adaptation("pointing"),
     "pointing-lopo-synthesis": lambda: _pointing_synthesis("pointing"),
     "pointing-thesis": lambda: _pointing_recognition("pointing-thesis"),
+    "grasp-lopo": _grasp_lopo,
+    "grasp-lopo-participants": _grasp_participants,
+    "grasp-lopo-ablation": _grasp_ablation,
+    "grasp-mixed": _grasp_mixed,
+    "grasp-published": _grasp_published,
+    "grasp-synthesis": _grasp_synthesis,
     "lasa-synthesis": _lasa_synthesis,
     "lasa-recognition": _lasa_recognition,
     "reproduce-summary": _reproduce_summary,
@@ -385,7 +641,7 @@ def _versions() -> dict:
     return versions
 
 
-def record(name: str, source: Path, command: str) -> Path:
+def record(name: str, source: Path, command: str, attach: list[tuple[str, Path, str]] = ()) -> Path:
     """Copy a benchmark's ``results.json`` to ``docs/results/NAME.json`` with its provenance.
 
     Parameters
@@ -396,6 +652,9 @@ def record(name: str, source: Path, command: str) -> Path:
         The ``results.json`` the benchmark command wrote.
     command : str
         The command that wrote it, as a reader would type it.
+    attach : list of (key, path, command)
+        Other runs of the same benchmark (another protocol) whose ``methods`` are kept
+        under ``key`` with the command that wrote them.
 
     Returns
     -------
@@ -405,7 +664,8 @@ def record(name: str, source: Path, command: str) -> Path:
     results = json.loads(Path(source).read_text())
     for key in HEAVY.get(name, []):
         results.pop(key, None)
-    seconds = results.get("seconds", results.get("runtime_seconds"))
+    run = results.get("run", {})  # when, where and how long, if the benchmark says
+    seconds = results.get("seconds", results.get("runtime_seconds", run.get("seconds")))
     if seconds is None:
         timings = results.get("timings", {})
         stages = timings.get("stages_s", timings)
@@ -416,10 +676,20 @@ def record(name: str, source: Path, command: str) -> Path:
         "date": stamp.isoformat(timespec="seconds"),
         "hardware": _hardware(),
         # The versions the benchmark itself recorded win over those seen now.
-        "versions": {**_versions(), **results.get("versions", {})},
+        "versions": {
+            name: version
+            for name, version in {
+                **_versions(),
+                **results.get("versions", {}),
+                **run.get("versions", {}),
+            }.items()
+            if version is not None
+        },
         "seconds": float(seconds),
         "quick": bool(results.get("quick") or results.get("mode") == "quick"),
     }
+    for key, path, other in attach:
+        results[key] = {"command": other, "methods": json.loads(Path(path).read_text())["methods"]}
     RESULTS.mkdir(exist_ok=True)
     out = RESULTS / f"{name}.json"
     out.write_text(json.dumps(results, indent=1) + "\n")
@@ -434,11 +704,15 @@ def main(argv: list[str] | None = None) -> int:
     recording.add_argument("name")
     recording.add_argument("source", type=Path)
     recording.add_argument("--command", required=True, dest="run_command")
+    recording.add_argument(
+        "--attach", nargs=3, action="append", default=[], metavar=("KEY", "SOURCE", "COMMAND"),
+        help="keep another run's methods under KEY (e.g. the same benchmark's other protocol)",
+    )  # fmt: skip
     commands.add_parser("write", help="rewrite every results block from the JSON")
     commands.add_parser("check", help="fail if a results block differs from its JSON")
     args = parser.parse_args(argv)
     if args.command == "record":
-        print(record(args.name, args.source, args.run_command))
+        print(record(args.name, args.source, args.run_command, args.attach))
     elif args.command == "write":
         for path in pages():
             text = path.read_text()

@@ -23,9 +23,10 @@ import results_tables  # noqa: E402
 # Pages whose every table holds results: each table must come from a results block.
 RESULT_PAGES = [
     "README.md",
-    *(f"docs/benchmarks/{p}.md" for p in ("lasa", "pointing", "reproduce")),
+    *(f"docs/benchmarks/{p}.md" for p in ("grasping", "lasa", "pointing", "reproduce", "robot")),
 ]
-RESULT_PAGES += ["docs/benchmarks/robot.md"]
+# Tables that describe rather than report: the README's extras, a benchmark's methods.
+DESCRIPTIVE_TABLES = {"| extra | adds | for |", "| name | what it is |"}
 
 
 def test_every_results_block_equals_what_its_json_makes():
@@ -55,20 +56,19 @@ def test_result_tables_are_generated_not_typed(page):
         elif current:
             tables.append(current)
             current = []
-    # The README's installation table lists extras, not results.
-    typed = [table[0] for table in tables if table[0] != "| extra | adds | for |"]
+    typed = [table[0] for table in tables if table[0] not in DESCRIPTIVE_TABLES]
     assert typed == [], f"{page} has a table typed by hand: {typed}"
 
 
 def test_recorded_results_say_how_they_were_made():
     files = sorted((DOCS / "results").glob("*.json"))
-    assert {f.stem for f in files} >= {"lasa", "pointing", "pointing-thesis", "reproduce"}
+    assert {f.stem for f in files} >= {"grasp", "lasa", "pointing", "pointing-thesis", "reproduce"}
     for path in files:
-        if path.stem == "grasp":
-            continue  # recorded by its own benchmark
         provenance = json.loads(path.read_text())["provenance"]
-        assert {"command", "date", "hardware", "versions", "quick"} <= set(provenance), path.name
+        needed = {"command", "date", "hardware", "versions", "seconds", "quick"}
+        assert needed <= set(provenance), path.name
         assert provenance["command"].startswith("phmm "), path.name
+        assert not FORBIDDEN["machine load"].search(json.dumps(provenance)), path.name
         assert path.stat().st_size < 200_000, f"{path.name} is not small"
 
 
@@ -117,7 +117,9 @@ FORBIDDEN = {
     "an issue number": re.compile(r"\bissues? \d", re.I),
     "a commit hash": re.compile(r"\b[0-9a-f]{40}\b"),
     "machine load": re.compile(
-        r"load average|\bat load \d|shared machine|other jobs? running", re.I
+        r"load average|\bat load \d|shared machine|shared \d-core|shared cores|"
+        r"other jobs? running|shared with other jobs",
+        re.I,
     ),
 }
 SKIP_DIRS = {"_build", "api", "auto_examples", "__pycache__", "results", "figures"}
