@@ -54,8 +54,12 @@ docs-test: $(STAMP)
 	$(BIN)/python -m pytest -q $(PYTEST_ARGS) tests/test_docs.py tests/test_docs_browser.py
 
 # Run the benchmarks again and refresh the JSON under docs/results/ and the tables made
-# from it. The pointing capture is not bundled: POINTING_DATA names its folder.
+# from it. Neither capture of people is bundled: POINTING_DATA names the pointing
+# capture's folder, GRASP_DATA the reach-to-grasp one's (the folder holding dataset/);
+# the grasp benchmark is skipped, with a message, while GRASP_DATA is unset or absent
+# (it uses every participant folder it finds: the recorded run had P1-P5 only).
 POINTING_DATA ?= ../shared/data/vr-pointing
+GRASP_DATA    ?=
 RESULTS_TMP   := results/docs
 results: $(STAMP)
 	$(BIN)/phmm reproduce --out $(RESULTS_TMP)/reproduce --no-progress
@@ -72,6 +76,17 @@ results: $(STAMP)
 	$(BIN)/python docs/results_tables.py record pointing-thesis \
 		$(RESULTS_TMP)/pointing-thesis/results.json \
 		--command "phmm benchmark pointing --data $(POINTING_DATA) --protocol thesis"
+	@if [ -z "$(GRASP_DATA)" ] || [ ! -d "$(GRASP_DATA)" ]; then \
+		echo "skipping the grasp benchmark: set GRASP_DATA to the reach-to-grasp capture's folder"; \
+	else \
+		$(BIN)/phmm benchmark grasp --data $(GRASP_DATA) --out $(RESULTS_TMP)/grasp && \
+		$(BIN)/phmm benchmark grasp --data $(GRASP_DATA) --protocol mixed \
+			--out $(RESULTS_TMP)/grasp-mixed && \
+		$(BIN)/python docs/results_tables.py record grasp $(RESULTS_TMP)/grasp/results.json \
+			--command "phmm benchmark grasp --data $(GRASP_DATA)" \
+			--attach mixed_run $(RESULTS_TMP)/grasp-mixed/results.json \
+			"phmm benchmark grasp --data $(GRASP_DATA) --protocol mixed"; \
+	fi
 	$(BIN)/phmm robot-demo --out $(RESULTS_TMP)/robot
 	$(BIN)/python docs/results_tables.py record robot $(RESULTS_TMP)/robot/results.json \
 		--command "phmm robot-demo"
