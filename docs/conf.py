@@ -50,9 +50,6 @@ exclude_patterns = [
 # The API pages (docs/api) are written by api_pages.py on every build.
 templates_path = ["_templates"]
 
-# Pages the other parts of the project contribute; their toctree entries are added with them.
-_OPTIONAL_PAGES = ["parallel.md"]
-exclude_patterns += [page for page in _OPTIONAL_PAGES if not (DOCS / page).exists()]
 
 myst_enable_extensions = ["dollarmath", "colon_fence", "deflist"]
 myst_heading_anchors = 3

@@ -407,7 +407,8 @@ class MovementRecognizer(ClassifierMixin, ParamsMixin):
             most of the time, so processes (joblib's loky, kept warm between
             calls; the models reach each once per worker lifetime), not
             threads. A batch too small to pay for them is recognized in this
-            process; inside a Dask worker, serially (see docs/parallel.md).
+            process; inside a Dask worker, serially (the manual's page on
+            parallel and cluster runs).
         client : dask.distributed.Client, optional
             Recognize on this Dask cluster instead: the models are sent once
             per client, the sequences in chunks.
