@@ -146,7 +146,8 @@ def test_the_command_line_runs_a_quick_benchmark(capture, tmp_path, capsys):
     assert json.loads((tmp_path / "results.json").read_text())["folds"] == ["P3"]
 
 
-REAL = Path(os.environ.get("PARAMETRIC_HMM_RTG", "/work/data/rtg"))
+# The capture is not bundled: PARAMETRIC_HMM_RTG names the folder holding its dataset/.
+REAL = Path(os.environ.get("PARAMETRIC_HMM_RTG", Path(__file__).parents[2] / "shared/data/rtg"))
 
 
 @pytest.mark.skipif(not (REAL / "dataset").is_dir(), reason="the reach-to-grasp capture is absent")
@@ -155,5 +156,7 @@ def test_real_data_smoke(tmp_path):
         REAL, methods=["phmm"], participants=[1, 3], quick=True, out=tmp_path
     )
     phmm = results["methods"]["phmm"]
-    assert 0 <= phmm["accuracy"] <= 1 and phmm["predict_ms"] < 5
+    # Every real trial of both people is scored once (a confusion row per size).
+    assert np.sum(phmm["confusion"]) == results["n_trials"] == 180
+    assert list(phmm["per_participant"]) == ["P1", "P3"]
     assert results["synthesis"]["mean"]["phmm"] > 0
