@@ -515,21 +515,9 @@ def _readme_headline() -> str:
 
 
 def _robot_methods() -> str:
-    results = load("robot")
-    lines = [
-        "| movement | method | reach error, mean / max (cm) | grasp success "
-        "| within joint limits | peak jerk, median (rad/s³) |",
-        "|---|---|---|---|---|---|",
-    ]
-    for kind, methods in results["summary"].items():
-        for name, entry in methods.items():
-            success = f"{entry['grasp_success']:.0%}" if "grasp_success" in entry else "-"
-            lines.append(
-                f"| {kind} | {results['methods'][name]} | "
-                f"{entry['reach_error_cm_mean']:.2f} / {entry['reach_error_cm_max']:.2f} | "
-                f"{success} | {entry['within_limits']:.0%} | {entry['peak_jerk_median']:.0f} |"
-            )
-    return "\n".join([*lines, "", _provenance_line("robot")])
+    from parametric_hmm.experiments.robot.demo import methods_table
+
+    return "\n".join([*methods_table(load("robot")), "", _provenance_line("robot")])
 
 
 def _robot_session() -> str:

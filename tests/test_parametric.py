@@ -334,7 +334,9 @@ def test_deprecated_names_still_work_and_say_what_replaces_them(toy_point_model)
         assert toy_point_model.n_parameters == toy_point_model.n_setting_dims == 2
     sequences, settings = training_set(repetitions=2)
     model = ph.ParametricHMM(n_states=10, min_duration=8, max_duration=12)
-    with pytest.warns(DeprecationWarning, match=r"fit\(sequences, settings\)"):
+    with pytest.warns(
+        DeprecationWarning, match=r"fit\(parameters=...\) is deprecated: use settings="
+    ):
         model.fit(sequences, parameters=settings)
     same = ph.ParametricHMM(n_states=10, min_duration=8, max_duration=12)
     same.fit(sequences, settings)

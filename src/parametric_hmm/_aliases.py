@@ -17,7 +17,7 @@ import sys
 import types
 import warnings
 
-__all__ = ["ALIASES", "deprecated_name", "install", "renamed", "renamed_keyword"]
+__all__ = ["ALIASES", "deprecated_name", "install", "renamed_keyword"]
 
 ALIASES = {
     "arrays": ("_validation", "preprocessing.settings"),
@@ -116,24 +116,22 @@ def deprecated_name(old: str, new: str, stacklevel: int = 3) -> None:
     )
 
 
-def renamed(value, old_value, old: str, new: str):
-    """``value``, or the value given under the deprecated keyword ``old`` (with a warning)."""
-    if old_value is None:
-        return value
-    deprecated_name(old, new, stacklevel=4)
-    return old_value if value is None else value
-
-
 def renamed_keyword(old: str, new: str):
     """Decorator: accept the deprecated keyword ``old`` of a function as ``new`` (warning)."""
 
     def decorate(function):
+        # A constructor is named by its class, anything else by its own name.
+        qualname = function.__qualname__
+        name = (
+            qualname[: -len(".__init__")] if qualname.endswith(".__init__") else function.__name__
+        )
+
         @functools.wraps(function)
         def wrapper(*args, **kwargs):
             if old in kwargs:
                 if new in kwargs:
-                    raise TypeError(f"{function.__name__} got both {new}= and its old name {old}=")
-                deprecated_name(f"{function.__name__}({old}=...)", f"{new}=")
+                    raise TypeError(f"{name} got both {new}= and its old name {old}=")
+                deprecated_name(f"{name}({old}=...)", f"{new}=")
                 kwargs[new] = kwargs.pop(old)
             return function(*args, **kwargs)
 

@@ -27,7 +27,7 @@ from pathlib import Path
 
 import numpy as np
 
-from .._aliases import deprecated_name, renamed
+from .._aliases import deprecated_name, renamed_keyword
 from ..preprocessing.settings import group_settings
 from ._set_checks import (
     check_columns,
@@ -58,6 +58,7 @@ class MovementSet:
     settings : array-like of shape (K, d) or (K,)
         Setting of each sequence (e.g. table-top x, y in metres); a 1-D
         array is read as d = 1. d = 0 (shape (K, 0)) means no setting.
+        (``parameters=`` is its deprecated name.)
     rate : float or array-like of shape (K,)
         Frame rate in Hz, one for all sequences or one per sequence.
     point_names : sequence of str, optional
@@ -79,8 +80,6 @@ class MovementSet:
     metadata : mapping, optional
         Facts about the whole set (source, seed, units, ...), JSON
         serialisable. Copied.
-    parameters : array-like, optional
-        Deprecated name of ``settings`` (warns).
 
     Attributes
     ----------
@@ -106,6 +105,7 @@ class MovementSet:
     set. ``a + b`` concatenates.
     """
 
+    @renamed_keyword("parameters", "settings")
     def __init__(
         self,
         sequences: Sequence,
@@ -119,9 +119,7 @@ class MovementSet:
         units: str = "",
         subjects: Sequence[str] | None = None,
         metadata: Mapping | None = None,
-        parameters=None,
     ) -> None:
-        settings = renamed(settings, parameters, "MovementSet(parameters=...)", "settings")
         if settings is None or rate is None:
             raise TypeError("a MovementSet needs the settings and the rate of its sequences.")
         self._sequences = check_sequences(sequences)
@@ -305,6 +303,7 @@ class MovementSet:
 
     # -------------------------------------------------------------- deriving
 
+    @renamed_keyword("parameter", "setting")
     def select(
         self,
         label: str | Iterable[str] | None = None,
@@ -312,7 +311,6 @@ class MovementSet:
         *,
         atol: float = 1e-9,
         subject: str | None = None,
-        parameter=None,
     ) -> MovementSet:
         """The sequences of given type(s), setting and subject, as a new set.
 
@@ -322,13 +320,12 @@ class MovementSet:
             Keep sequences with this label (or any of these labels).
         setting : array-like of shape (d,), optional
             Keep sequences whose setting equals this one within ``atol``
-            (per component, in the units of the settings).
+            (per component, in the units of the settings); ``parameter=`` is
+            its deprecated name.
         atol : float, default 1e-9
             Tolerance for ``setting``.
         subject : str, optional
             Keep sequences of this subject.
-        parameter : array-like of shape (d,), optional
-            Deprecated name of ``setting``.
 
         Returns
         -------
@@ -340,7 +337,6 @@ class MovementSet:
             If nothing matches (the message lists what there is), or
             ``setting`` has the wrong length.
         """
-        setting = renamed(setting, parameter, "select(parameter=...)", "select(setting=...)")
         keep = np.ones(len(self), dtype=bool)
         if label is not None:
             wanted = {label} if isinstance(label, str) else set(label)

@@ -15,6 +15,7 @@ import warnings
 
 import numpy as np
 
+from .._aliases import renamed_keyword
 from .._validation import check_frames
 from ..base import ParamsMixin
 from ..exceptions import NotFittedError
@@ -92,6 +93,7 @@ class ExemplarModel(ParamsMixin):
             tol=self.tol,
         )
 
+    @renamed_keyword("parameters", "settings")
     def fit(
         self,
         sequences,
@@ -101,7 +103,6 @@ class ExemplarModel(ParamsMixin):
         rate=None,
         progress: bool = False,
         n_jobs: int | None = None,
-        parameters=None,
     ) -> ExemplarModel:
         """Train the global and the synchronized exemplar models.
 
@@ -110,7 +111,7 @@ class ExemplarModel(ParamsMixin):
         sequences : list of arrays of shape (n_frames_k, n_dims), or a MovementSet
             A MovementSet supplies its settings, rate and point names.
         settings : array of shape (K, d), d in 1..3
-            The setting of every sequence.
+            The setting of every sequence (``parameters=`` is its deprecated name).
         groups : int array of shape (K,), optional
             Exemplar of every sequence; by default sequences with settings
             within ``setting_tol`` form one exemplar.
@@ -122,24 +123,14 @@ class ExemplarModel(ParamsMixin):
             Show a progress bar over the exemplars.
         n_jobs : int, optional
             Overrides the constructor's ``n_jobs`` for this call.
-        parameters : array of shape (K, d), optional
-            Deprecated name of ``settings``.
 
         Returns
         -------
         self
         """
         check_hyperparameters(self)
-        if parameters is not None:
-            warnings.warn(
-                "fit(parameters=...) is deprecated: pass the settings as fit(sequences, settings).",
-                DeprecationWarning,
-                stacklevel=2,
-            )
-            settings = parameters if settings is None else settings
-        parameters = settings
         n_jobs = self.n_jobs if n_jobs is None else n_jobs
-        data = training_data(sequences, parameters, groups, rate, self.setting_tol)
+        data = training_data(sequences, settings, groups, rate, self.setting_tol)
         normalised = self._normalise_all(data.sequences)
         global_model = self.base_model()
         global_model.fit(normalised, n_jobs=n_jobs)

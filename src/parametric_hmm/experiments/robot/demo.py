@@ -256,8 +256,8 @@ def _version() -> str:
     return parametric_hmm.__version__
 
 
-def format_report(results: dict) -> str:
-    """The robot demo's results as Markdown tables (what ``phmm robot-demo`` prints)."""
+def methods_table(results: dict) -> list[str]:
+    """Lines of the Markdown table of every movement and method of a robot demo's results."""
     lines = [
         "| movement | method | reach error, mean / max (cm) | grasp success "
         "| within joint limits | peak jerk, median (rad/s³) |",
@@ -271,6 +271,12 @@ def format_report(results: dict) -> str:
                 f"{entry['reach_error_cm_mean']:.2f} / {entry['reach_error_cm_max']:.2f} | "
                 f"{success} | {entry['within_limits']:.0%} | {entry['peak_jerk_median']:.0f} |"
             )
+    return lines
+
+
+def format_report(results: dict) -> str:
+    """The robot demo's results as Markdown tables (what ``phmm robot-demo`` prints)."""
+    lines = methods_table(results)
     session = results["session"]
     lines += [
         "",
