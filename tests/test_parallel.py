@@ -2,6 +2,7 @@
 a script without a main guard, from standard input and in IPython."""
 
 import os
+import signal
 import subprocess
 import sys
 import threading
@@ -209,6 +210,38 @@ def _pid(shared, chunk):
 def test_map_chunks_in_processes_runs_on_worker_processes_given_a_chunk_size():
     pids = map_chunks(_pid, list(range(8)), n_jobs=2, prefer="processes", chunk_size=1)
     assert set(pids) - {os.getpid()}
+
+
+def _die_once(marker_folder, chunk):
+    """Kills the worker process that first runs item 0 (never the calling process)."""
+    folder, caller = marker_folder
+    marker = os.path.join(folder, "died")
+    if 0 in chunk and os.getpid() != caller and not os.path.exists(marker):
+        open(marker, "w").close()
+        os.kill(os.getpid(), signal.SIGKILL)
+    return [(item, os.getpid()) for item in chunk]
+
+
+def _always_die(caller, chunk):
+    if os.getpid() != caller:
+        os.kill(os.getpid(), signal.SIGKILL)
+    return list(chunk)
+
+
+def test_a_worker_process_killed_mid_call_loses_and_doubles_nothing(tmp_path):
+    items = list(range(12))
+    results = map_chunks(
+        _die_once, items, shared=(str(tmp_path), os.getpid()), n_jobs=2, prefer="processes",
+        chunk_size=1,
+    )  # fmt: skip
+    assert (tmp_path / "died").exists()  # the worker did die, and the call went on
+    assert [item for item, _ in results] == items
+
+
+def test_workers_that_keep_dying_fail_the_call_with_what_to_do():
+    with pytest.raises(RuntimeError, match=r"died 3 times in one call.*n_jobs=1"):
+        map_chunks(_always_die, [1, 2], shared=os.getpid(), n_jobs=2, prefer="processes",
+                   chunk_size=1)  # fmt: skip
 
 
 def test_map_chunks_in_processes_stays_in_this_process_for_work_too_small_to_pay():

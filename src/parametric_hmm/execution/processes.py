@@ -8,6 +8,11 @@ stopped after :data:`IDLE_TIMEOUT` seconds without work). The shared object
 travels as a :class:`~parametric_hmm.execution.shared.SharedRef`, so it
 reaches each worker once per worker lifetime.
 
+The calling process is one of the ``n_jobs`` workers: ``n_jobs = N`` runs
+N - 1 worker processes, and the caller takes chunks from the same queue
+whenever it would otherwise wait. So N cores run N computations, and a call
+that has to start workers pays for N - 1 starts, not N.
+
 How a call runs is decided from its measured cost. The calling process
 computes the first two items itself (the probe); the smaller CPU time of the
 two gives the per-item cost ``c`` of the call (the first item of a process
@@ -15,31 +20,44 @@ also pays for loading the compiled kernels); then
 
 * the rest is computed in the calling process too when it is less work
   than :data:`MIN_PARALLEL_SECONDS` (warm workers), or, without warm
-  workers, when starting N of them would cost more than they give: they
-  spend :data:`START_CPU_SECONDS` each, so N workers finish ``W`` seconds of
-  work sooner only if ``W > N * START_CPU_SECONDS / (N - 1)`` (3 s for 2);
-* otherwise chunks of at least :data:`MIN_CHUNK_SECONDS` of work go to the
-  workers, at most :data:`IN_FLIGHT` per worker at a time, so that each
-  always has its next chunk. While freshly started workers import the
-  library, the calling process keeps taking chunks itself, until the first
-  worker result arrives.
+  workers, when it is less than :data:`START_CPU_SECONDS`: a worker that
+  starts on a free core while the caller works joins after that long, so
+  with N - 1 of them ``W`` seconds of work take ``(W + (N - 1) S) / N``,
+  less than ``W`` only if ``W > S``;
+* otherwise chunks of at least :data:`MIN_CHUNK_SECONDS` of work are handed
+  out, at most :data:`IN_FLIGHT` per worker process at a time, so that each
+  always has its next chunk; the caller computes the others.
+
+With an explicit ``chunk_size`` the items are not probed, the workers are
+always started, and the caller takes chunks only once a worker's first
+result has arrived (so the workers are certain to be used).
+
+A worker process that dies (killed, out of memory) breaks loky's executor;
+the chunks it held, and the others not yet returned, are handed to a fresh
+executor, up to :data:`RESTARTS` times per call. Every chunk's result is
+kept once, by its position, so nothing is lost or doubled.
 """
 
 from __future__ import annotations
 
+import atexit
 import math
+import threading
 import time
+from collections import deque
 from concurrent.futures import FIRST_COMPLETED, wait
+from concurrent.futures.process import BrokenProcessPool
 from typing import Any
 
 from .shared import publish, resolve
-from .tasks import CHUNKS_PER_WORKER, checked_chunk
+from .tasks import checked_chunk
 
 __all__ = [
     "IDLE_TIMEOUT",
     "IN_FLIGHT",
     "MIN_CHUNK_SECONDS",
     "MIN_PARALLEL_SECONDS",
+    "RESTARTS",
     "START_CPU_SECONDS",
     "map_in_processes",
     "shutdown",
@@ -56,58 +74,99 @@ MIN_PARALLEL_SECONDS = 0.02
 hands out chunks at about 0.3 ms each and gathers results at about as much."""
 
 START_CPU_SECONDS = 1.5
-"""CPU seconds a worker process spends before its first result: an interpreter,
-the library (1.0-1.4 s measured on a 2-core machine) and loading its compiled
-kernels (0.2-0.7 s)."""
+"""Seconds a worker process takes before its first result: an interpreter, the
+library and loading its compiled kernels (``benchmarks/bench_parallel.py``
+measures it as the first call's overhead)."""
 
 MIN_CHUNK_SECONDS = 0.01
 """Least work per chunk: its hand-off (pickling the chunk and its results, two
 messages) costs under 1 ms, which keeps the fixed cost under 10 % of the work."""
 
 IN_FLIGHT = 2
-"""Chunks handed to each worker at once: one it works on, one waiting."""
+"""Chunks handed to each worker process at once: one it works on, one waiting."""
+
+GUIDED = 2
+"""A worker process's chunk is the remaining items over this many per worker."""
+
+RESTARTS = 2
+"""Fresh executors a call may start after worker processes died, before it gives up."""
 
 _ONE_THREAD = {name: "1" for name in ("OMP_NUM_THREADS", "OPENBLAS_NUM_THREADS", "MKL_NUM_THREADS")}
 """Each worker process is one core's worth: its BLAS runs one thread (as in joblib)."""
 
 _LAST_CALL: dict[str, Any] = {}
+_STOP_AT_EXIT: list[bool] = []
 
 
 def map_in_processes(function, shared: Any, items: list, n_workers: int, chunk_size, bar):
-    """``function(shared, chunk)`` over ``items`` on ``n_workers`` processes; results in order.
+    """``function(shared, chunk)`` over ``items`` on ``n_workers`` (> 1) workers, results in order.
 
+    The workers are this process and ``n_workers - 1`` worker processes.
     ``chunk_size`` fixes the items per chunk (then the items are not probed
-    and the workers are always used); ``bar`` counts completed items.
+    and the worker processes are always used); ``bar`` counts completed items.
     """
-    if chunk_size is None:
-        first, costs = [], []
-        for item in items[:PROBE]:
-            start = time.thread_time()
-            first += checked_chunk(function(shared, [item]), 1)
-            costs.append(time.thread_time() - start)
-            bar.update(1)
-        cost, rest = min(costs), items[PROBE:]
-        warm = _is_warm(n_workers)
-        least = MIN_PARALLEL_SECONDS if warm else _least_work_to_start(n_workers)
-        if not rest or cost * len(rest) < least:
-            return first + _serially(function, shared, rest, bar)
-        chunk_size = _chunk_size(len(rest), n_workers, cost)
-    else:
-        first, rest, warm = [], items, _is_warm(n_workers)
-    chunks = [rest[a : a + chunk_size] for a in range(0, len(rest), chunk_size)]
-    return first + _run(function, shared, chunks, n_workers, help_start=not warm, bar=bar)
+    n_processes = n_workers - 1
+    if chunk_size is not None:
+        return _run(function, shared, items, n_processes, Chunks(len(items), chunk_size), bar)
+    first, costs = [], []
+    for item in items[:PROBE]:
+        start = time.thread_time()
+        first += checked_chunk(function(shared, [item]), 1)
+        costs.append(time.thread_time() - start)
+        bar.update(1)
+    cost, rest = min(costs), items[PROBE:]
+    warm = _is_warm(n_processes)
+    if not rest or cost * len(rest) < (MIN_PARALLEL_SECONDS if warm else START_CPU_SECONDS):
+        results = first + _serially(function, shared, rest, bar)
+        if not warm:
+            _start(shared, n_processes)
+        return results
+    least = math.ceil(MIN_CHUNK_SECONDS / max(cost, 1e-9))
+    chunks = Chunks(len(rest), least, n_workers=n_workers, caller_helps=True)
+    return first + _run(function, shared, rest, n_processes, chunks, bar)
 
 
-def _least_work_to_start(n_workers: int) -> float:
-    """Seconds of work for which starting ``n_workers`` (> 1) processes pays."""
-    return START_CPU_SECONDS * n_workers / (n_workers - 1)
+class Chunks:
+    """Which items go next, and to whom: the slices of a call, handed out as asked for.
 
+    With ``n_workers``, chunks shrink as the work does (guided scheduling:
+    a worker process's chunk is the remaining items over
+    :data:`GUIDED` per worker, never under ``least``), so that the last
+    chunks, which decide when the call ends, are small; a worker process gets
+    chunks of ``least`` items until one of them has returned a result (one that
+    is still starting could otherwise hold a large share of the work). The
+    caller's own chunks are always ``least`` items, so that it comes back
+    often to hand out work. Without ``n_workers`` every chunk has ``least``
+    items, and with ``caller_helps=False`` the caller takes chunks only once a
+    worker process's first result has arrived. Slices given back (lost with a
+    dead worker) are handed out again first.
+    """
 
-def _chunk_size(n_items: int, n_workers: int, cost: float) -> int:
-    """Items per chunk: :data:`CHUNKS_PER_WORKER` chunks per worker, none under
-    :data:`MIN_CHUNK_SECONDS` of work."""
-    balanced = math.ceil(n_items / (CHUNKS_PER_WORKER * n_workers))
-    return max(1, balanced, math.ceil(MIN_CHUNK_SECONDS / max(cost, 1e-9)))
+    def __init__(self, n_items: int, least: int, *, n_workers: int = 0, caller_helps=False):
+        self.n_items, self.least, self.n_workers = n_items, max(1, least), n_workers
+        self.caller_helps = caller_helps
+        self.cut = 0
+        self.workers_alive = False
+        self.returned: deque[slice] = deque()
+
+    def left(self) -> bool:
+        """Whether any slice is still to be handed out."""
+        return bool(self.returned) or self.cut < self.n_items
+
+    def next(self, *, for_caller: bool = False) -> slice:
+        """The next slice, for a worker process or for the calling process."""
+        if self.returned:
+            return self.returned.popleft()
+        size = self.least
+        if self.n_workers and self.workers_alive and not for_caller:
+            size = max(size, math.ceil((self.n_items - self.cut) / (GUIDED * self.n_workers)))
+        chunk = slice(self.cut, min(self.n_items, self.cut + size))
+        self.cut = chunk.stop
+        return chunk
+
+    def give_back(self, chunks) -> None:
+        """Slices lost with a worker: handed out again before any other."""
+        self.returned.extendleft(sorted(chunks, key=lambda s: s.start, reverse=True))
 
 
 def _serially(function, shared, items, bar) -> list:
@@ -116,38 +175,79 @@ def _serially(function, shared, items, bar) -> list:
     return results
 
 
-def _run(function, shared, chunks, n_workers, *, help_start, bar) -> list:
-    """The chunks on the workers (and in this process while they start)."""
-    executor = _executor(n_workers)
-    ref = publish(shared)
-    results: list = [None] * len(chunks)
+def _run(function, shared, items, n_processes, chunks: Chunks, bar) -> list:
+    """The items on the worker processes and in this process; results in item order.
+
+    The caller takes a chunk itself whenever no worker result is ready (see
+    :class:`Chunks` for when it may). Chunks lost with a dead worker are handed
+    out again, to a fresh executor.
+    """
+    executor, ref, restarts = _executor(n_processes), publish(shared), 0
+    results: dict[int, list] = {}
     pending: dict = {}
-    queued = iter(range(len(chunks)))
-    remaining = len(chunks)
+    done = 0
     try:
-        while remaining:
-            for k in queued:
-                pending[executor.submit(_run_chunk, function, ref, chunks[k])] = k
-                if len(pending) >= IN_FLIGHT * n_workers:
-                    break
-            if help_start and not any(future.done() for future in pending):
-                k = next(queued, None)
-                if k is not None:
-                    results[k] = _serially(function, shared, chunks[k], bar)
-                    remaining -= 1
+        while done < len(items):
+            while chunks.left() and len(pending) < IN_FLIGHT * n_processes:
+                chunk = chunks.next()
+                pending[executor.submit(_run_chunk, function, ref, items[chunk])] = chunk
+            ready = [future for future in pending if future.done()]
+            if not ready and chunks.left() and (chunks.caller_helps or chunks.workers_alive):
+                chunk = chunks.next(for_caller=True)
+                results[chunk.start] = _serially(function, shared, items[chunk], bar)
+                done += len(results[chunk.start])
+                continue
+            if not ready:
+                ready, _ = wait(pending, return_when=FIRST_COMPLETED)
+            lost = None
+            for future in ready:
+                chunk = pending.pop(future)
+                try:
+                    chunk_results = future.result()
+                except BrokenProcessPool as error:
+                    lost = error
+                    chunks.give_back([chunk])
                     continue
-            help_start = False
-            done, _ = wait(pending, return_when=FIRST_COMPLETED)
-            for future in done:
-                k = pending.pop(future)
-                results[k] = checked_chunk(future.result(), len(chunks[k]))
-                bar.update(len(results[k]))
-                remaining -= 1
+                results[chunk.start] = checked_chunk(chunk_results, chunk.stop - chunk.start)
+                bar.update(len(results[chunk.start]))
+                done += len(results[chunk.start])
+                chunks.workers_alive = True
+            if lost is not None:
+                # A worker died and took the executor with it: everything still in
+                # flight is handed out again, to a fresh executor.
+                restarts += 1
+                if restarts > RESTARTS:
+                    raise RuntimeError(
+                        f"worker processes died {restarts} times in one call (out of memory, "
+                        f"or killed); run with n_jobs=1 to see the error in this process. The "
+                        f"last death: {lost}"
+                    ) from lost
+                chunks.give_back(pending.values())
+                pending.clear()
+                executor = _executor(n_processes)
     finally:
         for future in pending:
             future.cancel()
-    _LAST_CALL.update(n_workers=n_workers, time=time.monotonic(), executor=executor)
-    return [r for chunk in results for r in chunk]
+    _LAST_CALL.update(n_processes=n_processes, time=time.monotonic(), executor=executor)
+    return [r for start in sorted(results) for r in results[start]]
+
+
+def _start(shared, n_processes: int) -> None:
+    """Start the worker processes in the background, for the calls that follow.
+
+    Called once a call's own work is done, so that it does not slow that call;
+    each worker reads the shared object, so the next call finds them warm. At
+    exit they are stopped without waiting for them.
+    """
+    executor, ref = _executor(n_processes), publish(shared)
+    for _ in range(n_processes):
+        executor.submit(resolve, ref)
+    _LAST_CALL.update(n_processes=n_processes, time=time.monotonic(), executor=executor)
+    if not _STOP_AT_EXIT:
+        # Before loky's own exit hook, which would wait for the workers to finish
+        # starting: this process's calls are all over by then, so stop them now.
+        _STOP_AT_EXIT.append(True)
+        getattr(threading, "_register_atexit", atexit.register)(shutdown)
 
 
 def _run_chunk(function, ref, chunk):
@@ -155,16 +255,16 @@ def _run_chunk(function, ref, chunk):
     return function(resolve(ref), chunk)
 
 
-def _executor(n_workers: int):
+def _executor(n_processes: int):
     from joblib.externals.loky import get_reusable_executor
 
-    return get_reusable_executor(max_workers=n_workers, timeout=IDLE_TIMEOUT, env=_ONE_THREAD)
+    return get_reusable_executor(max_workers=n_processes, timeout=IDLE_TIMEOUT, env=_ONE_THREAD)
 
 
-def _is_warm(n_workers: int) -> bool:
-    """Whether workers of this number ran the last call, recently enough to be still alive."""
+def _is_warm(n_processes: int) -> bool:
+    """Whether worker processes of this number ran the last call, recently enough to be alive."""
     return (
-        _LAST_CALL.get("n_workers") == n_workers
+        _LAST_CALL.get("n_processes") == n_processes
         and time.monotonic() - _LAST_CALL["time"] < IDLE_TIMEOUT
     )
 
@@ -174,4 +274,4 @@ def shutdown() -> None:
     executor = _LAST_CALL.get("executor")
     _LAST_CALL.clear()
     if executor is not None:
-        executor.shutdown(wait=True, kill_workers=True)
+        executor.shutdown(wait=False, kill_workers=True)
