@@ -9,7 +9,7 @@ STAMP  := $(VENV)/.installed
 PYTEST_ARGS ?=
 LINTED := src tests benchmarks docs examples
 
-.PHONY: demo test test-fast test-numpy lint bench docs docs-test results clean
+.PHONY: demo test test-fast test-numpy lint bench docs docs-test results parallel-results clean
 
 $(STAMP): pyproject.toml Makefile
 	$(PYTHON) -m venv $(VENV)
@@ -94,6 +94,13 @@ results: $(STAMP)
 
 bench: $(STAMP)
 	$(BIN)/python benchmarks/bench_hmm.py
+
+# The parallel page's tables: bench_parallel.py on this machine (about 15 minutes).
+parallel-results: $(STAMP)
+	$(BIN)/python benchmarks/bench_parallel.py --out $(RESULTS_TMP)/parallel.json
+	$(BIN)/python docs/results_tables.py record parallel $(RESULTS_TMP)/parallel.json \
+		--command ".venv/bin/python benchmarks/bench_parallel.py"
+	$(BIN)/python docs/results_tables.py write
 
 clean:
 	rm -rf $(VENV) results .pytest_cache .ruff_cache .hypothesis docs/_build docs/api docs/auto_examples

@@ -21,11 +21,18 @@ paper protocol (seed 0); the test movements of the protocols of seeds
   the per-task overhead of the cluster and of the local processes (a task
   that does nothing), the bytes of the models and of a movement.
 
+* the machine's own ceiling: the same serial batch in one process, and in
+  two independent processes at once (what two cores give this work when
+  nothing is shared), and the global model's emission kernel in one thread
+  and in two (what two cores give the compiled kernels ``fit`` runs in
+  threads).
+
 Every parallel result is checked to equal the serial one exactly. The load
 average of the machine and the cores each variant got (CPU seconds of this
 process and its worker processes per wall second) are printed beside every
 figure: on a shared machine the ratios only mean something beside them.
-Run: ``.venv/bin/python benchmarks/bench_parallel.py [--quick] [--repeats R]``.
+Run: ``.venv/bin/python benchmarks/bench_parallel.py [--quick] [--repeats R] [--out FILE]``;
+``--out`` writes every figure as JSON (the manual's tables are made from it).
 """
 
 from __future__ import annotations
@@ -33,12 +40,14 @@ from __future__ import annotations
 import argparse
 import contextlib
 import io
+import json
 import os
 import pickle
 import subprocess
 import sys
 import tempfile
 import time
+from concurrent.futures import ThreadPoolExecutor
 
 import numpy as np
 
@@ -59,16 +68,23 @@ TARGETS = {
     "fit": 1.5,
 }
 
-FIRST_CALL = """
-import contextlib, sys, time
+LOAD_MODELS = """
+import sys, time
 import parametric_hmm as ph
 from parametric_hmm.datasets import MovementSet
-from parametric_hmm.execution.cluster import connect
-from parametric_hmm.execution.local import Each, map_chunks
-folder, n, variant = sys.argv[1], int(sys.argv[2]), sys.argv[3]
+folder, n = sys.argv[1], int(sys.argv[2])
 models = {k: ph.load(f"{folder}/{k}.phmm") for k in ("point", "grasp")}
 recognizer = ph.MovementRecognizer(models)
 movements = list(MovementSet.load(f"{folder}/movements.npz").sequences)[:n]
+"""
+
+FIRST_CALL = (
+    LOAD_MODELS
+    + """
+import contextlib
+from parametric_hmm.execution.cluster import connect
+from parametric_hmm.execution.local import Each, map_chunks
+variant = sys.argv[3]
 start = time.perf_counter()
 with connect("local:2") if variant == "cluster" else contextlib.nullcontext() as c:
     if variant == "cluster":
@@ -82,6 +98,19 @@ with connect("local:2") if variant == "cluster" else contextlib.nullcontext() as
         recognizer.recognize_many(movements, **where)
     print(time.perf_counter() - start, started)
 """
+)
+
+# One serial batch, started at an agreed wall-clock time so that two copies run at once.
+SERIAL_AT = (
+    LOAD_MODELS
+    + """
+recognizer.recognize_many(movements[:5])
+time.sleep(max(0.0, float(sys.argv[3]) - time.time()))
+start = time.perf_counter()
+recognizer.recognize_many(movements)
+print(time.perf_counter() - start)
+"""
+)
 
 VARIANTS = ("serial", "threads", "processes", "cluster")
 
@@ -140,24 +169,25 @@ def interleaved(functions, repeats):
 
 
 def report(what, medians, unit_count=None, unit="movement"):
-    """One line per variant: wall time, throughput, CPU per item, ratio to serial, cores got.
+    """Print one line per variant (wall time, throughput, CPU per item, ratio to serial).
 
-    Returns ``{variant: ratio to the first variant}``.
+    Returns ``{variant: {"seconds", "cpu_seconds", "ratio"}}``, the ratio to the
+    first variant.
     """
     serial = next(iter(medians.values()))[0]
-    ratios = {}
+    figures = {}
     for name, (seconds, cpu) in medians.items():
-        ratios[name] = serial / seconds
+        figures[name] = {"seconds": seconds, "cpu_seconds": cpu, "ratio": serial / seconds}
         line = f"  {what:<26} {name:<10} {seconds * 1e3:9.1f} ms"
         if unit_count:
             line += f"  {unit_count / seconds:7.1f} {unit}s/s"
             if cpu:
                 line += f"  CPU {cpu / unit_count * 1e3:6.2f} ms"
-        line += f"  x{ratios[name]:4.2f}"
+        line += f"  x{serial / seconds:4.2f}"
         if cpu:
             line += f"  cores used {cpu / seconds:4.2f}"
         print(line + f"  ({_load()})")
-    return ratios
+    return figures
 
 
 def same_recognitions(a, b):
@@ -179,40 +209,83 @@ def quiet_phmm(argv):
     return out.getvalue()
 
 
+def _python(script, *args):
+    done = subprocess.run(
+        [sys.executable, "-c", script, *map(str, args)], check=True, capture_output=True, text=True
+    )
+    return [float(x) for x in done.stdout.split()]
+
+
 def first_calls(folder, sizes, repeats):
     """Median seconds of the first call of each variant and size, each in a fresh process."""
     times = {(n, v): [] for n in sizes for v in VARIANTS}
     starts = []
-    # Once, untimed: the compiled kernels' disk cache is filled before any timing.
-    subprocess.run(
-        [sys.executable, "-c", FIRST_CALL, folder, "2", "serial"], check=True, capture_output=True
-    )
+    _python(FIRST_CALL, folder, 2, "serial")  # untimed: fills the compiled kernels' disk cache
     for _ in range(repeats):
         for n in sizes:
             for variant in VARIANTS:
-                out = subprocess.run(
-                    [sys.executable, "-c", FIRST_CALL, folder, str(n), variant],
-                    check=True, capture_output=True, text=True,
-                ).stdout.split()  # fmt: skip
-                times[n, variant].append(float(out[0]))
+                seconds, started = _python(FIRST_CALL, folder, n, variant)
+                times[n, variant].append(seconds)
                 if variant == "cluster":
-                    starts.append(float(out[1]))
+                    starts.append(started)
     print(f"\nfirst call of a fresh process (medians of {repeats}; the cluster's start, "
           f"{np.median(starts):.1f} s, not included):")  # fmt: skip
-    ratios = {}
+    figures = {}
     for n in sizes:
         medians = {v: (float(np.median(times[n, v])), 0.0) for v in VARIANTS}
-        for v, r in report(f"recognize_many {n}", medians, n).items():
-            ratios[f"first call, {n} movements, {v}"] = r
-    return ratios
+        figures[str(n)] = report(f"recognize_many {n}", medians, n)
+    return figures, float(np.median(starts))
+
+
+def capacity(folder, recognizer, movements, repeats):
+    """What two cores of this machine give, with nothing shared between the two.
+
+    Processes: one serial batch of 400 movements alone, and two copies at once
+    in separate processes (the ratio is 2 x alone / the slower of the two).
+    Threads: the global model's emission kernel (the bulk of ``fit``'s E-step)
+    on all frames in one thread, and on each half in two threads.
+    """
+    alone, together = [], []
+    for _ in range(repeats):
+        alone += _python(SERIAL_AT, folder, 400, time.time() + 4)
+        at = time.time() + 6
+        runs = [
+            subprocess.Popen([sys.executable, "-c", SERIAL_AT, folder, "400", str(at)],
+                             stdout=subprocess.PIPE, text=True)
+            for _ in range(2)
+        ]  # fmt: skip
+        together.append(max(float(run.communicate()[0]) for run in runs))
+    processes = 2 * float(np.median(alone)) / float(np.median(together))
+
+    from parametric_hmm._core import gaussian
+
+    model = recognizer.models["point"].global_model_
+    frames = np.concatenate([ph.resample(X, 100) for X in movements[:200]])
+    factors = model._inference_args()[0]
+    half = len(frames) // 2
+    with ThreadPoolExecutor(2) as pool:
+        medians, _ = interleaved(
+            {"one thread": lambda: gaussian.log_densities(frames, factors),
+             "two threads": lambda: list(pool.map(
+                 lambda part: gaussian.log_densities(part, factors),
+                 [frames[:half], frames[half:]]))},
+            10 * repeats,
+        )  # fmt: skip
+    threads = medians["one thread"][0] / medians["two threads"][0]
+    print(
+        f"\nthis machine's two cores: x{processes:4.2f} for two processes of recognition, "
+        f"x{threads:4.2f} for the emission kernel in two threads ({_load()})"
+    )
+    return {"two_processes": processes, "two_threads_kernel": threads}
 
 
 def warm_calls(recognizer, movements, client, sizes, repeats):
     in_threads = Each(ph.MovementRecognizer.recognize)
-    for kind in ({"n_jobs": -1}, {"client": client}):
-        recognizer.recognize_many(movements[:400], **kind)  # start and warm the workers
+    # Start and warm the workers (chunk_size: they are certain to be used).
+    recognizer.recognize_many(movements[:400], n_jobs=-1, chunk_size=20)
+    recognizer.recognize_many(movements[:400], client=client)
     print(f"\nwarm calls (medians of {repeats} or more, interleaved):")
-    ratios = {}
+    figures = {}
     for n in sizes:
         medians, results = interleaved(
             _variants(recognizer, movements[:n], client, in_threads),
@@ -220,9 +293,8 @@ def warm_calls(recognizer, movements, client, sizes, repeats):
         )
         for name, result in results.items():
             assert same_recognitions(results["serial"], result), name
-        for v, r in report(f"recognize_many {n}", medians, n).items():
-            ratios[f"warm, {n} movements, {v}"] = r
-    return ratios
+        figures[str(n)] = report(f"recognize_many {n}", medians, n)
+    return figures
 
 
 def _variants(recognizer, subset, client, in_threads):
@@ -238,9 +310,12 @@ def main(argv=None):
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--quick", action="store_true", help="sizes 60 and 200, fewer repeats")
     parser.add_argument("--repeats", type=int, default=3, help="repeats of each timing")
+    parser.add_argument("--out", help="write every figure to this JSON file")
     args = parser.parse_args(argv)
+    began = time.perf_counter()
     sizes = SIZES[:2] if args.quick else SIZES
     repeats = 1 if args.quick else args.repeats
+    record = {"cores": os.cpu_count(), "quick": args.quick, "repeats": repeats}
     print(f"{os.cpu_count()} cores, {_load()} at the start")
 
     train = paper_protocol(seed=0)["train"]
@@ -249,9 +324,9 @@ def main(argv=None):
     n_max = max(sizes)
     test = MovementSet.concat([paper_protocol(seed=s)["test"] for s in range(-(-n_max // 280))])
     movements = list(test.sequences)[:n_max]
-    print(f"{len(movements)} test movements, {np.mean([len(X) for X in movements]):.0f} frames")
+    record["mean_frames"] = float(np.mean([len(X) for X in movements]))
+    print(f"{len(movements)} test movements, {record['mean_frames']:.0f} frames")
 
-    ratios = {}
     with tempfile.TemporaryDirectory() as folder:
         files = []
         for kind, model in models.items():
@@ -262,22 +337,23 @@ def main(argv=None):
             movements, list(test.labels)[:n_max], test.settings[:n_max], 60.0,
             point_names=test.point_names,
         ).save(data)  # fmt: skip
-        ratios |= first_calls(folder, sizes, repeats)
+        record["capacity"] = capacity(folder, recognizer, movements, repeats)
+        record["first_call"], record["cluster_start_seconds"] = first_calls(folder, sizes, repeats)
 
         with connect("local:2") as client:
             client.wait_for_workers(2)
-            ratios |= warm_calls(recognizer, movements, client, sizes, repeats)
+            record["warm"] = warm_calls(recognizer, movements, client, sizes, repeats)
 
             point = train.select(label="point")
             medians, results = interleaved(
                 {"serial": lambda: ph.ParametricHMM().fit(point),
-                 "n_jobs=-1": lambda: ph.ParametricHMM().fit(point, n_jobs=-1)},
+                 "n_jobs=-1": lambda: ph.ParametricHMM(n_jobs=-1).fit(point)},
                 3 * repeats,
             )  # fmt: skip
             a, b = results["serial"].exemplar_models_, results["n_jobs=-1"].exemplar_models_
             assert all(np.array_equal(x.covars_, y.covars_) for x, y in zip(a, b, strict=True))
             print("\nParametricHMM.fit of one type (3x3 exemplars):")
-            ratios["fit"] = report("fit", medians, 1, unit="fit")["n_jobs=-1"]
+            record["fit"] = report("fit", medians, 1, unit="fit")
 
             model = models["point"].model_at([0.10, 0.25])
             scored = [ph.resample(X, 100) for X in movements[:400]]
@@ -288,7 +364,8 @@ def main(argv=None):
             )  # fmt: skip
             assert np.array_equal(results["serial"], results["n_jobs=-1"])
             print("\nLeftRightHMM.score_many (threads):")
-            report("score_many", medians, len(scored))
+            record["score_many"] = report("score_many", medians, len(scored))
+            record["score_many_movements"] = len(scored)
 
             command = ["recognize", *files, data, "--json", "--no-progress"]
             medians, outputs = interleaved(
@@ -300,14 +377,32 @@ def main(argv=None):
             )  # fmt: skip
             assert outputs["serial"] == outputs["--jobs -1"] == outputs["cluster"]
             print(f"\nphmm recognize of {len(movements)} movements:")
-            report("phmm recognize", medians, len(movements))
+            record["phmm_recognize"] = report("phmm recognize", medians, len(movements))
+            record["phmm_recognize_movements"] = len(movements)
 
-            overheads(client, recognizer, movements, repeats)
+            record["scaling_inputs"] = overheads(client, recognizer, movements, repeats)
+    ratios = {
+        f"{when}, {n} movements, {v}": record[key][n][v]["ratio"]
+        for when, key in (("first call", "first_call"), ("warm", "warm"))
+        for n in record[key]
+        for v in record[key][n]
+    }
+    ratios["fit"] = record["fit"]["n_jobs=-1"]["ratio"]
+    record["targets"] = {
+        name: {"target": target, "ratio": ratios[name], "met": bool(ratios[name] >= target)}
+        for name, target in TARGETS.items()
+        if name in ratios
+    }
     print("\ntargets (ratio to serial):")
-    for name, target in TARGETS.items():
-        if name in ratios:
-            mark = "ok" if ratios[name] >= target else "MISSED"
-            print(f"  {name:<40} x{ratios[name]:4.2f} (target >= {target}) {mark}")
+    for name, target in record["targets"].items():
+        mark = "ok" if target["met"] else "MISSED"
+        print(f"  {name:<40} x{target['ratio']:4.2f} (target >= {target['target']}) {mark}")
+    record["seconds"] = time.perf_counter() - began
+    if args.out:
+        os.makedirs(os.path.dirname(os.path.abspath(args.out)), exist_ok=True)
+        with open(args.out, "w") as file:
+            json.dump(record, file, indent=1)
+        print(f"wrote {args.out}")
 
 
 def overheads(client, recognizer, movements, repeats):
@@ -320,15 +415,21 @@ def overheads(client, recognizer, movements, repeats):
             _nothing, range(n_tasks), n_jobs=2, prefer="processes", chunk_size=1)},
         repeats,
     )  # fmt: skip
+    inputs = {
+        "movement_ms": medians["serial"][0] / 200 * 1e3,
+        "task_ms": {name: medians[name][0] / n_tasks * 1e3 for name in ("cluster", "processes")},
+        "models_mb": len(pickle.dumps(recognizer)) / 1e6,
+        "movement_kb": float(np.mean([len(pickle.dumps(X)) for X in movements])) / 1e3,
+        "result_kb": len(pickle.dumps(recognizer.recognize(movements[0]))) / 1e3,
+    }
     print("\nscaling model inputs (medians):")
-    print(f"  one movement, serial:          {medians['serial'][0] / 200 * 1e3:6.2f} ms")
-    for name in ("cluster", "processes"):
-        print(f"  a task that does nothing, {name:<10} {medians[name][0] / n_tasks * 1e3:6.2f} ms")
-    print(f"  the models, pickled:           {len(pickle.dumps(recognizer)) / 1e6:6.2f} MB")
-    sizes = [len(pickle.dumps(X)) for X in movements]
-    print(f"  a movement, pickled:           {np.mean(sizes) / 1e3:6.1f} kB")
-    result = pickle.dumps(recognizer.recognize(movements[0]))
-    print(f"  a recognition, pickled:        {len(result) / 1e3:6.1f} kB")
+    print(f"  one movement, serial:          {inputs['movement_ms']:6.2f} ms")
+    for name, ms in inputs["task_ms"].items():
+        print(f"  a task that does nothing, {name:<10} {ms:6.2f} ms")
+    print(f"  the models, pickled:           {inputs['models_mb']:6.2f} MB")
+    print(f"  a movement, pickled:           {inputs['movement_kb']:6.1f} kB")
+    print(f"  a recognition, pickled:        {inputs['result_kb']:6.1f} kB")
+    return inputs
 
 
 if __name__ == "__main__":

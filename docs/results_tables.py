@@ -27,6 +27,8 @@ from collections.abc import Callable
 from importlib import metadata
 from pathlib import Path
 
+import results_parallel  # the parallel page's tables, beside this file
+
 DOCS = Path(__file__).resolve().parent
 ROOT = DOCS.parent
 RESULTS = DOCS / "results"
@@ -562,6 +564,7 @@ TABLES: dict[str, Callable[[], str]] = {
     "reproduce-noise": _reproduce_noise,
     "robot-methods": _robot_methods,
     "robot-session": _robot_session,
+    **results_parallel.TABLES,
 }
 
 

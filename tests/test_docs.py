@@ -67,7 +67,9 @@ def test_recorded_results_say_how_they_were_made():
         provenance = json.loads(path.read_text())["provenance"]
         needed = {"command", "date", "hardware", "versions", "seconds", "quick"}
         assert needed <= set(provenance), path.name
-        assert provenance["command"].startswith("phmm "), path.name
+        assert provenance["command"].startswith(("phmm ", ".venv/bin/python benchmarks/")), (
+            path.name
+        )
         assert not FORBIDDEN["machine load"].search(json.dumps(provenance)), path.name
         assert path.stat().st_size < 200_000, f"{path.name} is not small"
 
