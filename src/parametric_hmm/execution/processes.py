@@ -74,9 +74,9 @@ MIN_PARALLEL_SECONDS = 0.02
 hands out chunks at about 0.3 ms each and gathers results at about as much."""
 
 START_CPU_SECONDS = 1.5
-"""Seconds a worker process takes before its first result: an interpreter, the
-library and loading its compiled kernels (``benchmarks/bench_parallel.py``
-measures it as the first call's overhead)."""
+"""Seconds a worker process takes before its first result (an interpreter, the
+library, loading its compiled kernels): less work than this, without running
+workers, is finished in the calling process."""
 
 MIN_CHUNK_SECONDS = 0.01
 """Least work per chunk: its hand-off (pickling the chunk and its results, two
