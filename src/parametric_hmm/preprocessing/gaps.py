@@ -15,7 +15,6 @@ from __future__ import annotations
 import numbers
 
 import numpy as np
-from scipy.interpolate import CubicSpline, make_smoothing_spline
 
 __all__ = ["fill_frames", "fill_gaps", "missing_frames"]
 
@@ -164,6 +163,10 @@ def fill_frames(X: np.ndarray, gone: np.ndarray, *, method: str = "spline") -> n
 
 def _spline(t: np.ndarray, values: np.ndarray):
     """Smoothing spline (GCV) of values (n, n_axes) over frames t, or interpolating if few."""
+    # Imported here: scipy.interpolate is a third of the library's import time, and
+    # only gap filling needs it (worker processes start faster without it).
+    from scipy.interpolate import CubicSpline, make_smoothing_spline
+
     if len(t) < 5:
         return CubicSpline(t, values, axis=0)
     splines = [make_smoothing_spline(t, values[:, k]) for k in range(values.shape[1])]

@@ -3,7 +3,6 @@
 from __future__ import annotations
 
 import numpy as np
-from scipy.spatial.transform import Rotation
 
 from .body import (
     _ELBOW_FLEXION_LIMIT,
@@ -186,6 +185,9 @@ def _rotation(rotvec) -> np.ndarray:
 
 def _slerp(start: np.ndarray, end: np.ndarray, progress: np.ndarray) -> np.ndarray:
     """Rotations (T, 3, 3) along the shortest arc from ``start`` to ``end`` (each (3, 3))."""
+    # Imported here: scipy.spatial would add a quarter to the library's import time.
+    from scipy.spatial.transform import Rotation
+
     step = Rotation.from_matrix(start.T @ end).as_rotvec()
     return start @ _rotation(np.outer(progress, step))
 
