@@ -171,3 +171,32 @@ def test_the_streaming_recognizer_takes_raw_frames_through_the_pipeline():
     stream.feed(np.repeat(X[:1], 60, axis=0))
     events = stream.feed(np.vstack([X, X[::-1], np.repeat(X[:1], 90, axis=0)]))
     assert [event.label for event in events] == ["grasp"]
+
+
+def test_a_stream_that_adapts_recognizes_each_movement_as_adapted_on_the_ones_before():
+    rng = np.random.default_rng(8)
+    movements = _set(rng)
+    models = {"grasp": ph.ParametricHMM(n_states=3, min_duration=1, max_duration=6,
+                                        n_samples=12, n_iter=5)}  # fmt: skip
+    recognizer = MovementRecognizer(models, features=_pipeline())
+    recognizer.fit(movements, ["grasp"] * len(movements))
+    stream = ph.StreamingRecognizer(recognizer, rate=60.0, adapt=True)
+    rest = np.repeat(resample(movements.sequences[4], 60)[:1], 90, axis=0)
+    stream.feed(rest)
+    events = []
+    for X in movements.sequences[4:]:  # the second person's movements, one after another
+        X = resample(X, 60)
+        events += stream.feed(np.vstack([X, X[::-1], rest]))
+    seen = list(stream.movements_)
+    assert len(events) == len(seen) == 4
+    # The first two are recognized by the recognizer as trained; each later one by a
+    # copy adapted on the movements the stream saw before it, exactly as offline.
+    for k, event in enumerate(events):
+        expected = recognizer if k < 2 else recognizer.adapt(seen[:k])
+        assert event.recognition.log_likelihoods == expected.recognize(seen[k]).log_likelihoods
+    unadapted = recognizer.recognize(seen[3]).log_likelihoods
+    assert events[3].recognition.log_likelihoods != unadapted  # adapting changed something
+    assert recognizer.features_.person_ is None  # the given recognizer is unchanged
+    assert stream.active_recognizer.features_.person_ is not None
+    stream.reset()
+    assert stream.active_recognizer is recognizer and not stream.movements_

@@ -9,6 +9,7 @@ movement under way from its prefix likelihood.
 
 from __future__ import annotations
 
+import warnings
 from collections import deque
 from typing import NamedTuple
 
@@ -16,11 +17,12 @@ import numpy as np
 
 from .._aliases import deprecated_name
 from .._validation import check_count
+from ..features import MIN_ADAPT_MOVEMENTS
 from ..preprocessing.gaps import fill_frames
 from .result import Recognition
 from .segmentation import noise_free_distance
 
-__all__ = ["Event", "StreamingRecognizer"]
+__all__ = ["ADAPT_KEPT", "Event", "StreamingRecognizer"]
 
 
 class Event(NamedTuple):
@@ -73,6 +75,10 @@ class Event(NamedTuple):
         return self.recognition.probabilities
 
 
+ADAPT_KEPT = 100
+"""Movements of the person a stream with ``adapt=True`` adapts on (the latest)."""
+
+
 class StreamingRecognizer:
     """Detect and recognize movements in a stream of frames separated by rest.
 
@@ -115,6 +121,15 @@ class StreamingRecognizer:
         next, so one pass per type (the evaluation whose Gauss-Newton step
         the following call takes) follows the maximum as the movement
         unfolds at a fixed cost; ``None`` searches to convergence every call.
+    adapt : bool
+        Adapt to the person in the stream as their movements arrive: once
+        :data:`~parametric_hmm.features.MIN_ADAPT_MOVEMENTS` movements have
+        been detected, every later one is recognized by
+        ``recognizer.adapt(the movements so far)`` (the last
+        :data:`ADAPT_KEPT` of them), refitted after each movement; the
+        ``recognizer`` given is not changed, :attr:`active_recognizer` is
+        the one in use, and :meth:`reset` forgets the person. A recognizer
+        without per-person feature states adapts to an unchanged copy.
     """
 
     def __init__(
@@ -132,6 +147,7 @@ class StreamingRecognizer:
         padding=0.25,
         min_duration=0.6,
         provisional_evaluations=1,
+        adapt=False,
     ):
         if not rate > 0:
             raise ValueError(f"rate must be a positive frame rate in Hz, got {rate!r}.")
@@ -155,10 +171,11 @@ class StreamingRecognizer:
                 provisional_evaluations, "provisional_evaluations"
             )
         self.provisional_evaluations = provisional_evaluations
+        self.adapt = bool(adapt)
         self.reset()
 
     def reset(self):
-        """Forget the stream so far."""
+        """Forget the stream so far (and, with ``adapt``, the person's movements)."""
         keep = self._baseline_frames + 2 * self._window + self._padding
         self._recent = deque(maxlen=keep)  # the last frames (NaN rows kept)
         self._distances = deque(maxlen=keep)  # (frame index, distance from rest)
@@ -170,6 +187,8 @@ class StreamingRecognizer:
         self._quiet = 0
         self._peak = 0.0
         self._starts = {}  # where each type's provisional search goes on in current()
+        self.movements_ = deque(maxlen=ADAPT_KEPT)  # with adapt: the person's movements
+        self.active_recognizer = self.recognizer
 
     def _average(self, n, end=0):
         """Mean of the valid frames among the n before the last ``end`` frames."""
@@ -277,7 +296,25 @@ class StreamingRecognizer:
         filled = _fill_gaps(segment)
         if filled is None:
             return []
-        return [Event(self.recognizer.recognize(filled), start, end)]
+        event = Event(self.active_recognizer.recognize(filled), start, end)
+        if self.adapt:
+            self._adapt_to(filled)
+        return [event]
+
+    def _adapt_to(self, movement):
+        """Refit the person's adaptation with one more of their movements."""
+        self.movements_.append(movement)
+        if len(self.movements_) < MIN_ADAPT_MOVEMENTS:
+            return
+        try:
+            self.active_recognizer = self.recognizer.adapt(list(self.movements_))
+        except ValueError as error:  # e.g. a feature constant over these movements
+            warnings.warn(
+                f"adaptation to the stream's movements failed ({error}); the previous "
+                "recognizer stays in use.",
+                RuntimeWarning,
+                stacklevel=4,
+            )
 
     def current(self):
         """Provisional recognition of the movement under way, or ``None`` at rest.
@@ -297,7 +334,7 @@ class StreamingRecognizer:
         if filled is None:
             return None
         budget = self.provisional_evaluations if self._starts else None
-        result, next_settings = self.recognizer.recognize_resumable(
+        result, next_settings = self.active_recognizer.recognize_resumable(
             filled, complete=False, starts=self._starts, max_evaluations=budget
         )
         evaluated = {k: p for k, p in result.settings.items() if p is not None}
