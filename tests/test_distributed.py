@@ -302,3 +302,10 @@ def test_pointing_benchmark_folds_as_tasks_equal_the_local_run(client, tmp_path)
             for adapted in scores.get("adapted", {}).values():
                 adapted.pop("adapt_seconds", None)  # a timing: the only part that may differ
     assert remote == local
+
+
+def test_the_local_cluster_workers_keep_the_default_malloc_settings(client):
+    # Dask sets MALLOC_TRIM_THRESHOLD_ in its workers by default; connect("local:N")
+    # leaves it unset (it slows the recognition's short-lived arrays in task threads).
+    settings = client.run(lambda: os.environ.get("MALLOC_TRIM_THRESHOLD_"))
+    assert len(settings) == 2 and set(settings.values()) == {None}

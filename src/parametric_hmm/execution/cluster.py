@@ -86,6 +86,9 @@ _SHARED_ON: weakref.WeakKeyDictionary = weakref.WeakKeyDictionary()
 CONNECT_TIMEOUT = 5.0
 """Seconds to wait for a scheduler before giving up (:func:`connect`)."""
 
+KEEP_MALLOC_DEFAULTS = "distributed.nanny.pre-spawn-environ.MALLOC_TRIM_THRESHOLD_"
+"""The Dask setting that :func:`connect` unsets for the workers of a local cluster."""
+
 
 def task_chunk_size(
     n_items: int, n_threads: int, item_bytes: float = 0.0, item_seconds: float = 0.0
@@ -226,8 +229,12 @@ def connect(scheduler: str, *, timeout: float = CONNECT_TIMEOUT) -> Iterator:
     scheduler : str
         ``"local:N"`` starts a :class:`~distributed.LocalCluster` of N worker
         processes with one thread each on this machine, listening on the
-        loopback interface only (``"local"``: one per core); anything else
-        is the address of a running scheduler, such as ``"tcp://host:8786"``.
+        loopback interface only (``"local"``: one per core), whose workers
+        keep glibc's default malloc settings (Dask's default
+        ``MALLOC_TRIM_THRESHOLD_`` slows recognition in a worker: start the
+        workers of a cluster of your own with it unset, as the manual's
+        cluster page shows); anything else is the address of a running
+        scheduler, such as ``"tcp://host:8786"``.
     timeout : float
         Seconds to wait for the scheduler.
 
@@ -250,10 +257,16 @@ def connect(scheduler: str, *, timeout: float = CONNECT_TIMEOUT) -> Iterator:
             f"got {scheduler!r}."
         )
     if scheduler == "local" or scheduler.startswith("local:"):
+        import dask
+
         n_workers = _local_workers(scheduler)
         # Loopback only, and any free port for the dashboard (the default
-        # 8787 may be taken by another cluster on the machine).
-        with LocalCluster(
+        # 8787 may be taken by another cluster on the machine). The workers keep
+        # glibc's own malloc settings: Dask's default MALLOC_TRIM_THRESHOLD_
+        # (freed memory returned to the system at once, and no dynamic mmap
+        # threshold) has glibc map and unmap the many short-lived arrays of a
+        # recognition, which slows it markedly in a worker's task thread.
+        with dask.config.set({KEEP_MALLOC_DEFAULTS: None}), LocalCluster(
             n_workers=n_workers, threads_per_worker=1, processes=True, host="127.0.0.1",
             dashboard_address="127.0.0.1:0", silence_logs=logging.ERROR,
         ) as cluster, Client(cluster) as client:  # fmt: skip
