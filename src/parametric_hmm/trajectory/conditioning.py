@@ -19,7 +19,6 @@ from __future__ import annotations
 from typing import NamedTuple
 
 import numpy as np
-from scipy.fft import idct
 from scipy.linalg import cho_factor, cho_solve, solve_triangular
 
 from .._core.blas import serial_blas
@@ -173,6 +172,8 @@ def sample(gaussian, conditioned, n_samples, rng):
     -------
     ndarray of shape (n_samples, n_frames, n_dims)
     """
+    from scipy.fft import idct  # here: a quarter of the library's import time
+
     n_frames, n_dims = gaussian.mean.shape
     noise = rng.standard_normal((n_frames, n_dims * n_samples))
     temporal = idct(np.sqrt(gaussian.spectrum)[:, None] * noise, norm="ortho", axis=0)

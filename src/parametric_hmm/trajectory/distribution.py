@@ -59,7 +59,6 @@ from functools import lru_cache
 from typing import NamedTuple
 
 import numpy as np
-from scipy.fft import dct, idct
 
 from .._core.blas import serial_blas
 from .minimum_jerk import smoothed_mean
@@ -226,6 +225,8 @@ def temporal_correlation(gaussian, frames):
     -------
     ndarray of shape (n_frames, len(frames))
     """
+    from scipy.fft import dct, idct  # here: a quarter of the library's import time
+
     spectrum, scale = gaussian.spectrum, gaussian.temporal_scale
     unit = np.zeros((len(scale), len(frames)))
     unit[frames, np.arange(len(frames))] = scale[frames]
