@@ -331,3 +331,9 @@ def test_processes_work_in_ipython(script):
     pytest.importorskip("IPython")
     command = [sys.executable, "-m", "IPython", "--quick", "--no-banner", "-c", script.read_text()]
     assert _run(command).split()[-1] == "identical"
+
+
+def test_a_small_call_with_a_shared_object_that_cannot_travel_still_runs_serially():
+    lock = threading.Lock()  # cannot be pickled: the workers are not started after the call
+    results = map_chunks(_tag, [1, 2, 3], shared=lock, n_jobs=2, prefer="processes")
+    assert results == [(lock, item, 1) for item in (1, 2, 3)]  # the probe, then the rest

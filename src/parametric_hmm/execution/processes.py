@@ -20,13 +20,15 @@ also pays for loading the compiled kernels); then
 
 * the rest is computed in the calling process too when it is less work
   than :data:`MIN_PARALLEL_SECONDS` (warm workers), or, without warm
-  workers, when it is less than :data:`START_CPU_SECONDS`: a worker that
+  workers, when it is less than S = :data:`START_CPU_SECONDS`: a worker that
   starts on a free core while the caller works joins after that long, so
   with N - 1 of them ``W`` seconds of work take ``(W + (N - 1) S) / N``,
-  less than ``W`` only if ``W > S``;
-* otherwise chunks of at least :data:`MIN_CHUNK_SECONDS` of work are handed
-  out, at most :data:`IN_FLIGHT` per worker process at a time, so that each
-  always has its next chunk; the caller computes the others.
+  less than ``W`` only if ``W > S``. The workers are then started after the
+  call, in the background, for the calls that follow;
+* otherwise the chunks of :class:`Chunks` (shrinking as the work does, none
+  under :data:`MIN_CHUNK_SECONDS` of work) are handed out, at most
+  :data:`IN_FLIGHT` per worker process at a time, so that each always has
+  its next chunk; the caller computes the others.
 
 With an explicit ``chunk_size`` the items are not probed, the workers are
 always started, and the caller takes chunks only once a worker's first
@@ -42,6 +44,7 @@ from __future__ import annotations
 
 import atexit
 import math
+import pickle
 import threading
 import time
 from collections import deque
@@ -239,7 +242,11 @@ def _start(shared, n_processes: int) -> None:
     each worker reads the shared object, so the next call finds them warm. At
     exit they are stopped without waiting for them.
     """
-    executor, ref = _executor(n_processes), publish(shared)
+    try:
+        ref = publish(shared)
+    except (pickle.PicklingError, TypeError, AttributeError):
+        return  # a shared object that cannot travel: this call's work is done anyway
+    executor = _executor(n_processes)
     for _ in range(n_processes):
         executor.submit(resolve, ref)
     _LAST_CALL.update(n_processes=n_processes, time=time.monotonic(), executor=executor)
