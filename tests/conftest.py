@@ -1,9 +1,23 @@
 """Shared fixtures: a small synthetic parametric movement family with known structure."""
 
+import os
+from pathlib import Path
+
 import numpy as np
 import pytest
 
 import parametric_hmm as ph
+
+
+def real_capture(variable: str, folder: str) -> Path:
+    """Where a real capture is kept: ``$variable``, else ``shared/data/<folder>`` beside
+    the checkout. The tests that read it skip when it is absent (DEVELOPERS.md)."""
+    beside = Path(__file__).resolve().parents[2] / "shared" / "data" / folder
+    return Path(os.environ.get(variable, beside))
+
+
+POINTING = real_capture("PARAMETRIC_HMM_POINTING", "vr-pointing")
+GRASPING = real_capture("PARAMETRIC_HMM_RTG", "rtg")
 
 GRID = np.array([[x, y] for x in (0.0, 0.4, 0.8) for y in (0.2, 0.35, 0.5)])
 

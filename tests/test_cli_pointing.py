@@ -8,11 +8,12 @@ import numpy as np
 import pytest
 
 from _vr_pointing_fixture import write_capture
+from conftest import POINTING
 from parametric_hmm.cli import main
 from parametric_hmm.experiments.pointing.benchmark import run_pointing_benchmark
 from parametric_hmm.experiments.pointing.registry import METHODS
 
-REAL = Path(__file__).resolve().parents[1] / ".." / "shared" / "data" / "vr-pointing"
+REAL = POINTING
 
 
 @pytest.fixture(scope="module")

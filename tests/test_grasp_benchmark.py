@@ -4,13 +4,13 @@ from __future__ import annotations
 
 import csv
 import json
-import os
 from pathlib import Path
 from typing import ClassVar
 
 import numpy as np
 import pytest
 
+from conftest import GRASPING
 from parametric_hmm.cli import main
 from parametric_hmm.experiments.grasp import benchmark
 from parametric_hmm.experiments.grasp.data import FRACTIONS, JOINTS, cut, load_grasp_data
@@ -147,7 +147,7 @@ def test_the_command_line_runs_a_quick_benchmark(capture, tmp_path, capsys):
 
 
 # The capture is not bundled: PARAMETRIC_HMM_RTG names the folder holding its dataset/.
-REAL = Path(os.environ.get("PARAMETRIC_HMM_RTG", Path(__file__).parents[2] / "shared/data/rtg"))
+REAL = GRASPING
 
 
 @pytest.mark.skipif(not (REAL / "dataset").is_dir(), reason="the reach-to-grasp capture is absent")

@@ -1,13 +1,13 @@
 """Pointing features and the pointing recognizer, on synthetic people with known answers."""
 
 import warnings
-from pathlib import Path
 
 import numpy as np
 import pytest
 from scipy.spatial.transform import Rotation
 
 import parametric_hmm as ph
+from conftest import POINTING
 from parametric_hmm.experiments.pointing.features import PointingFeatures
 from parametric_hmm.experiments.pointing.pipeline import (
     PointingRecognizer,
@@ -21,7 +21,7 @@ from parametric_hmm.experiments.pointing.rays import (
     unsupervised_rotation,
 )
 
-REAL = Path(__file__).resolve().parents[1] / ".." / "shared" / "data" / "vr-pointing"
+REAL = POINTING
 NAMES = ["finger", "head", "shoulder"]
 # No column straight ahead of the eyes (x = 0): there, targets in line with
 # an eye cannot be told apart by a sighting ray, and the synthetic people

@@ -2,12 +2,12 @@
 
 import csv
 import json
-from pathlib import Path
 
 import numpy as np
 import pytest
 
 from _vr_pointing_fixture import TARGETS, write_capture
+from conftest import POINTING
 from parametric_hmm.datasets import VR_POINTING_POINTS, MovementSet
 from parametric_hmm.experiments.pointing.clock import (
     MOVEMENT_FRACTIONS,
@@ -32,7 +32,7 @@ from parametric_hmm.experiments.pointing.protocols import (
 from parametric_hmm.experiments.pointing.registry import MethodSpec, make_method
 from parametric_hmm.experiments.pointing.report import score_predictions
 
-REAL = Path(__file__).resolve().parents[1] / ".." / "shared" / "data" / "vr-pointing"
+REAL = POINTING
 
 
 @pytest.fixture(scope="module")

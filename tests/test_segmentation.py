@@ -1,14 +1,13 @@
 """The segmenter of a recorded movement: simulated timings, noise, the real capture's clock."""
 
-from pathlib import Path
-
 import numpy as np
 import pytest
 
 import parametric_hmm as ph
+from conftest import POINTING
 from parametric_hmm.recognition.segmentation import noise_free_distance, reach_span
 
-DATA = Path(__file__).resolve().parents[1] / ".." / "shared" / "data" / "vr-pointing"
+DATA = POINTING
 
 
 def _finger(movements, name="index_tip"):

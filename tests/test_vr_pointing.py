@@ -10,9 +10,10 @@ import pytest
 import parametric_hmm as ph
 from _formats import DAMAGE_KINDS, damage_csv
 from _vr_pointing_fixture import TARGETS, write_capture, write_trial
+from conftest import POINTING
 from parametric_hmm.datasets import DroppedTrialsWarning
 
-REAL = Path(__file__).resolve().parents[1] / ".." / "shared" / "data" / "vr-pointing"
+REAL = POINTING
 needs_real = pytest.mark.skipif(
     not (REAL / "raw_data").is_dir(),
     reason=f"the real VR pointing capture is not at {REAL} (it is not redistributed)",
