@@ -248,13 +248,18 @@ def _start(shared, n_processes: int) -> None:
         return  # a shared object that cannot travel: this call's work is done anyway
     executor = _executor(n_processes)
     for _ in range(n_processes):
-        executor.submit(resolve, ref)
+        executor.submit(_read_shared, ref)
     _LAST_CALL.update(n_processes=n_processes, time=time.monotonic(), executor=executor)
     if not _STOP_AT_EXIT:
         # Before loky's own exit hook, which would wait for the workers to finish
         # starting: this process's calls are all over by then, so stop them now.
         _STOP_AT_EXIT.append(True)
         getattr(threading, "_register_atexit", atexit.register)(shutdown)
+
+
+def _read_shared(ref) -> None:
+    """In a worker: read the shared object (and send nothing back)."""
+    resolve(ref)
 
 
 def _run_chunk(function, ref, chunk):
