@@ -29,8 +29,9 @@ Then a fresh process's ``import parametric_hmm`` plus its first ``score``, with
 the numba on-disk cache warm, and once cold (``NUMBA_CACHE_DIR`` set to an
 empty temporary folder, so every kernel it needs is compiled).
 
-Run ``python benchmarks/bench_hmm.py`` (``--quick`` for a short run). The
-machine is shared: the figures are medians, with the min..max range beside.
+Run ``python benchmarks/bench_hmm.py`` (``--quick`` for a short run; ``--out FILE``
+also writes the figures as JSON for the manual). The machine is shared: the figures
+are medians, with the min..max range beside.
 """
 
 from __future__ import annotations
@@ -59,6 +60,7 @@ from parametric_hmm._core import jit
 # The expansion lives with the tests that check it against our model.
 sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "tests"))
 from _expanded import expand, state_posteriors
+from _results import write_results
 
 N_STATES, MIN_DURATION, MAX_DURATION = 20, 4, 6
 N_DIMS, N_FRAMES, N_SEQUENCES = 21, 100, 90
@@ -316,9 +318,58 @@ def report(checks, results, warm, cold):
     return "\n".join(lines)
 
 
+def as_json(checks, results, warm, cold, args, peer_states):
+    """The figures of the run as the manual's table reads them (times in ms and s)."""
+    rows, posterior_gap = checks
+    level = 1 if args.quick else 0
+    operations = {}
+    for name, (ours, theirs) in results.items():
+        ours_ms, theirs_ms = statistics.median(ours), statistics.median(theirs)
+        operations[name] = {
+            "ours_ms": ours_ms,
+            "ours_range_ms": [min(ours), max(ours)],
+            "peer_ms": theirs_ms,
+            "peer_range_ms": [min(theirs), max(theirs)],
+            "peer_over_ours": theirs_ms / ours_ms,
+            "target_ms": TARGETS_MS[name],
+            "met": ours_ms <= TARGETS_MS[name],
+        }
+    warm_s = statistics.median(inner for inner, _ in warm)
+    return {
+        "benchmark": "bench_hmm",
+        "peer": "hmmlearn GaussianHMM",
+        "settings": {
+            "n_states": N_STATES,
+            "durations": [MIN_DURATION, MAX_DURATION],
+            "n_dims": N_DIMS,
+            "n_frames": N_FRAMES,
+            "n_sequences": N_SEQUENCES,
+            "peer_states": peer_states,
+            "repeats": {name: list(REPEATS[name][level]) for name in results},
+            "blas_threads": args.blas_threads,
+            "backend": jit.BACKEND,
+        },
+        "operations": operations,
+        "first_score": {
+            "warm_s": warm_s,
+            "warm_process_s": statistics.median(wall for _, wall in warm),
+            "warm_repeats": len(warm),
+            "cold_s": cold[0][0],
+            "cold_process_s": cold[0][1],
+            "target_s": FIRST_SCORE_TARGET_S,
+            "met": warm_s <= FIRST_SCORE_TARGET_S,
+        },
+        "agreement": {
+            "largest_loglik_diff": max(abs(ours - theirs) for _, ours, theirs in rows),
+            "largest_posterior_diff": posterior_gap,
+        },
+    }
+
+
 def main(argv=None):
     parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     parser.add_argument("--quick", action="store_true", help="few repeats, a short run")
+    parser.add_argument("--out", type=Path, help="also write the figures to this JSON file")
     parser.add_argument("--seed", type=int, default=0)
     parser.add_argument(
         "--blas-threads",
@@ -366,6 +417,9 @@ def main(argv=None):
     )
     print(machine_description())
     print(report(checks, results, warm, cold))
+    if args.out:
+        figures = as_json(checks, results, warm, cold, args, expanded.hmm.n_components)
+        write_results(args.out, figures, quick=args.quick, packages=("numba", "hmmlearn"))
 
 
 if __name__ == "__main__":

@@ -1,4 +1,4 @@
-"""Time ParametricHMM training and synthesis on the paper protocol (issue 4 targets).
+"""Time ParametricHMM training and synthesis on the paper protocol against their targets.
 
 One movement type of the simulated paper protocol (``ph.datasets.paper_protocol``):
 the 90 pointing sequences of the 3x3 training raster, 10 repetitions per
@@ -11,9 +11,10 @@ durations 4..6, sequences resampled to 100 frames, full covariances).
 * ``model_at + synthesize``: one call of each at a random setting inside the
   table region, median over many settings.
 
-Targets: fit < 2 s, model_at + synthesize < 5 ms. Run by hand:
+Targets: fit < 2 s, model_at + synthesize < 5 ms. Run by hand (``--out FILE``
+also writes the figures as JSON for the manual):
 
-    .venv/bin/python benchmarks/bench_parametric.py [--repeat 5]
+    .venv/bin/python benchmarks/bench_parametric.py [--repeat 5] [--out FILE]
 """
 
 from __future__ import annotations
@@ -22,10 +23,12 @@ import argparse
 import os
 import time
 import warnings
+from pathlib import Path
 
 import numpy as np
 
 import parametric_hmm as ph
+from _results import write_results
 from parametric_hmm._core.jit import BACKEND
 from parametric_hmm.datasets import TABLE_REGION, paper_protocol
 
@@ -46,6 +49,7 @@ def main(argv=None):
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--repeat", type=int, default=5, help="fits to time (default 5)")
     parser.add_argument("--settings", type=int, default=200, help="synthesis settings (200)")
+    parser.add_argument("--out", type=Path, help="also write the figures to this JSON file")
     args = parser.parse_args(argv)
 
     movements = paper_protocol(seed=0)["train"].select(label="point")
@@ -91,6 +95,39 @@ def main(argv=None):
         f"{f'{min(times) * 1e3:.2f}-{max(times) * 1e3:.2f} ms':>22}{'< 5 ms':>10}  "
         f"{'yes' if synthesis_median < SYNTHESIS_TARGET else 'NO'}"
     )
+    if args.out:
+        figures = {
+            "benchmark": "bench_parametric",
+            "settings": {
+                "n_sequences": len(movements),
+                "n_settings": n_settings,
+                "n_dims": movements.n_dims,
+                "repeat": args.repeat,
+                "synthesis_settings": args.settings,
+                "backend": BACKEND,
+            },
+            "steps": {
+                "fit": {
+                    "median_s": fit_median,
+                    "range_s": [fit_min, fit_max],
+                    "target_s": FIT_TARGET,
+                    "met": fit_median < FIT_TARGET,
+                },
+                "model_at + synthesize": {
+                    "median_s": synthesis_median,
+                    "range_s": [min(times), max(times)],
+                    "target_s": SYNTHESIS_TARGET,
+                    "met": synthesis_median < SYNTHESIS_TARGET,
+                },
+            },
+            "em_iterations": len(history),
+            "converged": bool(model.global_model_.converged_),
+        }
+        quick = (args.repeat, args.settings) < (
+            parser.get_default("repeat"),
+            parser.get_default("settings"),
+        )
+        write_results(args.out, figures, quick=quick, packages=("numba",))
 
 
 if __name__ == "__main__":

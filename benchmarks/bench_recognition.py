@@ -31,7 +31,10 @@ simulator's paper protocol. In one run it times
   movement under way, every 10th frame) with one pass per type and with
   full searches.
 
-Medians over repeats. Run: ``.venv/bin/python benchmarks/bench_recognition.py [--quick]``.
+Medians over repeats. Targets: ``recognize`` 3 ms (wall), ``score`` 0.1 ms (wall),
+``update`` 0.2 ms and ``current()`` with one pass per type 1 ms (CPU). Run:
+``.venv/bin/python benchmarks/bench_recognition.py [--quick] [--out FILE]`` (``--out``
+also writes the figures as JSON for the manual).
 """
 
 from __future__ import annotations
@@ -39,15 +42,18 @@ from __future__ import annotations
 import argparse
 import os
 import time
+from pathlib import Path
 
 import numpy as np
 
 import parametric_hmm as ph
+from _results import write_results
 from parametric_hmm._core import gaussian, kernels
 from parametric_hmm.datasets import paper_protocol
 from parametric_hmm.datasets.session import simulate_session
 from parametric_hmm.experiments.training import fit_per_type
 from parametric_hmm.hmm import gradient
+from parametric_hmm.parametric import estimation
 from parametric_hmm.parametric.blending import blend_covariances, blend_duration_probs, blend_means
 
 TARGETS_MS = {"recognize": 3.0, "current": 1.0, "update": 0.2, "score": 0.1}
@@ -87,9 +93,10 @@ def step_shares(model, X, repeats):
     """Median time of each step of one likelihood-and-gradient evaluation, ms."""
     interp = model.interpolation(model.exemplar_settings_.mean(axis=0))
     indices, weights = interp.indices, interp.weights
-    means = blend_means(model._means, indices, weights)
-    covars = blend_covariances(model._covars, indices, weights, "full", model.min_covar)
-    probs = blend_duration_probs(model._duration_probs, indices, weights)
+    stack = model._stack
+    means = blend_means(stack.means, indices, weights)
+    covars = blend_covariances(stack.covars, indices, weights, "full", model.min_covar)
+    probs = blend_duration_probs(stack.duration_probs, indices, weights)
     factors = gaussian.factorize(means, covars, "full")
     with np.errstate(divide="ignore"):
         log_d = np.log(probs)
@@ -98,9 +105,9 @@ def step_shares(model, X, repeats):
     result = kernels.forward_backward(log_b, log_d)
     steps = {
         "blend": lambda: (
-            blend_means(model._means, indices, weights),
-            blend_covariances(model._covars, indices, weights, "full", model.min_covar),
-            blend_duration_probs(model._duration_probs, indices, weights),
+            blend_means(stack.means, indices, weights),
+            blend_covariances(stack.covars, indices, weights, "full", model.min_covar),
+            blend_duration_probs(stack.duration_probs, indices, weights),
         ),
         "factorise": lambda: gaussian.factorize(means, covars, "full"),
         "emissions": lambda: gaussian.log_densities(X, factors, frames),
@@ -115,22 +122,20 @@ def step_shares(model, X, repeats):
     }
 
 
-def count_passes(models, function):
-    """Likelihood passes of the models' setting searches while function runs."""
+def count_passes(function):
+    """Likelihood passes of the setting searches while function runs."""
     counter = [0]
-    for model in models.values():
-        original = model._weight_gradient
+    original = estimation.weight_gradient
 
-        def counted(*args, original=original, **kwargs):
-            counter[0] += 1
-            return original(*args, **kwargs)
+    def counted(*args, **kwargs):
+        counter[0] += 1
+        return original(*args, **kwargs)
 
-        model._weight_gradient = counted
+    estimation.weight_gradient = counted
     try:
         function()
     finally:
-        for model in models.values():
-            del model._weight_gradient  # the class's method again
+        estimation.weight_gradient = original
     return counter[0]
 
 
@@ -147,8 +152,10 @@ def with_path(fused, function):
 def main(argv=None):
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--quick", action="store_true", help="fewer movements and repeats")
+    parser.add_argument("--out", type=Path, help="also write the figures to this JSON file")
     args = parser.parse_args(argv)
     n_test, n_dense, repeats = (6, 2, 3) if args.quick else (40, 6, 5)
+    n_session = 8 if args.quick else 30
     print(f"load average at start: {os.getloadavg()[0]:.1f} on {os.cpu_count()} CPUs")
 
     data = paper_protocol(seed=0)
@@ -168,7 +175,7 @@ def main(argv=None):
     for name, (search, fused, prune) in variants.items():
         recognizer.search, recognizer.prune = search, prune
         per_recognition[name] = count_passes(
-            models, lambda: [recognizer.recognize(test.sequences[k]) for k in picks]
+            lambda: [recognizer.recognize(test.sequences[k]) for k in picks]
         ) / len(picks)
         timings[name] = with_path(
             fused,
@@ -216,7 +223,10 @@ def main(argv=None):
     interp = model.interpolation(model.exemplar_settings_.mean(axis=0))
     fused = (
         cpu_ms(
-            lambda: [model._weight_gradient(X, interp.indices, interp.weights) for _ in range(20)],
+            lambda: [
+                estimation.weight_gradient(model._stack, X, interp.indices, interp.weights)
+                for _ in range(20)
+            ],
             repeats,
         )
         / 20
@@ -266,7 +276,8 @@ def main(argv=None):
         f"(target {TARGETS_MS['score']} ms)"
     )
 
-    session = simulate_session(8 if args.quick else 30, tracker_noise=0.03, seed=1)
+    session = simulate_session(n_session, tracker_noise=0.03, seed=1)
+    stream = {}
     for provisional in (1, None):
         online = ph.StreamingRecognizer(
             ph.MovementRecognizer(models, observation_noise=0.03),
@@ -296,13 +307,67 @@ def main(argv=None):
                 f"({n_events} events for {len(session.movements)} movements; target "
                 f"{TARGETS_MS['update']} ms)"
             )
+            stream.update(
+                update_ms=1e3 * float(np.median(update_times)),
+                update_mean_ms=float(total),
+                events=n_events,
+                movements=len(session.movements),
+            )
         plural = "es" if provisional and provisional > 1 else ""
         how = f"{provisional} pass{plural} per type" if provisional else "full searches"
         print(
             f"current() mid-movement, {how} (CPU): median {1e3 * np.median(current_times):.2f} ms "
             f"over {len(current_times)} calls (target {TARGETS_MS['current']:.0f} ms)"
         )
+        stream[f"current_ms, {how}"] = 1e3 * float(np.median(current_times))
     print(f"load average at end: {os.getloadavg()[0]:.1f}")
+    if args.out:
+        measured = {
+            "recognize": (float(ours), "wall"),
+            "score": (score, "wall"),
+            "update": (stream["update_ms"], "CPU"),
+            "current": (stream["current_ms, 1 pass per type"], "CPU"),
+        }
+        figures = {
+            "benchmark": "bench_recognition",
+            "settings": {
+                "types": list(models),
+                "test_movements": n_test,
+                "dense_movements": n_dense,
+                "repeats": repeats,
+                "session_movements": n_session,
+            },
+            "recognize": {
+                name: {
+                    "wall_ms": float(np.median(timings[name])),
+                    "cpu_ms": float(np.median(cpu[name])),
+                    "wall_ratio": float(np.median(timings[name]) / ours),
+                    "cpu_ratio": float(np.median(cpu[name]) / ours_cpu),
+                    "passes_own_type": float(passes[name][True]),
+                    "passes_other_type": float(passes[name][False]),
+                    "passes_per_recognition": per_recognition[name],
+                }
+                for name in variants
+            },
+            "dense_grid": {
+                "wall_ms": float(np.median(brute)),
+                "over_ours": float(np.median(brute) / ours),
+                "same_label": float(np.mean([a[0] for a in agreement])),
+                "largest_setting_difference_mm": float(1000 * np.max([a[1] for a in agreement])),
+            },
+            "evaluation_ms": {"step by step": per_evaluation, "compiled": fused, **shares},
+            "stream": stream,
+            "targets": {
+                name: {
+                    "ms": value,
+                    "clock": clock,
+                    "target_ms": TARGETS_MS[name],
+                    "met": value <= TARGETS_MS[name],
+                }
+                for name, (value, clock) in measured.items()
+            },
+        }
+        write_results(args.out, figures, quick=args.quick, packages=("numba",))
 
 
 if __name__ == "__main__":

@@ -14,20 +14,36 @@ The paper model (3x3 pointing exemplars of the simulated protocol, 20 states,
   plus its mean trajectory, and 100 samples of the conditioned ProMP.
 
 Each is timed as the median over repeats of wall-clock and process CPU time
-(the machine is shared: CPU time is what the call itself used). Needs the
-``bench`` extra (``movement_primitives``).
+(the machine is shared: CPU time is what the call itself used). Target: the
+conditioned synthesis (start + goal) in at most 2 ms of CPU time. Needs the ``bench`` extra
+(``movement_primitives``). ``--out FILE`` also writes the figures as JSON for the
+manual.
 
-    .venv/bin/python benchmarks/bench_synthesis.py
+    .venv/bin/python benchmarks/bench_synthesis.py [--out FILE]
 """
 
 from __future__ import annotations
 
+import argparse
 import os
 import time
+from pathlib import Path
 
 import numpy as np
 
 import parametric_hmm as ph
+from _results import write_results
+
+TARGET_CASE, TARGET_MS = "synthesize, start + goal", 2.0  # CPU time
+# Our call against another doing the same work (the previous synthesis, the peer's).
+RATIOS = {
+    "conditioned synthesize / spline": (TARGET_CASE, "spline (previous synthesize)"),
+    "conditioned synthesize / ProMP": (TARGET_CASE, "ProMP condition start + goal, mean"),
+    "100 samples / ProMP's 100 samples": (
+        "sample_trajectories(p, 100), start",
+        "ProMP condition start, 100 samples",
+    ),
+}
 
 
 def timed(function, repeats):
@@ -40,8 +56,12 @@ def timed(function, repeats):
     return 1e3 * float(np.median(wall)), 1e3 * float(np.median(cpu))
 
 
-def main() -> None:
+def main(argv=None) -> None:
     from movement_primitives.promp import ProMP
+
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--out", type=Path, help="also write the figures to this JSON file")
+    args = parser.parse_args(argv)
 
     train = ph.datasets.paper_protocol(seed=0)["train"].select(label="point")
     model = ph.ParametricHMM().fit(train)
@@ -93,15 +113,29 @@ def main() -> None:
     print(f"{'case':42s} {'wall ms':>9s} {'CPU ms':>9s}")
     for name, (wall, cpu) in results.items():
         print(f"{name:42s} {wall:9.2f} {cpu:9.2f}")
-    ours, spline = results["synthesize, start + goal"], results["spline (previous synthesize)"]
-    promp_time = results["ProMP condition start + goal, mean"]
-    samples, promp_draws = (
-        results["sample_trajectories(p, 100), start"],
-        results["ProMP condition start, 100 samples"],
-    )
-    print(f"conditioned synthesize / spline:  {ours[1] / spline[1]:.2f} (CPU)")
-    print(f"conditioned synthesize / ProMP:   {ours[1] / promp_time[1]:.2f} (CPU)")
-    print(f"100 samples / ProMP's 100 samples: {samples[1] / promp_draws[1]:.2f} (CPU)")
+    ratios = {
+        label: {"ours": name, "against": other, "cpu": results[name][1] / results[other][1]}
+        for label, (name, other) in RATIOS.items()
+    }
+    for label, ratio in ratios.items():
+        print(f"{label + ':':<35}{ratio['cpu']:.2f} (CPU)")
+    if args.out:
+        figures = {
+            "benchmark": "bench_synthesis",
+            "peer": "movement_primitives ProMP",
+            "settings": {"n_frames": 100, "n_dims": model.n_dims, "promp_weights_per_dim": 25},
+            "cases": {
+                name: {"wall_ms": wall, "cpu_ms": cpu, "repeats": cases[name][1]}
+                for name, (wall, cpu) in results.items()
+            },
+            "ratios": ratios,
+            "target": {
+                "case": TARGET_CASE,
+                "cpu_ms": TARGET_MS,
+                "met": results[TARGET_CASE][1] <= TARGET_MS,
+            },
+        }
+        write_results(args.out, figures, quick=False, packages=("movement_primitives",))
 
 
 if __name__ == "__main__":
