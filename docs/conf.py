@@ -70,9 +70,10 @@ numpydoc_class_members_toctree = False
 numpydoc_xref_param_type = False
 # Every public docstring is checked when its page is built; a failure is a build warning
 # and `make docs` turns warnings into errors. Checked: every parameter documented (PR01)
-# and none unknown (PR02), a colon after each name (PR10), known sections (GL06) in
-# order (GL07), a docstring (GL08), a summary (SS01), return types (RT02).
-numpydoc_validation_checks = {"PR01", "PR02", "PR10", "GL06", "GL07", "GL08", "SS01", "RT02"}
+# and none unknown (PR02), in the signature's order (PR03), a colon after each name (PR10),
+# known sections (GL06) in order (GL07), a docstring (GL08), a summary (SS01), return
+# types (RT02).
+numpydoc_validation_checks = set("PR01 PR02 PR03 PR10 GL06 GL07 GL08 SS01 RT02".split())
 numpydoc_validation_exclude = {
     r"\.__init__$",
     r"\.__call__$",

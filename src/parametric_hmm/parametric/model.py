@@ -27,13 +27,15 @@ class ParametricHMM(ExemplarModel):
 
     Parameters
     ----------
-    n_states, min_duration, max_duration, covariance_type, min_covar, n_iter, tol
-        As for :class:`~parametric_hmm.LeftRightHMM` (the global model). The
-        default ``n_iter=100`` is twice the plain model's: on the simulated
-        grasps the global model needs about 55 iterations to converge.
+    n_states, min_duration, max_duration
+        As for :class:`~parametric_hmm.LeftRightHMM` (the global model).
     n_samples : int or None
         Every sequence is time-normalised to this many frames before
         training and recognition; ``None`` uses the sequences as they are.
+    covariance_type, min_covar, n_iter, tol
+        As for :class:`~parametric_hmm.LeftRightHMM` (the global model). The
+        default ``n_iter=100`` is twice the plain model's: on the simulated
+        grasps the global model needs about 55 iterations to converge.
     local_iter : int
         Iterations with frozen means after the synchronizing EM step.
     covariance_shrinkage : float in [0, 1]
@@ -214,12 +216,14 @@ class ParametricHMM(ExemplarModel):
         X : array of shape (n_frames, n_dims)
             A raw sequence; it is time-normalised first.
         p : array of shape (d,)
-        exemplars, layout
+        exemplars
             As for :meth:`interpolation`.
         observation_noise : float
             Tracker noise standard deviation (data units), see :meth:`estimate`.
         complete : bool
             ``False``: X is the start of a movement (prefix likelihood).
+        layout
+            As for :meth:`interpolation`.
 
         Returns
         -------
@@ -332,11 +336,13 @@ class ParametricHMM(ExemplarModel):
             First / last frame, in data units; NaN where a coordinate is free.
         via : list of (fraction, array of shape (n_dims,)), optional
             Points to pass, at the frame nearest ``fraction * (n_frames - 1)``.
-        n_frames, rate, durations, clip, prior, timing
+        n_frames, rate, durations
             As for :meth:`trajectory_distribution`.
         return_std : bool
             Also return the conditional marginal standard deviations (0 at
             constrained coordinates).
+        clip, prior, timing
+            As for :meth:`trajectory_distribution`.
 
         Returns
         -------

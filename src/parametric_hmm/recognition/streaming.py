@@ -104,11 +104,13 @@ class StreamingRecognizer:
         by default the recognizer's ``observation_noise``.
     start_threshold, stop_threshold : float
         Distances from the rest pose, data units (metres for the built-in data).
-    window, baseline, rest, padding, min_duration : float
+    window, baseline, rest : float
         Seconds.
     returned : float
         Fraction of the movement's largest distance from rest below which
         the arm counts as back at rest.
+    padding, min_duration : float
+        Seconds.
     provisional_evaluations : int or None
         Likelihood passes per type in one :meth:`current` call. Each call
         evaluates the setting the previous call's search would have tried

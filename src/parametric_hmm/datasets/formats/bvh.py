@@ -99,9 +99,9 @@ def load_bvh(
     point_names: PointChoice = None,
     angles: bool = False,
     end_sites: bool = True,
+    units: str = "cm",
     label: str = "unlabelled",
     setting=None,
-    units: str = "cm",
     subject: str = "",
 ) -> MovementSet:
     """Load a BVH file as one trial: joint positions by forward kinematics, or joint angles.

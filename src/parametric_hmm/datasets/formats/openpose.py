@@ -49,7 +49,7 @@ _MIN_FRAMES = 2
 
 
 @renamed_keyword("parameter", "setting")
-@shared_options("label", "setting", "max_gap", "subject", "min_confidence", "errors")
+@shared_options("min_confidence", "max_gap", "label", "setting", "subject", "errors")
 def load_openpose(
     directory,
     *,

@@ -50,10 +50,10 @@ __all__ = ["is_qualisys_tsv", "load_qualisys_tsv"]
 def load_qualisys_tsv(
     path,
     *,
+    units: str = "mm",
     point_names: PointChoice = None,
     label: str = "unlabelled",
     setting=None,
-    units: str = "mm",
     max_gap: float = 0.2,
     zero_is_gap: bool = True,
     subject: str = "",

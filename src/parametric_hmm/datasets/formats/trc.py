@@ -59,12 +59,12 @@ _WRITTEN_KEYS = (
 def load_trc(
     path,
     *,
+    units: str | None = None,
+    zero_is_gap: bool = False,
     point_names: PointChoice = None,
     label: str = "unlabelled",
     setting=None,
-    units: str | None = None,
     max_gap: float = 0.2,
-    zero_is_gap: bool = False,
     subject: str = "",
 ) -> MovementSet:
     """Load an OpenSim / Motion Analysis ``.trc`` file as one trial.

@@ -44,10 +44,10 @@ SECTION = "Trajectories"
 def load_vicon_csv(
     path,
     *,
+    units: str | None = None,
     point_names: PointChoice = None,
     label: str = "unlabelled",
     setting=None,
-    units: str | None = None,
     max_gap: float = 0.2,
     zero_is_gap: bool = True,
     subject: str = "",
