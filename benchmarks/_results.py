@@ -10,13 +10,23 @@ and writes it. ``docs/results_tables.py record`` copies the file to
 from __future__ import annotations
 
 import json
+import os
 import platform
 import time
 from importlib import metadata
 from pathlib import Path
 
-# When the benchmark's process started: the run's wall time is measured from here.
-STARTED = time.perf_counter()
+IMPORTED = time.perf_counter()
+
+
+def run_seconds() -> float:
+    """Wall time since this process started (Linux); elsewhere since this module's import."""
+    try:
+        fields = Path("/proc/self/stat").read_text().rsplit(")", 1)[1].split()
+        uptime = float(Path("/proc/uptime").read_text().split()[0])
+        return uptime - int(fields[19]) / os.sysconf("SC_CLK_TCK")
+    except (OSError, ValueError, IndexError):
+        return time.perf_counter() - IMPORTED
 
 
 def versions(*packages: str) -> dict[str, str]:
@@ -53,7 +63,7 @@ def write_results(path, results: dict, *, quick: bool, packages: tuple[str, ...]
     path.parent.mkdir(parents=True, exist_ok=True)
     document = {
         **results,
-        "seconds": round(time.perf_counter() - STARTED, 1),
+        "seconds": round(run_seconds(), 1),
         "quick": quick,
         "versions": versions(*packages),
     }

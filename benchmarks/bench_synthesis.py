@@ -19,7 +19,7 @@ conditioned synthesis (start + goal) in at most 2 ms of CPU time. Needs the ``be
 (``movement_primitives``). ``--out FILE`` also writes the figures as JSON for the
 manual.
 
-    .venv/bin/python benchmarks/bench_synthesis.py [--out FILE]
+    .venv/bin/python benchmarks/bench_synthesis.py [--quick] [--out FILE]
 """
 
 from __future__ import annotations
@@ -60,6 +60,9 @@ def main(argv=None) -> None:
     from movement_primitives.promp import ProMP
 
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument(
+        "--quick", action="store_true", help="a tenth of the repeats, a short ProMP training"
+    )
     parser.add_argument("--out", type=Path, help="also write the figures to this JSON file")
     args = parser.parse_args(argv)
 
@@ -73,7 +76,9 @@ def main(argv=None) -> None:
     ]
     start, goal = demos[0][0], demos[0][-1]
     promp = ProMP(n_dims=model.n_dims, n_weights_per_dim=25)
-    promp.imitate([np.linspace(0.0, 1.0, 100) for _ in demos], demos)
+    # Its training (EM, up to 1000 iterations) is not timed: --quick stops it after 10.
+    n_iter = 10 if args.quick else 1000
+    promp.imitate([np.linspace(0.0, 1.0, 100) for _ in demos], demos, n_iter=n_iter)
 
     def promp_mean():
         conditioned = promp.condition_position(start, t=0.0, t_max=1.0)
@@ -108,6 +113,8 @@ def main(argv=None) -> None:
         ),
         "ProMP condition start, 100 samples": (promp_samples, 10),
     }
+    if args.quick:
+        cases = {name: (function, max(1, n // 10)) for name, (function, n) in cases.items()}
     results = {name: timed(function, repeats) for name, (function, repeats) in cases.items()}
     print(f"load average before/after: {os.getloadavg()[0]:.1f} on {os.cpu_count()} cores")
     print(f"{'case':42s} {'wall ms':>9s} {'CPU ms':>9s}")
@@ -135,7 +142,7 @@ def main(argv=None) -> None:
                 "met": results[TARGET_CASE][1] <= TARGET_MS,
             },
         }
-        write_results(args.out, figures, quick=False, packages=("movement_primitives",))
+        write_results(args.out, figures, quick=args.quick, packages=("movement_primitives",))
 
 
 if __name__ == "__main__":
