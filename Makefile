@@ -9,7 +9,7 @@ STAMP  := $(VENV)/.installed
 PYTEST_ARGS ?=
 LINTED := src tests benchmarks docs examples
 
-.PHONY: demo test test-fast test-numpy lint bench docs docs-test results clean
+.PHONY: demo test test-fast test-numpy lint bench docs docs-test results speed-results clean
 
 $(STAMP): pyproject.toml Makefile
 	$(PYTHON) -m venv $(VENV)
@@ -90,6 +90,18 @@ results: $(STAMP)
 	$(BIN)/phmm robot-demo --out $(RESULTS_TMP)/robot
 	$(BIN)/python docs/results_tables.py record robot $(RESULTS_TMP)/robot/results.json \
 		--command "phmm robot-demo"
+	$(BIN)/python docs/results_tables.py write
+
+# The speed scripts' figures on docs/benchmarks/speed.md: each script's full run writes
+# its JSON (--out), recorded as docs/results/speed-NAME.json, then the tables are rewritten.
+# The figures are of the machine that runs it; about ten minutes on two cores.
+SPEED_BENCHMARKS := hmm parametric synthesis recognition dtw
+speed-results: $(STAMP)
+	set -e; for name in $(SPEED_BENCHMARKS); do \
+		$(BIN)/python benchmarks/bench_$$name.py --out $(RESULTS_TMP)/speed/$$name.json; \
+		$(BIN)/python docs/results_tables.py record speed-$$name $(RESULTS_TMP)/speed/$$name.json \
+			--command "python benchmarks/bench_$$name.py"; \
+	done
 	$(BIN)/python docs/results_tables.py write
 
 bench: $(STAMP)

@@ -1,10 +1,12 @@
 """The benchmark tables of the manual and the README, made from ``docs/results/*.json``.
 
 The JSON files are what the benchmark commands wrote (``make results`` runs them and
-records their output here with :func:`record`). Every results table in the docs sits
-between two markers, ``<!-- results: NAME -->`` and ``<!-- /results -->``; ``write``
-replaces each block with what :data:`TABLES` makes of the JSON, and the tests check
-that every block equals it, so no number in a table is typed by hand.
+records their output here with :func:`record`; ``make speed-results`` does the same for
+the speed scripts of ``benchmarks/``, whose tables :mod:`results_speed` makes). Every
+results table in the docs sits between two markers, ``<!-- results: NAME -->`` and
+``<!-- /results -->``; ``write`` replaces each block with what :data:`TABLES` makes of
+the JSON, and the tests check that every block equals it, so no number in a table is
+typed by hand.
 
 Usage::
 
@@ -26,6 +28,8 @@ import sys
 from collections.abc import Callable
 from importlib import metadata
 from pathlib import Path
+
+import results_speed
 
 DOCS = Path(__file__).resolve().parent
 ROOT = DOCS.parent
@@ -542,6 +546,12 @@ def _robot_session() -> str:
     return "\n".join(lines)
 
 
+def _speed_table(name: str) -> str:
+    results_name, table = results_speed.TABLES[name]
+    lines = table(load(results_name))
+    return "\n".join([*lines, "", _provenance_line(name)] if name == results_name else lines)
+
+
 TABLES: dict[str, Callable[[], str]] = {
     "readme-headline": _readme_headline,
     "pointing-lopo": lambda: _pointing_recognition("pointing"),
@@ -562,6 +572,7 @@ TABLES: dict[str, Callable[[], str]] = {
     "reproduce-noise": _reproduce_noise,
     "robot-methods": _robot_methods,
     "robot-session": _robot_session,
+    **{name: lambda name=name: _speed_table(name) for name in results_speed.TABLES},
 }
 
 

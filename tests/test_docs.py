@@ -7,7 +7,9 @@ pages).
 
 import importlib
 import json
+import os
 import re
+import subprocess
 import sys
 from pathlib import Path
 
@@ -18,15 +20,24 @@ DOCS = ROOT / "docs"
 sys.path.insert(0, str(DOCS))
 
 import api_pages  # noqa: E402
+import results_speed  # noqa: E402
 import results_tables  # noqa: E402
 
 # Pages whose every table holds results: each table must come from a results block.
 RESULT_PAGES = [
     "README.md",
-    *(f"docs/benchmarks/{p}.md" for p in ("grasping", "lasa", "pointing", "reproduce", "robot")),
+    *(
+        f"docs/benchmarks/{p}.md"
+        for p in ("grasping", "lasa", "pointing", "reproduce", "robot", "speed")
+    ),
 ]
-# Tables that describe rather than report: the README's extras, a benchmark's methods.
-DESCRIPTIVE_TABLES = {"| extra | adds | for |", "| name | what it is |"}
+# Tables that describe rather than report: the README's extras, a benchmark's methods,
+# the speed scripts.
+DESCRIPTIVE_TABLES = {
+    "| extra | adds | for |",
+    "| name | what it is |",
+    "| script | measures | targets it checks |",
+}
 
 
 def test_every_results_block_equals_what_its_json_makes():
@@ -67,9 +78,47 @@ def test_recorded_results_say_how_they_were_made():
         provenance = json.loads(path.read_text())["provenance"]
         needed = {"command", "date", "hardware", "versions", "seconds", "quick"}
         assert needed <= set(provenance), path.name
-        assert provenance["command"].startswith("phmm "), path.name
+        assert provenance["command"].startswith(("phmm ", "python benchmarks/")), path.name
         assert not FORBIDDEN["machine load"].search(json.dumps(provenance)), path.name
         assert path.stat().st_size < 200_000, f"{path.name} is not small"
+
+
+# Each speed script's smallest run (arguments) and the peer it times, if any.
+SPEED_RUNS = {
+    "hmm": (["--quick"], "hmmlearn"),
+    "parametric": (["--repeat", "1", "--settings", "5"], None),
+    "synthesis": (["--quick"], "movement_primitives"),
+    "recognition": (["--quick"], None),
+    "dtw": ([], "dtaidistance"),
+}
+
+
+def test_every_speed_table_comes_from_a_speed_script():
+    sources = {source for source, _ in results_speed.TABLES.values()}
+    assert sources == {f"speed-{name}" for name in SPEED_RUNS}
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("name", SPEED_RUNS)
+def test_speed_tables_render_from_a_fresh_run_of_their_script(name, tmp_path):
+    arguments, peer = SPEED_RUNS[name]
+    if peer is not None:
+        pytest.importorskip(peer)
+    out = tmp_path / f"{name}.json"
+    path = os.pathsep.join(filter(None, [str(ROOT / "src"), os.environ.get("PYTHONPATH")]))
+    subprocess.run(
+        [sys.executable, str(ROOT / "benchmarks" / f"bench_{name}.py"), *arguments, "--out", out],
+        check=True,
+        capture_output=True,
+        cwd=ROOT,
+        env={**os.environ, "PYTHONPATH": path},
+    )
+    results = json.loads(out.read_text())
+    assert {"seconds", "quick", "versions", "settings"} <= set(results)
+    for source, table in results_speed.TABLES.values():
+        if source == f"speed-{name}":
+            lines = table(results)
+            assert lines[0].startswith("|") and lines[1].startswith("|---")
 
 
 def test_readme_is_a_front_door():
