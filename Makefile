@@ -9,7 +9,7 @@ STAMP  := $(VENV)/.installed
 PYTEST_ARGS ?=
 LINTED := src tests benchmarks docs examples
 
-.PHONY: demo test test-fast test-numpy lint bench docs docs-test results parallel-results clean
+.PHONY: demo test test-fast test-numpy lint bench docs docs-test results speed-results parallel-results clean
 
 $(STAMP): pyproject.toml Makefile
 	$(PYTHON) -m venv $(VENV)
@@ -92,14 +92,26 @@ results: $(STAMP)
 		--command "phmm robot-demo"
 	$(BIN)/python docs/results_tables.py write
 
+# The speed scripts' figures on docs/benchmarks/speed.md: each script's full run writes
+# its JSON (--out), recorded as docs/results/speed-NAME.json, then the tables are rewritten.
+# The figures are of the machine that runs it; about ten minutes on two cores.
+SPEED_BENCHMARKS := hmm parametric synthesis recognition dtw
+speed-results: $(STAMP)
+	set -e; for name in $(SPEED_BENCHMARKS); do \
+		$(BIN)/python benchmarks/bench_$$name.py --out $(RESULTS_TMP)/speed/$$name.json; \
+		$(BIN)/python docs/results_tables.py record speed-$$name $(RESULTS_TMP)/speed/$$name.json \
+			--command "python benchmarks/bench_$$name.py"; \
+	done
+	$(BIN)/python docs/results_tables.py write
+
 bench: $(STAMP)
 	$(BIN)/python benchmarks/bench_hmm.py
 
 # The parallel page's tables: bench_parallel.py on this machine (about 15 minutes).
 parallel-results: $(STAMP)
-	$(BIN)/python benchmarks/bench_parallel.py --out $(RESULTS_TMP)/parallel.json
-	$(BIN)/python docs/results_tables.py record parallel $(RESULTS_TMP)/parallel.json \
-		--command ".venv/bin/python benchmarks/bench_parallel.py"
+	$(BIN)/python benchmarks/bench_parallel.py --out $(RESULTS_TMP)/speed/parallel.json
+	$(BIN)/python docs/results_tables.py record speed-parallel $(RESULTS_TMP)/speed/parallel.json \
+		--command "python benchmarks/bench_parallel.py"
 	$(BIN)/python docs/results_tables.py write
 
 clean:

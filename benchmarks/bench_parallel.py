@@ -40,7 +40,6 @@ from __future__ import annotations
 import argparse
 import contextlib
 import io
-import json
 import os
 import pickle
 import subprocess
@@ -52,6 +51,7 @@ from concurrent.futures import ThreadPoolExecutor
 import numpy as np
 
 import parametric_hmm as ph
+from _results import write_results
 from parametric_hmm.cli import main as phmm
 from parametric_hmm.datasets import MovementSet, paper_protocol
 from parametric_hmm.execution.cluster import connect, map_chunks_on_cluster
@@ -113,6 +113,7 @@ print(time.perf_counter() - start)
 )
 
 VARIANTS = ("serial", "threads", "processes", "cluster")
+PEERS = ("numba", "joblib", "distributed")
 
 
 def _nothing(shared, chunk):
@@ -312,10 +313,9 @@ def main(argv=None):
     parser.add_argument("--repeats", type=int, default=3, help="repeats of each timing")
     parser.add_argument("--out", help="write every figure to this JSON file")
     args = parser.parse_args(argv)
-    began = time.perf_counter()
     sizes = SIZES[:2] if args.quick else SIZES
     repeats = 1 if args.quick else args.repeats
-    record = {"cores": os.cpu_count(), "quick": args.quick, "repeats": repeats}
+    record = {"settings": {"cores": os.cpu_count(), "repeats": repeats, "sizes": list(sizes)}}
     print(f"{os.cpu_count()} cores, {_load()} at the start")
 
     train = paper_protocol(seed=0)["train"]
@@ -397,12 +397,8 @@ def main(argv=None):
     for name, target in record["targets"].items():
         mark = "ok" if target["met"] else "MISSED"
         print(f"  {name:<40} x{target['ratio']:4.2f} (target >= {target['target']}) {mark}")
-    record["seconds"] = time.perf_counter() - began
     if args.out:
-        os.makedirs(os.path.dirname(os.path.abspath(args.out)), exist_ok=True)
-        with open(args.out, "w") as file:
-            json.dump(record, file, indent=1)
-        print(f"wrote {args.out}")
+        print(f"wrote {write_results(args.out, record, quick=args.quick, packages=PEERS)}")
 
 
 def overheads(client, recognizer, movements, repeats):
