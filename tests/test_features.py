@@ -69,6 +69,28 @@ def test_transforms_match_hand_computations():
     np.testing.assert_allclose(start.transform(X), [[0.0], [-1.0]])
 
 
+def test_distances_per_a_reference_pair_are_ratios_frame_by_frame():
+    # |A-B| = 5 and 4; the reference |S-T| = 2 and 4 (the second frame is seen twice as large)
+    X = np.array([[0, 0, 2, 0, 1, 1, 1, 2, 4, 6], [0, 0, 4, 0, 2, 1, 1, 2, 1, 6]], dtype=float)
+    movements = MovementSet([X], ["g"], [[0.0]], 10.0, point_names=POINTS, point_dim=2)
+    ratios = FeaturePipeline([Distances([("A", "B"), ("W", "S")], per=("S", "T"))]).fit(movements)
+    np.testing.assert_allclose(ratios.transform(X), [[2.5, np.sqrt(2) / 2], [1.0, np.sqrt(5) / 4]])
+    assert ratios.columns == ("|A-B|/|S-T|", "|W-S|/|S-T|")
+    # a zoom that changes from frame to frame cancels (a median length would not)
+    zoom = np.array([1.0, 3.0, 0.5])[:, None, None]
+    Y = np.vstack([X, X[:1]]).reshape(3, -1, 2)
+    np.testing.assert_allclose(ratios.transform((zoom * Y).reshape(3, -1)),
+                               ratios.transform(Y.reshape(3, -1)))  # fmt: skip
+    again = FeaturePipeline.from_dict(ratios.to_dict())
+    np.testing.assert_array_equal(again.transform(X), ratios.transform(X))
+    coincide = X.copy()
+    coincide[1, 2:4] = coincide[1, 0:2]
+    with pytest.raises(ValueError, match="coincide"):
+        ratios.transform(coincide)
+    with pytest.raises(ValueError, match="pairs"):
+        Distances([("A", "B")], per=("S", "S"))
+
+
 def test_features_ignore_where_and_how_big_the_person_is():
     rng = np.random.default_rng(0)
     movements = _set(rng)

@@ -28,17 +28,24 @@ def _pairs(pairs) -> list[tuple[str, str]]:
 class Distances(Transform):
     """The distance between the points of each pair (e.g. grip apertures), one column each.
 
+    With ``per``, every distance is divided by the distance of a reference
+    pair in the same frame (e.g. a length across the palm): the ratio has no
+    units, and in a 2-D view the foreshortening the pairs share cancels.
+
     Parameters
     ----------
     pairs : sequence of (str, str)
         The point pairs; the two points of a pair differ.
+    per : (str, str), optional
+        The reference pair; ``None`` keeps the distances in data units.
     """
 
-    def __init__(self, pairs):
+    def __init__(self, pairs, per=None):
         self.pairs = _pairs(pairs)
+        self.per = None if per is None else _pairs([per])[0]
 
     def output_layout(self, layout):
-        """Return the layout of the distances: one column ``|a-b|`` per pair.
+        """Return the layout of the distances: one column ``|a-b|`` (``|a-b|/|c-d|``) per pair.
 
         Parameters
         ----------
@@ -55,9 +62,10 @@ class Distances(Transform):
         ValueError
             If the input's columns are not points or lack a point of a pair.
         """
-        for a, b in self.pairs:
+        for a, b in self.pairs + ([] if self.per is None else [self.per]):
             layout.point_index(a), layout.point_index(b)
-        return Layout(tuple(f"|{a}-{b}|" for a, b in self.pairs), None, None)
+        unit = "" if self.per is None else "/|{}-{}|".format(*self.per)
+        return Layout(tuple(f"|{a}-{b}|{unit}" for a, b in self.pairs), None, None)
 
     def transform(self, X):
         """Return the Euclidean distance of each pair's points, frame by frame.
@@ -70,13 +78,30 @@ class Distances(Transform):
         Returns
         -------
         ndarray of shape (n_frames, len(pairs))
-            The distances, data units.
+            The distances, data units; with ``per``, divided by the reference
+            pair's distance in the same frame (unitless).
+
+        Raises
+        ------
+        ValueError
+            With ``per``, if the reference points coincide in a frame.
         """
         points = _points(X, self.layout_)
-        index = [(self.layout_.point_index(a), self.layout_.point_index(b)) for a, b in self.pairs]
-        return np.column_stack(
-            [np.linalg.norm(points[:, b] - points[:, a], axis=1) for a, b in index]
-        )
+
+        def lengths(pairs):
+            index = [(self.layout_.point_index(a), self.layout_.point_index(b)) for a, b in pairs]
+            return np.column_stack(
+                [np.linalg.norm(points[:, b] - points[:, a], axis=1) for a, b in index]
+            )
+
+        distances = lengths(self.pairs)
+        if self.per is None:
+            return distances
+        reference = lengths([self.per])
+        if not np.all(reference > 0):
+            raise ValueError("points {!r} and {!r} coincide in a frame: no length to divide by"
+                             .format(*self.per))  # fmt: skip
+        return distances / reference
 
     def config(self):
         """Return the constructor arguments.
@@ -84,9 +109,10 @@ class Distances(Transform):
         Returns
         -------
         dict
-            ``{"pairs": [[a, b], ...]}``.
+            ``{"pairs": [[a, b], ...], "per": [c, d] or None}``.
         """
-        return {"pairs": [list(pair) for pair in self.pairs]}
+        return {"pairs": [list(pair) for pair in self.pairs],
+                "per": None if self.per is None else list(self.per)}  # fmt: skip
 
 
 class Directions(Transform):

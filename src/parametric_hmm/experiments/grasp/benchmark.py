@@ -33,7 +33,8 @@ __all__ = ["ADAPT_TRIALS", "METHODS", "RECOMMENDED", "run_grasp_benchmark"]
 
 METHODS = {
     "phmm": lambda: GraspPHMM(),
-    "phmm_3_apertures": lambda: GraspPHMM(apertures=APERTURES),
+    "phmm_no_ratios": lambda: GraspPHMM(ratios=()),
+    "phmm_3_apertures": lambda: GraspPHMM(apertures=APERTURES, ratios=()),
     "phmm_no_wrist": lambda: GraspPHMM(wrist=False),
     "phmm_no_person": lambda: GraspPHMM(person=False),
     "size_hmms": lambda: SizeHMMs(),

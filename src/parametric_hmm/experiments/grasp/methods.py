@@ -33,6 +33,7 @@ from .data import FRACTIONS, SIZES, cut
 
 __all__ = [
     "APERTURES",
+    "HAND_WIDTH",
     "DTWNearest",
     "GraspMethod",
     "GraspPHMM",
@@ -50,17 +51,23 @@ TIPS = (THUMB, INDEX, MIDDLE, "RRing4FingerTip", "RPinky4FingerTip")
 ALL_APERTURES = tuple((a, b) for k, a in enumerate(TIPS) for b in TIPS[k + 1 :])
 """The distances between every two of the five fingertips (10 pairs)."""
 
+HAND_WIDTH = ("RThumb2Knuckles", "RMiddle1Knuckles")
+"""The length across the palm the aperture ratios divide by: thumb MCP to middle-finger MCP."""
+
 
 def grasp_features(
-    *, person: bool = True, wrist: bool = True, apertures=ALL_APERTURES
+    *, person: bool = True, wrist: bool = True, apertures=ALL_APERTURES, ratios=APERTURES
 ) -> FeaturePipeline:
     """The grasp features: apertures (and the wrist) relative to the shoulder, in shoulder widths.
 
     Shoulder-relative and divided by the trial's median shoulder width (so
-    the camera's distance and the person's place in the image cancel), then,
-    with ``person``, standardised over each person's frames.
+    the camera's distance and the person's place in the image cancel), with
+    the ``ratios`` apertures also divided by :data:`HAND_WIDTH` in the same
+    frame (no units; the foreshortening of the hand in the 2-D view
+    cancels), then, with ``person``, standardised over each person's frames.
     """
-    branches = [Distances(apertures)] + ([Positions(["RWrist"])] if wrist else [])
+    branches = [Distances(apertures)] + ([Distances(ratios, per=HAND_WIDTH)] if ratios else [])
+    branches += [Positions(["RWrist"])] if wrist else []
     steps = [Relative("RShoulder"), BodyScale("RShoulder", "LShoulder"), Stack(branches)]
     return FeaturePipeline(steps + ([PersonStandardise()] if person else []))
 
@@ -108,16 +115,18 @@ class GraspPHMM(_Recognizing):
     estimates_edge = True
 
     def __init__(
-        self, *, person=True, wrist=True, apertures=ALL_APERTURES, n_states=6, n_samples=30,
-        n_iter=30,
+        self, *, person=True, wrist=True, apertures=ALL_APERTURES, ratios=APERTURES, n_states=6,
+        n_samples=30, n_iter=30,
     ):  # fmt: skip
-        self.person, self.wrist, self.apertures = person, wrist, apertures
+        self.person, self.wrist, self.apertures, self.ratios = person, wrist, apertures, ratios
         self.options = dict(n_states=n_states, min_duration=1, max_duration=10,
                             n_samples=n_samples, n_iter=n_iter)  # fmt: skip
 
     def fit(self, movements, sizes):
         model = ParametricHMM(**self.options)
-        features = grasp_features(person=self.person, wrist=self.wrist, apertures=self.apertures)
+        features = grasp_features(
+            person=self.person, wrist=self.wrist, apertures=self.apertures, ratios=self.ratios
+        )
         self.recognizer_ = MovementRecognizer({"grasp": model}, features=features)
         self.recognizer_.fit(movements, ["grasp"] * len(movements))
         return self
