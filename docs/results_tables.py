@@ -196,8 +196,9 @@ def _pointing_synthesis(name: str) -> str:
 
 # Labels of the grasp benchmark's variants of its recommended PHMM (the ablation).
 GRASP_VARIANTS = {
-    "phmm": "`phmm` (10 apertures + wrist, per person)",
-    "phmm_3_apertures": "3 published apertures + wrist",
+    "phmm": "`phmm` (10 apertures + 3 ratios + wrist, per person)",
+    "phmm_no_ratios": "no aperture ratios",
+    "phmm_3_apertures": "3 published apertures + wrist, no ratios",
     "phmm_no_wrist": "no wrist",
     "phmm_no_person": "no per-person standardisation",
 }
