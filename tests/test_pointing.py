@@ -18,7 +18,7 @@ from parametric_hmm.experiments.pointing.rays import (
     ray_map,
     ray_rotation,
     reanchored_rays,
-    unsupervised_rotation,
+    unsupervised_map,
 )
 
 REAL = Path(__file__).resolve().parents[1] / ".." / "shared" / "data" / "vr-pointing"
@@ -379,19 +379,72 @@ def test_unsupervised_rotation_recovers_a_habit_from_unlabelled_rays():
     eyes = np.zeros((20, 3))
     truth = GRID[rng.integers(len(GRID), size=20)]
     pointing = unit(truth) @ habit.T  # the person points turned by the habit
-    found = unsupervised_rotation(eyes, pointing, GRID, prior=0.0)
+    found = unsupervised_map(eyes, pointing, GRID, prior=0.0)
     np.testing.assert_allclose(found, habit.T, atol=1e-9)
     # the prior holds one movement's rotation near none
-    one = unsupervised_rotation(eyes[:1], pointing[:1], GRID, prior=3.0)
+    one = unsupervised_map(eyes[:1], pointing[:1], GRID, prior=3.0)
     assert np.degrees(Rotation.from_matrix(one).magnitude()) < 4.0
-    np.testing.assert_array_equal(unsupervised_rotation(eyes[:0], pointing[:0], GRID), np.eye(3))
+    np.testing.assert_array_equal(unsupervised_map(eyes[:0], pointing[:0], GRID), np.eye(3))
 
 
-def test_adapting_to_a_new_person_without_labels_matches_calibration():
+def test_unsupervised_linear_map_recovers_a_gain_from_unlabelled_rays():
+    rng = np.random.default_rng(22)
+    # the person over-rotates to both sides: their map M0 takes their
+    # pointing direction to the target's, t = unit(M0 d)
+    person = np.diag([1.12, 1.0, 1.0]) @ Rotation.from_rotvec([0.02, -0.03, 0.0]).as_matrix()
+    eyes = np.zeros((40, 3))
+    truth = GRID[rng.integers(len(GRID), size=40)]
+    pointing = unit(unit(truth) @ np.linalg.inv(person).T)
+
+    def worst_angle(mapping):
+        cosines = np.sum(unit(pointing @ mapping.T) * unit(truth), axis=1)
+        return np.degrees(np.arccos(np.clip(cosines, -1, 1))).max()
+
+    linear = unsupervised_map(eyes, pointing, GRID, form="linear", prior=0.0)
+    rotation = unsupervised_map(eyes, pointing, GRID, form="rotation", prior=0.0)
+    assert worst_angle(linear) < 0.3 < 1.0 < worst_angle(rotation)
+    # no movements: the prior's centre; one movement and a strong prior: near it
+    centre = np.diag([1.05, 0.97, 1.0])
+    np.testing.assert_array_equal(
+        unsupervised_map(eyes[:0], pointing[:0], GRID, form="linear", centre=centre), centre
+    )
+    one = unsupervised_map(eyes[:1], pointing[:1], GRID, form="linear", centre=centre, prior=10)
+    assert np.abs(one - centre).max() < 0.02
+    with pytest.raises(ValueError, match="form must be"):
+        unsupervised_map(eyes, pointing, GRID, form="affine")
+
+
+def test_the_final_ray_term_picks_the_target_the_mapped_ray_points_at():
+    rng = np.random.default_rng(23)
+    train = synthetic_people([1.6, 1.8], rng, repetitions=1, biases=BIASES[:2])
+    new = synthetic_people([1.7], rng, repetitions=1, biases=BIASES[2:])
+    eyes = np.array([X[-1, 3:6] for X in train])
+    population = ray_map(unit(np.array([X[-1, :3] for X in train]) - eyes), train.settings - eyes)
+    ray_only = PointingRecognizer(eye="head", finger="finger", ray_concentration=1e9).fit(train)
+    model_only = PointingRecognizer(eye="head", finger="finger", ray_concentration=0.0).fit(train)
+    model = model_only.model_
+    for X in new.sequences[::3]:
+        eye, direction = X[-1, 3:6], unit(X[-1, :3] - X[-1, 3:6])
+        cosines = unit(ray_only.targets_ - eye) @ unit(population @ direction)
+        assert ray_only.predict_target(X) == np.argmax(cosines)
+        frames = model.time_normalise(model_only.features_.transform(X), complete=True)
+        scores = [hmm.score(frames) for hmm in model.exemplar_models_]
+        assert model_only.predict_target(X) == np.argmax(scores)
+
+
+@pytest.mark.parametrize(
+    "habit",
+    [
+        Rotation.from_rotvec([0.06, 0.08, 0.0]).as_matrix(),
+        np.diag([1.15, 1.0, 1.0]) @ Rotation.from_rotvec([0.0, 0.06, 0.0]).as_matrix(),
+    ],
+    ids=["turn", "gain"],
+)
+def test_adapting_to_a_new_person_without_labels_matches_calibration(habit):
     rng = np.random.default_rng(13)
     train = synthetic_people([1.6, 1.75], rng, repetitions=2, biases=[np.eye(3)] * 2)
     recognizer = PointingRecognizer(eye="head", finger="finger").fit(train)
-    habit = [Rotation.from_rotvec([0.06, 0.08, 0.0]).as_matrix()]
+    habit = [habit]
     new = synthetic_people([1.68], rng, repetitions=1, biases=habit)
     truth = nearest_target(np.asarray(new.settings), recognizer.targets_)
     plain = np.array([recognizer.predict_target(X) for X in new])
@@ -419,7 +472,7 @@ def test_adaptation_errors():
     with pytest.raises(ValueError, match="9"):
         recognizer.adapt([np.zeros((30, 7))])
     one = recognizer.adapt(train.sequences[:1]).adaptation_
-    assert np.degrees(Rotation.from_matrix(one).magnitude()) < 4.0
+    assert np.abs(one - np.eye(3)).max() < 0.05  # the prior holds it near no correction
 
 
 # --------------------------------------------------------------------------

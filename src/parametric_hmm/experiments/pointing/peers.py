@@ -4,7 +4,7 @@ A :class:`DirectionMethod` predicts the direction from the eye to the target
 at the last frame it is given and names the target nearest to that ray. It
 adapts to a new person without labels (:meth:`DirectionMethod.adapt`): one
 rotation of its directions fitted by EM over the unknown targets of that
-person's movements (:func:`.rays.unsupervised_rotation`). Three of them:
+person's movements (:func:`.rays.unsupervised_map`). Three of them:
 
 * :class:`AdaptedRay`: the plain head-fingertip ray;
 * :class:`PostureRegressor`: Extra Trees from the posture at that moment
@@ -25,7 +25,7 @@ import numpy as np
 
 from .clock import movement_clock
 from .methods import PointingMethod, distinct_targets, nearest_target_to_ray
-from .rays import unit_vectors, unsupervised_rotation
+from .rays import unit_vectors, unsupervised_map
 
 __all__ = ["AdaptedRay", "DirectionMethod", "KinematicTemplates", "PostureRegressor"]
 
@@ -89,7 +89,7 @@ class DirectionMethod(PointingMethod):
             return adapted
         eyes = np.array([np.asarray(X, dtype=float)[-1, self.eye_] for X in sequences])
         directions = np.array([self.direction(X) for X in sequences])
-        adapted.rotation_ = unsupervised_rotation(eyes, directions, self.targets_, prior=self.prior)
+        adapted.rotation_ = unsupervised_map(eyes, directions, self.targets_, prior=self.prior)
         return adapted
 
 

@@ -4,15 +4,15 @@
 returns its direction seen from a reference eye (the feature of
 :mod:`.features`); :func:`ray_rotation` and :func:`ray_map` fit the rotation
 or linear map that turns a person's pointing directions onto the directions
-of the targets (their calibration); :func:`unsupervised_rotation` fits the
-rotation without knowing the targets.
+of the targets (their calibration); :func:`unsupervised_map` fits either
+without knowing the targets.
 """
 
 from __future__ import annotations
 
 import numpy as np
 
-__all__ = ["ray_map", "ray_rotation", "reanchored_rays", "unsupervised_rotation"]
+__all__ = ["ray_map", "ray_rotation", "reanchored_rays", "unsupervised_map"]
 
 
 def unit_vectors(vectors, name):
@@ -169,21 +169,27 @@ def ray_map(directions, target_directions, *, trim=3.0):
     return _trimmed_fit(solve, directions, target_directions, trim)
 
 
-def unsupervised_rotation(
-    eyes, directions, targets, *, n_iter=10, prior=1.0, posterior=None, population=None
+def unsupervised_map(
+    eyes, directions, targets, *, form="rotation", centre=None, prior=1.0, posterior=None, n_iter=10
 ):
-    """A person's ray rotation fitted without labels, by EM over the unknown targets.
+    """A person's ray map fitted without labels, by EM over the unknown targets.
 
-    Model: the person's pointing direction ``d_i``, turned by the rotation
-    Q, points at one of the candidate targets, with a von Mises-Fisher
-    spread around the direction from their eye to it. E step: each
-    movement's posterior over the targets (``posterior(Q)``, by default
-    all weight on the target nearest in angle to ``Q d_i``). M step: the
-    rotation maximising the expected log-likelihood, a weighted Wahba
-    problem, plus ``prior`` pseudo-movements that keep each axis where it
-    is (a prior centred on no rotation), so that a handful of movements
-    cannot turn it far. Starts at no rotation; stops when the assignments
-    repeat.
+    Model: the person's pointing direction ``d_i``, mapped by M, points at
+    one of the candidate targets, with a von Mises-Fisher spread around
+    the direction ``t_im`` from their eye to target m. E step: each
+    movement's posterior ``w_im`` over the targets (``posterior(M)``, by
+    default all weight on the target nearest in angle to ``M d_i``). M
+    step: the map minimising ``sum_im w_im |M d_i - t_im|^2`` plus
+    ``prior`` pseudo-movements along each axis that point where ``centre``
+    sends that axis (a Gaussian prior centred on ``centre``), so that a
+    handful of movements cannot move it far:
+
+    * ``form="rotation"``: a weighted Wahba problem, the rotation from the
+      SVD of ``sum_im w_im t_im d_i^T + prior * centre``;
+    * ``form="linear"``: a general linear map (also a gain, as in MLLR),
+      ``(sum_im w_im t_im d_i^T + prior * centre) (sum_i d_i d_i^T + prior * I)^-1``.
+
+    Starts at ``centre``; stops when the posteriors repeat.
 
     Parameters
     ----------
@@ -191,47 +197,49 @@ def unsupervised_rotation(
         The eye (metres) and the unit pointing direction of each movement.
     targets : array of shape (m, 3), metres
         The candidate targets.
+    form : {"rotation", "linear"}
+    centre : array of shape (3, 3) or None
+        Where the prior is centred and EM starts (e.g. the map of the
+        average training person, :func:`ray_map`); ``None``: the identity.
+    prior : float (>= 0)
+        Weight of the prior, in movements (> 0 for ``"linear"`` with fewer
+        than three movements).
+    posterior : callable or None
+        ``posterior(M) -> array of shape (n, m)``, each row summing to 1:
+        the E step of a richer model (e.g. a PHMM's likelihoods).
     n_iter : int
         Most EM iterations.
-    prior : float (>= 0)
-        Weight of the prior, in movements.
-    posterior : callable or None
-        ``posterior(Q) -> array of shape (n, m)``, each row summing to 1:
-        the E step of a richer model (e.g. a PHMM's likelihoods).
-    population : array of shape (3, 3) or None
-        A map P that takes the average person's pointing directions to the
-        target directions (:func:`ray_map`); the rotation then turns this
-        person's directions onto ``P^-1`` of the target directions (onto
-        how the average person points at them). ``None``: onto the target
-        directions themselves.
 
     Returns
     -------
     array of shape (3, 3)
-        The rotation; the identity when ``directions`` is empty.
+        The map; ``centre`` when ``directions`` is empty.
     """
+    if form not in ("rotation", "linear"):
+        raise ValueError(f"form must be 'rotation' or 'linear', got {form!r}.")
     eyes = np.asarray(eyes, dtype=float).reshape(-1, 3)
     d = unit_vectors(np.asarray(directions, dtype=float).reshape(-1, 3), "a pointing direction")
-    targets = np.asarray(targets, dtype=float)
-    to_targets = targets[None] - eyes[:, None]  # (n, m, 3)
-    if population is not None:
-        to_targets = np.linalg.solve(np.asarray(population, dtype=float), to_targets[..., None])
-        to_targets = to_targets[..., 0]
-    to_targets = unit_vectors(to_targets, "a target direction")
-    rotation = np.eye(3)
+    to_targets = unit_vectors(
+        np.asarray(targets, dtype=float)[None] - eyes[:, None], "a target direction"
+    )
+    centre = np.eye(3) if centre is None else np.asarray(centre, dtype=float)
+    mapping = centre.copy()
     last = None
     for _ in range(n_iter):
         if posterior is None:
-            cosines = np.einsum("nmk,nk->nm", to_targets, d @ rotation.T)
+            cosines = np.einsum("nmk,nk->nm", to_targets, d @ mapping.T)
             weights = np.zeros_like(cosines)
             weights[np.arange(len(d)), np.argmax(cosines, axis=1)] = 1.0
         else:
-            weights = np.asarray(posterior(rotation), dtype=float)
+            weights = np.asarray(posterior(mapping), dtype=float)
         if last is not None and np.allclose(weights, last, atol=1e-6):
             break
         last = weights
         expected = np.einsum("nm,nmk->nk", weights, to_targets)
-        u, _, vt = np.linalg.svd(expected.T @ d + prior * np.eye(3))
-        flip = np.diag([1.0, 1.0, np.sign(np.linalg.det(u @ vt))])
-        rotation = u @ flip @ vt
-    return rotation
+        moments = expected.T @ d + prior * centre
+        if form == "linear":
+            mapping = np.linalg.solve((d.T @ d + prior * np.eye(3)).T, moments.T).T
+        else:
+            u, _, vt = np.linalg.svd(moments)
+            mapping = u @ np.diag([1.0, 1.0, np.sign(np.linalg.det(u @ vt))]) @ vt
+    return mapping
