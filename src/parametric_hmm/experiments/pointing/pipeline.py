@@ -106,9 +106,11 @@ class PointingRecognizer:
         kappa, the concentration of the von Mises-Fisher term on the final
         ray that the choice of target adds to the exemplar models'
         per-frame log-likelihood (class docstring, "Choosing the target");
-        600 (an angular spread of about 2.3 degrees) was the best of 200,
-        300, 600, 1000 and 2000 on leave-one-participant-out folds 1, 4
-        and 7 of the real capture. 0: the likelihood alone.
+        0 leaves the likelihood alone. 600 (an angular spread of about
+        2.3 degrees) was the best of 200, 300, 600, 1000 and 2000 on
+        leave-one-participant-out folds 1, 4 and 7 of the real capture,
+        not adapted and adapted on 5 movements (85.2 % and 95.6 %; 0 gives
+        80.5 % and 88.8 %), and tied with 2000 on 10 (96.5 %).
     adapt_prior : float
         Weight, in movements, of the prior of the average person's map in
         :meth:`adapt`.
@@ -183,8 +185,9 @@ class PointingRecognizer:
     the posteriors, with a prior of ``adapt_prior`` movements centred on
     the average person's map ``P``, where EM also starts. On
     leave-one-participant-out folds 1, 4 and 7 of the real capture,
-    adapted on 10 movements: 96.7 % with a prior of 1, 96.8 % with 0.3,
-    92.2 % with 3; a rotation instead of the linear map 96.0 %.
+    adapted on 10 movements: 96.5 % with a prior of 1, 96.8 % with 0.3 and
+    94.3 % with 3 (on 5: 95.6, 95.3 and 92.5 %); ``calibration="rotation"``
+    95.7 %.
     """
 
     def __init__(

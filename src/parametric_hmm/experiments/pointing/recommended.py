@@ -5,7 +5,7 @@
 from the posture at that moment) and a complete one with the PHMM pipeline
 (:class:`~.pipeline.PointingRecognizer`); :meth:`PointingPredictor.adapt`
 adapts both to a new person from unlabelled movements (the recognizer's
-EM rotation, also applied to the regressor's directions).
+ray correction fitted by EM, also applied to the regressor's directions).
 """
 
 from __future__ import annotations
@@ -66,8 +66,8 @@ class PointingPredictor(PointingMethod):
     def adapt(self, sequences, person):
         """A copy adapted to one person's unlabelled complete movements.
 
-        The recognizer's rotation (``PointingRecognizer.adapt``) also turns
-        the regressor's predicted directions.
+        The recognizer's ray correction (``PointingRecognizer.adapt``, a
+        3x3 map) also maps the regressor's predicted directions.
         """
         adapted = copy.copy(self)
         adapted.pipeline_ = self.pipeline_.adapt(sequences, person)
