@@ -118,7 +118,7 @@ class PointingRecognizer:
         The form of a person's correction (below) and of the map
         :meth:`adapt` fits: a general linear map of the ray direction
         (:func:`ray_map`, nine unknowns; also corrects a person who
-        over-rotates to the sides; 90.1 % against 85.0 % for a rotation on
+        over-rotates to the sides; 95.5 % against 88.2 % for a rotation on
         the people-mixed protocol of the manual's pointing page) or a
         rotation (:func:`ray_rotation`, three unknowns: for a few trials only).
 
