@@ -30,6 +30,7 @@ RESULT_PAGES = [
         f"docs/benchmarks/{p}.md"
         for p in ("grasping", "lasa", "pointing", "reproduce", "robot", "speed")
     ),
+    "docs/guide/cluster.md",
 ]
 # Tables that describe rather than report: the README's extras, a benchmark's methods,
 # the speed scripts.
