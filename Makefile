@@ -107,7 +107,7 @@ speed-results: $(STAMP)
 bench: $(STAMP)
 	$(BIN)/python benchmarks/bench_hmm.py
 
-# The parallel page's tables: bench_parallel.py on this machine (about 15 minutes).
+# The parallel page's tables: bench_parallel.py on this machine (about 10 minutes).
 parallel-results: $(STAMP)
 	$(BIN)/python benchmarks/bench_parallel.py --out $(RESULTS_TMP)/speed/parallel.json
 	$(BIN)/python docs/results_tables.py record speed-parallel $(RESULTS_TMP)/speed/parallel.json \
