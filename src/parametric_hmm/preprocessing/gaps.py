@@ -163,8 +163,8 @@ def fill_frames(X: np.ndarray, gone: np.ndarray, *, method: str = "spline") -> n
 
 def _spline(t: np.ndarray, values: np.ndarray):
     """Smoothing spline (GCV) of values (n, n_axes) over frames t, or interpolating if few."""
-    # Imported here: scipy.interpolate is a third of the library's import time, and
-    # only gap filling needs it (worker processes start faster without it).
+    # Imported here: scipy.interpolate is slow to import and only gap filling needs it
+    # (worker processes, which import the library first, start sooner without it).
     from scipy.interpolate import CubicSpline, make_smoothing_spline
 
     if len(t) < 5:

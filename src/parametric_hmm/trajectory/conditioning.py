@@ -172,7 +172,7 @@ def sample(gaussian, conditioned, n_samples, rng):
     -------
     ndarray of shape (n_samples, n_frames, n_dims)
     """
-    from scipy.fft import idct  # here: a quarter of the library's import time
+    from scipy.fft import idct  # here, not at import: only synthesis needs it
 
     n_frames, n_dims = gaussian.mean.shape
     noise = rng.standard_normal((n_frames, n_dims * n_samples))

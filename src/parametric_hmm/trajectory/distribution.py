@@ -225,7 +225,7 @@ def temporal_correlation(gaussian, frames):
     -------
     ndarray of shape (n_frames, len(frames))
     """
-    from scipy.fft import dct, idct  # here: a quarter of the library's import time
+    from scipy.fft import dct, idct  # here, not at import: only synthesis needs it
 
     spectrum, scale = gaussian.spectrum, gaussian.temporal_scale
     unit = np.zeros((len(scale), len(frames)))

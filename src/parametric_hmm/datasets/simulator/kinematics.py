@@ -185,7 +185,7 @@ def _rotation(rotvec) -> np.ndarray:
 
 def _slerp(start: np.ndarray, end: np.ndarray, progress: np.ndarray) -> np.ndarray:
     """Rotations (T, 3, 3) along the shortest arc from ``start`` to ``end`` (each (3, 3))."""
-    # Imported here: scipy.spatial would add a quarter to the library's import time.
+    # Imported here: scipy.spatial is slow to import and only the simulator's slerp needs it.
     from scipy.spatial.transform import Rotation
 
     step = Rotation.from_matrix(start.T @ end).as_rotvec()
