@@ -52,6 +52,14 @@ def _pipeline(person=True):
     return FeaturePipeline(steps + ([PersonStandardise()] if person else []))
 
 
+def _fitted_recognizer(movements):
+    """A one-type recognizer with the test pipeline, fitted on `movements`."""
+    models = {"grasp": ph.ParametricHMM(n_states=3, min_duration=1, max_duration=6,
+                                        n_samples=12, n_iter=5)}  # fmt: skip
+    recognizer = MovementRecognizer(models, features=_pipeline())
+    return recognizer.fit(movements, ["grasp"] * len(movements))
+
+
 def test_transforms_match_hand_computations():
     X = np.array([[0, 0, 2, 0, 1, 1, 1, 2, 4, 6], [0, 0, 4, 0, 2, 1, 1, 2, 1, 6]], dtype=float)
     movements = MovementSet([X], ["g"], [[0.0]], 10.0, point_names=POINTS, point_dim=2)
@@ -148,10 +156,7 @@ def test_a_model_file_without_features_loads_none(tmp_path):
 def test_adaptation_leaves_the_recognizer_unchanged_and_rejects_bad_input():
     rng = np.random.default_rng(5)
     movements = _set(rng)
-    models = {"grasp": ph.ParametricHMM(n_states=3, min_duration=1, max_duration=6,
-                                        n_samples=12, n_iter=5)}  # fmt: skip
-    recognizer = MovementRecognizer(models, features=_pipeline())
-    recognizer.fit(movements, ["grasp"] * len(movements))
+    recognizer = _fitted_recognizer(movements)
     before = recognizer.features_.transform(movements.sequences[0])
     adapted = recognizer.adapt(movements.sequences[4:])
     np.testing.assert_array_equal(recognizer.features_.transform(movements.sequences[0]), before)
@@ -170,24 +175,18 @@ def test_adaptation_leaves_the_recognizer_unchanged_and_rejects_bad_input():
 def test_a_recognizer_takes_raw_frames_of_the_pipeline_width():
     rng = np.random.default_rng(6)
     movements = _set(rng)
-    models = {"grasp": ph.ParametricHMM(n_states=3, min_duration=1, max_duration=6,
-                                        n_samples=12, n_iter=5)}  # fmt: skip
-    recognizer = MovementRecognizer(models, features=_pipeline())
-    recognizer.fit(movements, ["grasp"] * len(movements))
+    recognizer = _fitted_recognizer(movements)
     assert recognizer.n_dims == 10
     with pytest.raises(ValueError, match="dimensions"):
         recognizer.recognize(np.zeros((8, 4)))
     with pytest.raises(TypeError, match="MovementSet"):
-        MovementRecognizer(models, features=_pipeline()).fit(movements.sequences, ["grasp"] * 8)
+        MovementRecognizer(recognizer.models, features=_pipeline()).fit(movements.sequences, ["grasp"] * 8)
 
 
 def test_the_streaming_recognizer_takes_raw_frames_through_the_pipeline():
     rng = np.random.default_rng(7)
     movements = _set(rng)
-    models = {"grasp": ph.ParametricHMM(n_states=3, min_duration=1, max_duration=6,
-                                        n_samples=12, n_iter=5)}  # fmt: skip
-    recognizer = MovementRecognizer(models, features=_pipeline())
-    recognizer.fit(movements, ["grasp"] * len(movements))
+    recognizer = _fitted_recognizer(movements)
     stream = ph.StreamingRecognizer(recognizer.adapt(movements.sequences[4:]), rate=60.0)
     X = resample(movements.sequences[0], 60)
     stream.feed(np.repeat(X[:1], 60, axis=0))
@@ -198,10 +197,7 @@ def test_the_streaming_recognizer_takes_raw_frames_through_the_pipeline():
 def test_a_stream_that_adapts_recognizes_each_movement_as_adapted_on_the_ones_before():
     rng = np.random.default_rng(8)
     movements = _set(rng)
-    models = {"grasp": ph.ParametricHMM(n_states=3, min_duration=1, max_duration=6,
-                                        n_samples=12, n_iter=5)}  # fmt: skip
-    recognizer = MovementRecognizer(models, features=_pipeline())
-    recognizer.fit(movements, ["grasp"] * len(movements))
+    recognizer = _fitted_recognizer(movements)
     stream = ph.StreamingRecognizer(recognizer, rate=60.0, adapt=True)
     rest = np.repeat(resample(movements.sequences[4], 60)[:1], 90, axis=0)
     stream.feed(rest)
