@@ -180,7 +180,8 @@ def test_a_recognizer_takes_raw_frames_of_the_pipeline_width():
     with pytest.raises(ValueError, match="dimensions"):
         recognizer.recognize(np.zeros((8, 4)))
     with pytest.raises(TypeError, match="MovementSet"):
-        MovementRecognizer(recognizer.models, features=_pipeline()).fit(movements.sequences, ["grasp"] * 8)
+        fresh = MovementRecognizer(recognizer.models, features=_pipeline())
+        fresh.fit(movements.sequences, ["grasp"] * 8)
 
 
 def test_the_streaming_recognizer_takes_raw_frames_through_the_pipeline():
