@@ -55,10 +55,11 @@ docs-test: $(STAMP)
 
 # Run the benchmarks again and refresh the JSON under docs/results/ and the tables made
 # from it. Neither capture of people is bundled: POINTING_DATA names the pointing
-# capture's folder, GRASP_DATA the reach-to-grasp one's (the folder holding dataset/);
-# the grasp benchmark is skipped, with a message, while GRASP_DATA is unset or absent
-# (it uses every participant folder it finds: the recorded run had P1-P5 only).
-POINTING_DATA ?= ../shared/data/vr-pointing
+# capture's folder (the one holding raw_data/), GRASP_DATA the reach-to-grasp one's (the
+# folder holding dataset/); each benchmark is skipped, with a message, while its folder
+# is unset or absent (the grasp one uses every participant folder it finds: the recorded
+# run had P1-P5 only). The recorded commands name the folder DIR.
+POINTING_DATA ?=
 GRASP_DATA    ?=
 RESULTS_TMP   := results/docs
 results: $(STAMP)
@@ -68,14 +69,19 @@ results: $(STAMP)
 	$(BIN)/phmm benchmark lasa --out $(RESULTS_TMP)/lasa --no-progress
 	$(BIN)/python docs/results_tables.py record lasa $(RESULTS_TMP)/lasa/results.json \
 		--command "phmm benchmark lasa"
-	$(BIN)/phmm benchmark pointing --data $(POINTING_DATA) --out $(RESULTS_TMP)/pointing --no-progress
-	$(BIN)/python docs/results_tables.py record pointing $(RESULTS_TMP)/pointing/results.json \
-		--command "phmm benchmark pointing --data $(POINTING_DATA)"
-	$(BIN)/phmm benchmark pointing --data $(POINTING_DATA) --protocol thesis \
-		--out $(RESULTS_TMP)/pointing-thesis --no-progress
-	$(BIN)/python docs/results_tables.py record pointing-thesis \
-		$(RESULTS_TMP)/pointing-thesis/results.json \
-		--command "phmm benchmark pointing --data $(POINTING_DATA) --protocol thesis"
+	@if [ -z "$(POINTING_DATA)" ] || [ ! -d "$(POINTING_DATA)" ]; then \
+		echo "skipping the pointing benchmark: set POINTING_DATA to the pointing capture's folder"; \
+	else \
+		$(BIN)/phmm benchmark pointing --data $(POINTING_DATA) --out $(RESULTS_TMP)/pointing \
+			--no-progress && \
+		$(BIN)/python docs/results_tables.py record pointing \
+			$(RESULTS_TMP)/pointing/results.json --command "phmm benchmark pointing --data DIR" && \
+		$(BIN)/phmm benchmark pointing --data $(POINTING_DATA) --protocol thesis \
+			--out $(RESULTS_TMP)/pointing-thesis --no-progress && \
+		$(BIN)/python docs/results_tables.py record pointing-thesis \
+			$(RESULTS_TMP)/pointing-thesis/results.json \
+			--command "phmm benchmark pointing --data DIR --protocol thesis"; \
+	fi
 	@if [ -z "$(GRASP_DATA)" ] || [ ! -d "$(GRASP_DATA)" ]; then \
 		echo "skipping the grasp benchmark: set GRASP_DATA to the reach-to-grasp capture's folder"; \
 	else \
@@ -83,9 +89,9 @@ results: $(STAMP)
 		$(BIN)/phmm benchmark grasp --data $(GRASP_DATA) --protocol mixed \
 			--out $(RESULTS_TMP)/grasp-mixed && \
 		$(BIN)/python docs/results_tables.py record grasp $(RESULTS_TMP)/grasp/results.json \
-			--command "phmm benchmark grasp --data $(GRASP_DATA)" \
+			--command "phmm benchmark grasp --data DIR" \
 			--attach mixed_run $(RESULTS_TMP)/grasp-mixed/results.json \
-			"phmm benchmark grasp --data $(GRASP_DATA) --protocol mixed"; \
+			"phmm benchmark grasp --data DIR --protocol mixed"; \
 	fi
 	$(BIN)/phmm robot-demo --out $(RESULTS_TMP)/robot
 	$(BIN)/python docs/results_tables.py record robot $(RESULTS_TMP)/robot/results.json \

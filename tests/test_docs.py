@@ -81,6 +81,7 @@ def test_recorded_results_say_how_they_were_made():
         assert needed <= set(provenance), path.name
         assert provenance["command"].startswith(("phmm ", "python benchmarks/")), path.name
         assert not FORBIDDEN["machine load"].search(json.dumps(provenance)), path.name
+        assert not FORBIDDEN["a folder outside the repository"].search(json.dumps(provenance))
         assert path.stat().st_size < 200_000, f"{path.name} is not small"
 
 
@@ -172,12 +173,13 @@ FORBIDDEN = {
         r"other jobs? running|shared with other jobs",
         re.I,
     ),
+    "a folder outside the repository": re.compile(r"\.\./shared\b|\bshared/data\b"),
 }
 SKIP_DIRS = {"_build", "api", "auto_examples", "__pycache__", "results", "figures"}
 
 
 def checked_files():
-    files = [ROOT / "README.md"]
+    files = [ROOT / "README.md", ROOT / "DEVELOPERS.md", ROOT / "Makefile"]
     for folder in ("docs", "src", "examples"):
         for path in (ROOT / folder).rglob("*"):
             if path.suffix not in {".py", ".md", ".rst", ".js", ".html", ".css", ".txt"}:
