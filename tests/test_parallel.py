@@ -6,6 +6,7 @@ import signal
 import subprocess
 import sys
 import threading
+import time
 
 import numpy as np
 import pytest
@@ -212,13 +213,18 @@ def test_map_chunks_in_processes_runs_on_worker_processes_given_a_chunk_size():
     assert set(pids) - {os.getpid()}
 
 
-def _die_once(marker_folder, chunk):
-    """Kills the worker process that first runs item 0 (never the calling process)."""
-    folder, caller = marker_folder
+def _die_once(shared, chunk):
+    """Kills the first worker process that runs an item from ``first_killer`` on (never the
+    calling process), writing which item it was."""
+    folder, caller, first_killer = shared
     marker = os.path.join(folder, "died")
-    if 0 in chunk and os.getpid() != caller and not os.path.exists(marker):
-        open(marker, "w").close()
+    killers = [item for item in chunk if item >= first_killer]
+    if killers and os.getpid() != caller and not os.path.exists(marker):
+        with open(marker, "w") as file:
+            file.write(str(killers[0]))
         os.kill(os.getpid(), signal.SIGKILL)
+    # The calling process is the slow one, so the workers take most of the items.
+    time.sleep((0.2 if os.getpid() == caller else 0.01) * len(chunk))
     return [(item, os.getpid()) for item in chunk]
 
 
@@ -228,14 +234,19 @@ def _always_die(caller, chunk):
     return list(chunk)
 
 
-def test_a_worker_process_killed_mid_call_loses_and_doubles_nothing(tmp_path):
+@pytest.mark.parametrize("first_killer", [0, 6])
+def test_a_worker_process_killed_mid_call_loses_and_doubles_nothing(first_killer, tmp_path):
+    # From item 0: a death before any result (the calling process still waits for the
+    # workers); from item 6: later, while the calling process takes chunks too (the
+    # workers always hold two of the items, so one of 6..11 reaches a worker).
     items = list(range(12))
-    results = map_chunks(
-        _die_once, items, shared=(str(tmp_path), os.getpid()), n_jobs=2, prefer="processes",
-        chunk_size=1,
-    )  # fmt: skip
-    assert (tmp_path / "died").exists()  # the worker did die, and the call went on
+    shared = (str(tmp_path), os.getpid(), first_killer)
+    results = map_chunks(_die_once, items, shared=shared, n_jobs=2, prefer="processes",
+                         chunk_size=1)  # fmt: skip
+    killer = int((tmp_path / "died").read_text())  # a worker did die, and the call went on
     assert [item for item, _ in results] == items
+    # What killed a worker is rerun on a worker, never in the calling process.
+    assert results[killer][1] != os.getpid()
 
 
 def test_workers_that_keep_dying_fail_the_call_with_what_to_do():

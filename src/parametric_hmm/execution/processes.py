@@ -142,7 +142,8 @@ class Chunks:
     often to hand out work. Without ``n_workers`` every chunk has ``least``
     items, and with ``caller_helps=False`` the caller takes chunks only once a
     worker process's first result has arrived. Slices given back (lost with a
-    dead worker) are handed out again first.
+    dead worker) are handed out again first, to worker processes only: what
+    killed a worker must not take the calling process with it.
     """
 
     def __init__(self, n_items: int, least: int, *, n_workers: int = 0, caller_helps=False):
@@ -152,13 +153,13 @@ class Chunks:
         self.workers_alive = False
         self.returned: deque[slice] = deque()
 
-    def left(self) -> bool:
-        """Whether any slice is still to be handed out."""
-        return bool(self.returned) or self.cut < self.n_items
+    def left(self, *, for_caller: bool = False) -> bool:
+        """Whether any slice is still to be handed out (to the calling process)."""
+        return self.cut < self.n_items or (bool(self.returned) and not for_caller)
 
     def next(self, *, for_caller: bool = False) -> slice:
         """The next slice, for a worker process or for the calling process."""
-        if self.returned:
+        if self.returned and not for_caller:
             return self.returned.popleft()
         size = self.least
         if self.n_workers and self.workers_alive and not for_caller:
@@ -195,7 +196,8 @@ def _run(function, shared, items, n_processes, chunks: Chunks, bar) -> list:
                 chunk = chunks.next()
                 pending[executor.submit(_run_chunk, function, ref, items[chunk])] = chunk
             ready = [future for future in pending if future.done()]
-            if not ready and chunks.left() and (chunks.caller_helps or chunks.workers_alive):
+            may_help = chunks.caller_helps or chunks.workers_alive
+            if not ready and may_help and chunks.left(for_caller=True):
                 chunk = chunks.next(for_caller=True)
                 results[chunk.start] = _serially(function, shared, items[chunk], bar)
                 done += len(results[chunk.start])
