@@ -186,8 +186,6 @@ def dtw(results: dict) -> list[str]:
     return lines
 
 
-# Block name: (the recorded results it reads, its table). The block named like its
-# results is the benchmark's first table, the one the provenance line follows.
 PARALLEL_VARIANTS = {
     "serial": "serial",
     "threads": "threads",
@@ -258,8 +256,9 @@ def parallel_targets(run: dict) -> list[str]:
     """Each speed target beside the ratio measured, and the machine's own ceiling."""
     lines = ["| target | measured | met |", "|---|---:|---|"]
     for name, t in run["targets"].items():
-        met = "yes" if t["met"] else "no"
-        lines.append(f"| {name}: ≥ {TIMES}{t['target']} | {TIMES}{t['ratio']:.2f} | {met} |")
+        lines.append(
+            f"| {name}: ≥ {TIMES}{t['target']} | {TIMES}{t['ratio']:.2f} | {_met(t['met'])} |"
+        )
     ceiling = run["capacity"]
     return [
         *lines,
@@ -311,6 +310,8 @@ def _bytes(n: float) -> str:
     return f"{n:.0f} B"
 
 
+# Block name: (the recorded results it reads, its table). The block named like its
+# results is the benchmark's first table, the one the provenance line follows.
 TABLES: dict[str, tuple[str, Callable[[dict], list[str]]]] = {
     "speed-hmm": ("speed-hmm", hmm),
     "speed-parametric": ("speed-parametric", parametric),

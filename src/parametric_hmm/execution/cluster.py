@@ -56,6 +56,7 @@ from .tasks import checked_chunk, progress_bar
 
 __all__ = [
     "CONNECT_TIMEOUT",
+    "KEEP_MALLOC_DEFAULTS",
     "MAX_TASK_BYTES",
     "MIN_TASK_SECONDS",
     "TASKS_PER_THREAD",
